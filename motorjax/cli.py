@@ -1,0 +1,39 @@
+"""Shared command-line plumbing: one-line errors for user mistakes, atomic writes."""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+from pathlib import Path
+from typing import Callable
+
+from motorjax.config import ConfigError
+
+
+class UsageError(ValueError):
+    """A bad command-line value; the message says which and what was expected."""
+
+
+def run(main: Callable[[list[str] | None], int], argv: list[str] | None = None) -> int:
+    """Run ``main`` and turn user mistakes into ``error: …`` on stderr, exit code 2."""
+    try:
+        return main(argv)
+    except (ConfigError, UsageError, FileNotFoundError, KeyError, ValueError) as exc:
+        msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
+        print(f"error: {msg}", file=sys.stderr)
+        return 2
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write a file atomically: a temporary file in the same folder, then rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

@@ -1,0 +1,51 @@
+"""Electromagnetic harmonic forces on the stator armature centres (thesis Section 4.3.1).
+
+Torque ripple at 6X, 12X and 18X acts tangentially, radial force fluctuation at 8X and
+16X radially (cogging at 24X lies outside 0–3200 Hz and is neglected, as in the
+thesis). At armature k (angle θ_k) order n gives
+
+    F_k(t) = A_n cos(n Ω t + φ_{n,k}) · e_n(θ_k),   e = e_t (tangential) or e_r (radial),
+
+with amplitudes A_n [N] as parameters and random phases φ_{n,k} drawn uniformly in
+[0, 2π) from a seeded key, as the thesis did.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+ORDERS = (6, 12, 18, 8, 16)
+TANGENTIAL = (True, True, True, False, False)
+AMPLITUDE_KEYS = ("tangential_6x_n", "tangential_12x_n", "tangential_18x_n",
+                  "radial_8x_n", "radial_16x_n")
+
+
+class EMForcing(eqx.Module):
+    """Harmonic EM forces: amplitudes (5,) [N], phases (5, n_armatures) [rad]."""
+
+    amplitudes: jax.Array
+    phases: jax.Array
+    armature_angles: jax.Array
+    orders: tuple[int, ...] = eqx.field(static=True, default=ORDERS)
+    tangential: tuple[bool, ...] = eqx.field(static=True, default=TANGENTIAL)
+
+    def forces(self, t, omega):
+        """Forces (n_armatures, 3) [N] at the armature centres."""
+        orders = jnp.asarray(self.orders, dtype=jnp.float64)[:, None]
+        mag = self.amplitudes[:, None] * jnp.cos(orders * omega * t + self.phases)
+        c, s = jnp.cos(self.armature_angles), jnp.sin(self.armature_angles)
+        tang = jnp.asarray(self.tangential)[:, None]
+        fx = jnp.where(tang, -s, c) * mag
+        fy = jnp.where(tang, c, s) * mag
+        return jnp.stack([fx.sum(0), fy.sum(0), jnp.zeros_like(c)], axis=-1)
+
+
+def em_forcing_from_config(cfg, n_armatures: int) -> EMForcing:
+    """EM forcing with amplitudes from the config and phases from its seed."""
+    key = jax.random.PRNGKey(cfg.phase_seed)
+    phases = jax.random.uniform(key, (len(ORDERS), n_armatures), jnp.float64, 0.0, 2 * jnp.pi)
+    amps = jnp.asarray([getattr(cfg, k) for k in AMPLITUDE_KEYS], dtype=jnp.float64)
+    angles = 2 * jnp.pi * jnp.arange(n_armatures) / n_armatures
+    return EMForcing(amps, phases, angles)

@@ -1,0 +1,193 @@
+"""MotorModel: rotor, two bearings, modal housing and EM forcing as one vector field.
+
+State y (one flat float64 array) = [q_r (4), q_h (n_modes), q̇_r (4), q̇_h (n_modes)]:
+rotor coordinates (x, y, θx, θy) and housing modal coordinates. ``vector_field(t, y,
+args)`` follows diffrax's ODETerm contract; ``args = {"omega": Ω}`` carries the shaft
+speed [rad/s] so that a sweep is a vmap over args.
+
+Forces (all SI): each bearing's force from the relative motion of the shaft station
+and the housing seat; unbalance and gravity on the rotor; EM forces at the armature
+centres, gravity on the housing and the constant pre-tension of the suspension. Unbalance and EM forcing are ramped in with
+s(t) = (1 − cos(π t/T_r))/2 over the first T_r seconds, which lets the steady state
+settle quickly from the static equilibrium.
+
+Example:
+    >>> import jax.numpy as jnp
+    >>> model = atlas_example()
+    >>> y0 = jnp.zeros(model.state_size)
+    >>> model.vector_field(0.0, y0, {"omega": 1047.2}).shape == y0.shape
+    True
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+from motorjax.bearing.bushing import BushingBearing
+from motorjax.bearing.contact import HertzBearing, hertz_bearing_from_config
+from motorjax.config import MotorConfig, default_config_path, load_config
+from motorjax.excitation import EMForcing, em_forcing_from_config
+from motorjax.flexbody.modal import ModalBody, housing_from_config
+from motorjax.rotor import RigidRotor, rotor_from_config
+
+N_ROTOR = 4
+
+
+@dataclasses.dataclass(frozen=True)
+class SimSettings:
+    """Static integration settings (see :class:`~motorjax.config.SimulationConfig`)."""
+
+    step_hz: float
+    output_decimation: int
+    settle_s: float
+    ramp_s: float
+    record_s: float
+    band_hz: float
+
+    @property
+    def sample_hz(self) -> float:
+        return self.step_hz / self.output_decimation
+
+
+class MotorModel(eqx.Module):
+    """The whole motor as a PyTree; arrays are parameters, structure is static."""
+
+    rotor: RigidRotor
+    housing: ModalBody
+    bearings: tuple[HertzBearing | BushingBearing, HertzBearing | BushingBearing]
+    bearing_z: jax.Array          # (2,) shaft stations [m]: KTA, KT
+    excitation: EMForcing
+    accelerometer_direction: jax.Array  # (3,) unit vector
+    gravity: jax.Array
+    seat_nodes: tuple[int, int] = eqx.field(static=True)
+    armature_nodes: tuple[int, ...] = eqx.field(static=True)
+    accelerometer_node: int = eqx.field(static=True)
+    settings: SimSettings = eqx.field(static=True)
+
+    @property
+    def n_modes(self) -> int:
+        return self.housing.n_modes
+
+    @property
+    def state_size(self) -> int:
+        return 2 * (N_ROTOR + self.n_modes)
+
+    def split(self, y):
+        """(q_r, q_h, v_r, v_h) views of a state vector."""
+        n = N_ROTOR + self.n_modes
+        return y[:N_ROTOR], y[N_ROTOR:n], y[n:n + N_ROTOR], y[n + N_ROTOR:]
+
+    def ramp(self, t):
+        """Forcing ramp s(t) ∈ [0, 1]."""
+        if self.settings.ramp_s <= 0.0:
+            return jnp.ones_like(jnp.asarray(t, dtype=jnp.float64))
+        x = jnp.clip(t / self.settings.ramp_s, 0.0, 1.0)
+        return 0.5 * (1.0 - jnp.cos(jnp.pi * x))
+
+    def bearing_forces(self, t, y, omega):
+        """Forces (2, 2) [N] on the inner rings (KTA, KT) at state y."""
+        q_r, q_h, v_r, v_h = self.split(y)
+        out = []
+        for b, bearing in enumerate(self.bearings):
+            z = self.bearing_z[b]
+            seat = self.housing.shapes[self.seat_nodes[b], :2]
+            delta = self.rotor.motion_at(q_r, z) - seat @ q_h
+            rate = self.rotor.motion_at(v_r, z) - seat @ v_h
+            out.append(bearing.force(delta, rate, bearing.cage_ratio() * omega * t))
+        return jnp.stack(out)
+
+    def suspension_preload(self):
+        """Constant modal force [√kg·m/s²] of the pre-tensioned suspension strings.
+
+        The strings hold the motor's weight at the reference position: on the rigid-body
+        modes they cancel the housing's weight (L_y g) and the rotor's weight as carried
+        by the two bearing seats (two-support statics, R_KT = m g (z_g − z_KTA)/(z_KT −
+        z_KTA)). Without it a soft suspension would sag and tilt by centimetres and tenths
+        of a radian, far outside small-displacement kinematics.
+        """
+        z_a, z_b = self.bearing_z[0], self.bearing_z[1]
+        w = self.rotor.mass * self.gravity
+        load_b = w * (self.rotor.cg_z - z_a) / (z_b - z_a)
+        loads = jnp.stack([w - load_b, load_b])
+        shapes_y = self.housing.shapes[jnp.asarray(self.seat_nodes), 1]  # (2, n_modes)
+        total = self.gravity * self.housing.participation[:, 1] + loads @ shapes_y
+        return jnp.where(jnp.arange(self.n_modes) < self.housing.n_rigid, total, 0.0)
+
+    def vector_field(self, t, y, args):
+        """dy/dt for diffrax: args = {"omega": shaft speed [rad/s]}."""
+        omega = args["omega"]
+        q_r, q_h, v_r, v_h = self.split(y)
+        s = self.ramp(t)
+        f_b = self.bearing_forces(t, y, omega)
+        gen_r = sum(self.rotor.generalised_force(f_b[b], self.bearing_z[b]) for b in range(2))
+        gen_r = gen_r + self.rotor.generalised_force(
+            s * self.rotor.unbalance_force(t, omega), self.rotor.unbalance_z)
+        a_r = self.rotor.acceleration(v_r, gen_r, omega, self.gravity)
+        shapes = self.housing.shapes
+        modal_f = -self.gravity * self.housing.participation[:, 1] + self.suspension_preload()
+        for b in range(2):
+            modal_f = modal_f - shapes[self.seat_nodes[b], :2].T @ f_b[b]
+        f_em = s * self.excitation.forces(t, omega)
+        arm = shapes[jnp.asarray(self.armature_nodes)]
+        modal_f = modal_f + jnp.einsum("kdm,kd->m", arm, f_em)
+        a_h = self.housing.modal_acceleration(q_h, v_h, modal_f)
+        return jnp.concatenate([v_r, v_h, a_r, a_h])
+
+    def accelerometer(self, t, y, args):
+        """Accelerometer acceleration [m/s²] along its sensing direction at state y."""
+        a_h = self.vector_field(t, y, args)[N_ROTOR + self.n_modes + N_ROTOR:]
+        return self.accelerometer_direction @ (self.housing.shapes[self.accelerometer_node] @ a_h)
+
+
+def _direction(cfg) -> jnp.ndarray:
+    th = cfg.accelerometer_angle_rad
+    vectors = {"radial": [jnp.cos(th), jnp.sin(th), 0.0],
+               "tangential": [-jnp.sin(th), jnp.cos(th), 0.0],
+               "x": [1.0, 0.0, 0.0], "y": [0.0, 1.0, 0.0], "z": [0.0, 0.0, 1.0]}
+    return jnp.asarray(vectors[cfg.accelerometer_direction], dtype=jnp.float64)
+
+
+def motor_from_config(cfg: MotorConfig | str | Path) -> MotorModel:
+    """Assemble the :class:`MotorModel` described by a config (path or loaded)."""
+    if not isinstance(cfg, MotorConfig):
+        cfg = load_config(cfg)
+    rotor = rotor_from_config(cfg.rotor, cfg.flywheel, cfg.unbalance)
+    housing = housing_from_config(cfg.housing, cfg.shaft)
+    bearing = hertz_bearing_from_config(cfg.bearing)
+    names = housing.node_names
+    n_arm = cfg.housing.n_armatures
+    sim = cfg.simulation
+    model = MotorModel(
+        rotor=rotor,
+        housing=housing,
+        bearings=(bearing, bearing),
+        bearing_z=jnp.asarray([cfg.shaft.bearing_kta_z_m, cfg.shaft.bearing_kt_z_m]),
+        excitation=em_forcing_from_config(cfg.excitation, n_arm),
+        accelerometer_direction=_direction(cfg.housing),
+        gravity=jnp.asarray(sim.gravity_m_s2, dtype=jnp.float64),
+        seat_nodes=(names.index("KTA seat"), names.index("KT seat")),
+        armature_nodes=tuple(names.index(f"armature {k}") for k in range(n_arm)),
+        accelerometer_node=names.index("accelerometer"),
+        settings=SimSettings(sim.step_hz, sim.output_decimation, sim.settle_s, sim.ramp_s,
+                             sim.record_s, sim.band_hz),
+    )
+    if cfg.bearing.model == "bushing":
+        from motorjax.simulate import with_bushing_bearings
+        model = with_bushing_bearings(model)
+    return model
+
+
+def atlas_example(**section_changes) -> MotorModel:
+    """The default Atlas motor; keyword ``section={field: value}`` overrides config fields.
+
+    Example: ``atlas_example(bearing={"geometry": "nominal"})``.
+    """
+    cfg = load_config(default_config_path())
+    for section, changes in section_changes.items():
+        cfg = cfg.replace(section, **changes)
+    return motor_from_config(cfg)

@@ -1,0 +1,65 @@
+"""Plots an NVH engineer looks at: Campbell diagrams and spectra (matplotlib, Agg)."""
+
+from __future__ import annotations
+
+import io
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+LABELLED_ORDERS = (1, 2, 3, 6, 8, 12, 16, 18)
+
+
+def campbell_png(rpm, freq_hz, amplitude_db, *, title="Campbell diagram",
+                 orders=LABELLED_ORDERS, dynamic_range_db=80.0) -> bytes:
+    """Speed (y) against frequency (x), colour in dB re 1 m/s², labelled order lines."""
+    rpm, freq, amp = np.asarray(rpm), np.asarray(freq_hz), np.asarray(amplitude_db)
+    fig, ax = plt.subplots(figsize=(10, 6), constrained_layout=True)
+    vmax = float(np.max(amp))
+    if rpm.size > 1:
+        mesh = ax.pcolormesh(freq, rpm, amp, shading="nearest", cmap="viridis",
+                             vmin=vmax - dynamic_range_db, vmax=vmax)
+        ylim = (rpm.min(), rpm.max())
+    else:
+        half = 50.0
+        mesh = ax.pcolormesh(freq, np.array([rpm[0] - half, rpm[0] + half]),
+                             np.vstack([amp[0], amp[0]]), shading="nearest", cmap="viridis",
+                             vmin=vmax - dynamic_range_db, vmax=vmax)
+        ylim = (rpm[0] - half, rpm[0] + half)
+    speeds = np.linspace(ylim[0], ylim[1], 2)
+    for k in orders:
+        f_line = k * speeds / 60.0
+        ax.plot(f_line, speeds, color="w", lw=0.6, ls="--", alpha=0.8)
+        if f_line[-1] < freq.max():
+            ax.text(f_line[-1], ylim[1], f"{k}X", color="w", fontsize=8, ha="center",
+                    va="bottom", clip_on=False)
+    ax.set_xlim(freq.min(), freq.max())
+    ax.set_ylim(*ylim)
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("shaft speed [RPM]")
+    ax.set_title(title, pad=18)
+    fig.colorbar(mesh, ax=ax, label="acceleration [dB re 1 m/s², peak]")
+    return _png(fig)
+
+
+def spectrum_png(freq_hz, amplitude_db, *, title="Spectrum", shaft_hz=None, n_orders=19) -> bytes:
+    """Amplitude spectrum in dB re 1 m/s² with shaft-order markers."""
+    fig, ax = plt.subplots(figsize=(10, 4), constrained_layout=True)
+    ax.plot(np.asarray(freq_hz), np.asarray(amplitude_db), lw=0.7)
+    if shaft_hz is not None:
+        for k in range(1, n_orders + 1):
+            ax.axvline(k * shaft_hz, color="r", lw=0.4, alpha=0.4)
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("acceleration [dB re 1 m/s², peak]")
+    ax.set_title(title)
+    return _png(fig)
+
+
+def _png(fig) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    return buf.getvalue()

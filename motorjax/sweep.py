@@ -1,0 +1,109 @@
+"""Campbell sweep: ``python -m motorjax.sweep CONFIG --rpm START:STOP:STEP [--out DIR]``.
+
+Runs the steady state at every speed START, START+STEP, …, STOP (STOP included;
+START = STOP gives one speed) as one vmapped batch sharded over the CPU cores, and
+writes ``OUT/campbell.npz`` (arrays ``rpm`` [RPM], ``freq_hz`` [Hz], ``amplitude_db``
+[dB re 1 m/s² peak, Hann window], ``ok`` [bool per RPM]) and ``OUT/campbell.png``.
+Progress is printed after each chunk of speeds.
+"""
+
+from __future__ import annotations
+
+import os
+
+if "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
+    # one XLA CPU device per core, so that the sharded sweep uses both cores
+    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") +
+                               f" --xla_force_host_platform_device_count={os.cpu_count() or 1}")
+
+import argparse  # noqa: E402
+import io  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from motorjax.cli import UsageError, atomic_write_bytes, run  # noqa: E402
+
+
+def parse_rpm_range(text: str) -> np.ndarray:
+    """'START:STOP:STEP' → speeds including STOP; errors say what was expected."""
+    parts = text.split(":")
+    if len(parts) != 3:
+        raise UsageError(f"--rpm {text!r}: expected START:STOP:STEP, e.g. 6500:10000:50")
+    try:
+        start, stop, step = (float(p) for p in parts)
+    except ValueError:
+        raise UsageError(f"--rpm {text!r}: START, STOP and STEP must be numbers") from None
+    if not all(np.isfinite([start, stop, step])):
+        raise UsageError(f"--rpm {text!r}: values must be finite")
+    if start <= 0:
+        raise UsageError(f"--rpm {text!r}: START must be > 0 RPM")
+    if stop < start:
+        raise UsageError(f"--rpm {text!r}: STOP must be >= START")
+    if step <= 0:
+        raise UsageError(f"--rpm {text!r}: STEP must be > 0")
+    n = int(np.floor((stop - start) / step + 1e-9)) + 1
+    rpms = start + step * np.arange(n)
+    if not np.isclose(rpms[-1], stop, rtol=0, atol=1e-9 * max(1.0, stop)):
+        raise UsageError(f"--rpm {text!r}: STOP - START must be a multiple of STEP")
+    rpms[-1] = stop
+    return rpms
+
+
+def _progress(t0: float):
+    def report(done: int, total: int) -> None:
+        el = time.perf_counter() - t0
+        eta = el / done * (total - done)
+        print(f"  {done}/{total} speeds, {el:6.1f} s elapsed, ~{eta:5.1f} s left", flush=True)
+    return report
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m motorjax.sweep", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("config", help="motor config (TOML)")
+    parser.add_argument("--rpm", required=True, help="START:STOP:STEP in RPM, STOP included")
+    parser.add_argument("--out", default="out/sweep", help="output folder (default out/sweep)")
+    parser.add_argument("--chunk", type=int, default=None,
+                        help="speeds per batch (default: 2 per CPU device, at least 8)")
+    args = parser.parse_args(argv)
+    rpms = parse_rpm_range(args.rpm)
+
+    import jax
+
+    from motorjax.config import load_config
+    from motorjax.motor import motor_from_config
+    from motorjax.plots import campbell_png
+    from motorjax.simulate import campbell, sweep
+
+    cfg = load_config(args.config)
+    model = motor_from_config(cfg)
+    n_dev = len(jax.local_devices())
+    chunk = args.chunk or max(8, 2 * n_dev)
+    print(f"motorjax.sweep: {len(rpms)} speeds {rpms[0]:.0f}–{rpms[-1]:.0f} RPM on {n_dev} "
+          f"CPU device(s), {model.settings.settle_s + model.settings.record_s:.2f} s "
+          "simulated per speed", flush=True)
+    t0 = time.perf_counter()
+    result = sweep(model, rpms, chunk_size=chunk, progress=_progress(t0))
+    arrays = campbell(result)
+    arrays["ok"] = np.asarray(result.ok)
+    out = Path(args.out)
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    atomic_write_bytes(out / "campbell.npz", buf.getvalue())
+    atomic_write_bytes(out / "campbell.png", campbell_png(
+        arrays["rpm"], arrays["freq_hz"], arrays["amplitude_db"],
+        title=f"Campbell diagram, {Path(args.config).name} (accelerometer on the stator)"))
+    print(f"wrote {out / 'campbell.npz'} and {out / 'campbell.png'} "
+          f"({time.perf_counter() - t0:.1f} s)")
+    failed = result.failures()
+    if failed:
+        print(f"error: the run failed (non-finite signal) at RPM {failed}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run(main))
