@@ -17,12 +17,13 @@ from motorjax.simulate import (  # noqa: E402
     linearize,
     static_equilibrium,
     steady_state,
-    sweep,
 )
 
 __all__ = [
     "ConfigError", "MotorConfig", "default_config_path", "load_config",
     "MotorModel", "atlas_example", "motor_from_config",
     "SteadyState", "Sweep", "campbell", "linearize", "static_equilibrium",
-    "steady_state", "sweep",
+    "steady_state",
 ]
+# The RPM sweep is motorjax.simulate.sweep: the name motorjax.sweep is the command-line
+# module (python -m motorjax.sweep), a fixed contract.

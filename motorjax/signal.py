@@ -52,3 +52,34 @@ def order_amplitudes(x, sample_hz: float, shaft_hz, orders):
 def to_db(amplitude):
     """20 log10(A / 1 m/s²) with the −240 dB display floor."""
     return 20.0 * jnp.log10(jnp.maximum(amplitude, DB_FLOOR_AMPLITUDE))
+
+
+def peak_frequency(freq_hz, amplitude_db, lo_hz: float, hi_hz: float):
+    """(frequency, level) of the strongest spectral line (a local maximum, so not the
+    leakage skirt of a neighbouring line) in [lo, hi], refined by a parabola through
+    the peak bin and its neighbours (Hann: bias < 0.05 bin)."""
+    import numpy as np
+
+    f, a = np.asarray(freq_hz), np.asarray(amplitude_db)
+    inner = np.arange(1, len(a) - 1)
+    is_peak = (a[inner] > a[inner - 1]) & (a[inner] > a[inner + 1])
+    idx = inner[is_peak & (f[inner] >= lo_hz) & (f[inner] <= hi_hz)]
+    if idx.size == 0:
+        raise ValueError(f"no spectral line between {lo_hz} and {hi_hz} Hz")
+    k = int(idx[np.argmax(a[idx])])
+    if 0 < k < len(a) - 1:
+        y0, y1, y2 = a[k - 1], a[k], a[k + 1]
+        den = y0 - 2 * y1 + y2
+        shift = 0.5 * (y0 - y2) / den if den != 0 else 0.0
+    else:
+        shift = 0.0
+    return float(f[k] + shift * (f[1] - f[0])), float(a[k])
+
+
+def sideband_pair(freq_hz, amplitude_db, centre_hz: float, *, search_hz: float = 30.0,
+                  exclude_hz: float = 4.0):
+    """The strongest line on each side of ``centre_hz`` (within ``search_hz``, outside
+    ``exclude_hz``): returns (lower_hz, lower_db, upper_hz, upper_db)."""
+    lo = peak_frequency(freq_hz, amplitude_db, centre_hz - search_hz, centre_hz - exclude_hz)
+    hi = peak_frequency(freq_hz, amplitude_db, centre_hz + exclude_hz, centre_hz + search_hz)
+    return lo[0], lo[1], hi[0], hi[1]

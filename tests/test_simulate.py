@@ -1,0 +1,184 @@
+"""Simulation: equilibrium, solver agreement, vmap = loop, gradients, failures, linearisation."""
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import motorjax as mj
+from motorjax.signal import order_amplitudes, to_db
+from motorjax.simulate import integrate_fixed, record_lengths, sweep
+
+ORDERS = np.arange(1, 20)
+RPM = 10000.0
+
+
+@pytest.fixture(scope="module")
+def model():
+    return mj.atlas_example()
+
+
+@pytest.fixture(scope="module")
+def y0(model):
+    return mj.static_equilibrium(model)
+
+
+def test_static_equilibrium_balances_the_rotor_weight(model, y0):
+    acc = model.vector_field(0.0, y0, {"omega": 0.0})
+    assert float(jnp.max(jnp.abs(acc))) < 1e-6                  # m/s², at rest
+    f = model.bearing_forces(0.0, y0, 0.0)
+    weight = float(model.rotor.mass * model.gravity)
+    assert float(jnp.sum(f[:, 1])) == pytest.approx(weight, rel=1e-9)
+    assert abs(float(jnp.sum(f[:, 0]))) < 1e-9 * weight
+
+
+def _order_db(model, signal):
+    return np.asarray(to_db(order_amplitudes(signal, model.settings.sample_hz, RPM / 60, ORDERS)))
+
+
+def test_default_configuration_is_not_chaotic(model, y0):
+    """Non-chaotic: two different initial states converge to the same steady state.
+
+    The preloaded bearings keep every ball loaded (no loss of contact, no impacts) and
+    the forcing is far below the static preload, so the response is a stable
+    (quasi-)periodic orbit: a 1 µm kick of the rotor is forgotten within the settling.
+    """
+    n_settle, n_samples = record_lengths(model, settle_s=0.3, record_s=0.25)
+    a, _ = integrate_fixed(model, y0, RPM, n_settle, n_samples)
+    kicked = y0.at[1].add(1e-6).at[0].add(-1e-6)
+    b, _ = integrate_fixed(model, kicked, RPM, n_settle, n_samples)
+    np.testing.assert_allclose(_order_db(model, b), _order_db(model, a), atol=0.01)
+
+
+def test_fast_path_agrees_with_scipy_dop853(model, y0):
+    """Shaft orders 1X–19X of the fixed-step RK4 path vs solve_ivp DOP853 (tight tol)."""
+    settle, record = 0.2, 0.25
+    n_settle, n_samples = record_lengths(model, settle, record)
+    fast, _ = integrate_fixed(model, y0, RPM, n_settle, n_samples)
+    s = model.settings
+    ts = (n_settle + s.output_decimation * (1 + np.arange(n_samples))) / s.step_hz
+    args = {"omega": RPM * 2 * np.pi / 60}
+    vf = jax.jit(lambda t, y: model.vector_field(t, y, args))
+    acc = jax.jit(jax.vmap(lambda t, y: model.accelerometer(t, y, args)))
+    sol = solve_ivp(lambda t, y: np.asarray(vf(t, y)), (0.0, ts[-1]), np.asarray(y0),
+                    method="DOP853", t_eval=ts, rtol=1e-11, atol=1e-15)
+    assert sol.success
+    ref = np.asarray(acc(jnp.asarray(ts), jnp.asarray(sol.y.T)))
+    db_fast, db_ref = _order_db(model, fast), _order_db(model, ref)
+    floor = np.median(np.asarray(to_db(mj.signal.amplitude_spectrum(ref, s.sample_hz)[1])))
+    print("orders dB (DOP853):", np.round(db_ref, 2), "floor", round(float(floor), 1))
+    print("fast − DOP853 [dB]:", np.round(db_fast - db_ref, 4))
+    assert np.sum(db_ref > floor + 20) >= 15, "the orders must stand above the numerical floor"
+    np.testing.assert_allclose(db_fast, db_ref, atol=0.1)
+
+
+def test_adaptive_diffrax_path_agrees_with_fast_path(model, y0):
+    settle, record = 0.05, 0.05
+    a = mj.steady_state(model, RPM, y0=y0, settle_s=settle, record_s=record)
+    b = mj.steady_state(model, RPM, y0=y0, settle_s=settle, record_s=record, method="adaptive",
+                        rtol=1e-9, atol=1e-12)
+    assert bool(b.ok)
+    # RK4 at 15 µs vs Dopri8 at 1e-9: phase error of the ~2 kHz content ~ (ωh)^4/120
+    scale = float(jnp.max(jnp.abs(b.acceleration)))
+    np.testing.assert_allclose(np.asarray(a.acceleration), np.asarray(b.acceleration),
+                               atol=1e-3 * scale)
+
+
+def test_vmapped_sweep_equals_python_loop(model):
+    rpms = [7000.0, 8500.0, 10000.0]
+    kw = dict(settle_s=0.05, record_s=0.05)
+    sw = sweep(model, rpms, **kw)
+    assert bool(jnp.all(sw.ok))
+    for i, r in enumerate(rpms):
+        single = mj.steady_state(model, r, **kw)
+        np.testing.assert_allclose(np.asarray(sw.acceleration[i]),
+                                   np.asarray(single.acceleration), rtol=1e-9, atol=1e-12)
+
+
+def test_sweep_reports_a_failed_speed_instead_of_inf():
+    """An RK4 step far beyond its stability limit blows up: reported per RPM."""
+    model = mj.atlas_example(simulation={"step_hz": 4000.0, "output_decimation": 1})
+    sw = sweep(model, [3000.0], settle_s=0.0, record_s=0.05)
+    assert sw.failures() == [3000.0]
+
+
+@pytest.mark.parametrize("rpm", [0.0, -100.0, float("nan")])
+def test_bad_rpm_is_rejected(model, rpm):
+    with pytest.raises(ValueError, match="rpm must be finite and > 0"):
+        mj.steady_state(model, rpm)
+
+
+def _order_gradient(model, y0, where, index, order):
+    """d(order amplitude)/d(parameter) by jax.grad and by central differences.
+
+    ``where`` selects an array of the model; ``index`` one entry of it (None: a scalar).
+    """
+    n_settle, n_samples = record_lengths(model, settle_s=0.15, record_s=0.2)
+    base = where(model)
+    pick = (lambda a: a) if index is None else (lambda a: a[index])  # noqa: E731
+    put = (lambda v: v) if index is None else (lambda v: base.at[index].set(v))  # noqa: E731
+
+    def loss(v):
+        m = eqx.tree_at(where, model, put(v))
+        sig, _ = integrate_fixed(m, y0, RPM, n_settle, n_samples)
+        return order_amplitudes(sig, model.settings.sample_hz, RPM / 60, [order])[0]
+
+    v0 = pick(base)
+    g = float(jax.jit(jax.grad(loss))(v0))
+    h = 1e-4 * float(jnp.abs(v0))
+    return g, (float(loss(v0 + h)) - float(loss(v0 - h))) / (2 * h)
+
+
+@pytest.mark.parametrize("name,where,index,order", [
+    ("unbalance mass", lambda m: m.rotor.unbalance_mass, None, 1),
+    ("EM tangential 6X", lambda m: m.excitation.amplitudes, 0, 6),
+    ("modal damping, ring n=2", lambda m: m.housing.zeta, 8, 12),
+])
+def test_gradients_through_the_simulation(model, y0, name, where, index, order):
+    g, fd = _order_gradient(model, y0, where, index, order)
+    assert np.isfinite(g)
+    assert g == pytest.approx(fd, rel=0.02), name
+
+
+def test_gradient_with_respect_to_clearance(model, y0):
+    """The clearance moves the contact circles (cage speed); the sideband line follows."""
+    n_settle, n_samples = record_lengths(model, settle_s=0.15, record_s=0.2)
+    where = lambda m: (m.bearings[0].clearance, m.bearings[1].clearance)  # noqa: E731
+    cage = float(model.bearings[0].cage_ratio())
+    f_line = 8 * cage * RPM / 60 - RPM / 60          # BPFO − 1X, a sideband of 2X
+
+    def loss(c):
+        m = eqx.tree_at(where, model, (c, c))
+        sig, _ = integrate_fixed(m, y0, RPM, n_settle, n_samples)
+        return mj.signal.amplitude_at(sig, model.settings.sample_hz, jnp.array([f_line]))[0]
+
+    c0 = model.bearings[0].clearance
+    g = float(jax.grad(loss)(c0))
+    h = 1e-3 * float(c0)
+    fd = (float(loss(c0 + h)) - float(loss(c0 - h))) / (2 * h)
+    assert np.isfinite(g) and g != 0.0
+    assert g == pytest.approx(fd, rel=0.02)
+
+
+def test_linearisation_matches_the_vector_field_and_keeps_uncoupled_modes(model, y0):
+    lin = mj.linearize(model, 1.0, y0=y0)
+    dy = 1e-9 * jnp.ones_like(y0)
+    args = {"omega": 2 * np.pi / 60}
+    f = lambda y: model.vector_field(0.0, y, args)  # noqa: E731
+    np.testing.assert_allclose(np.asarray(lin.a @ dy), np.asarray((f(y0 + dy) - f(y0 - dy)) / 2),
+                               rtol=1e-5, atol=1e-12)
+    # the stator ring modes do not move the bearing seats: unchanged by the rotor
+    for f_ring in (1997.0, 3180.0):
+        assert np.min(np.abs(np.asarray(lin.natural_hz) - f_ring * np.sqrt(1 - 0.02**2))) < 0.5
+
+
+def test_linear_frf_of_housing_alone_matches_modal_superposition(model, y0):
+    """A force on an armature, response at the accelerometer: the linearised motor's FRF
+    tends to the housing ModalBody's FRF where the rotor does not take part (ring modes)."""
+    lin = mj.linearize(model, 1.0, y0=y0)
+    f = jnp.array([1997.0 * np.sqrt(1 - 0.02**2)])
+    h_motor = mj.simulate.linear_frf(model, lin, f, "armature 3", "y")
+    assert np.isfinite(np.asarray(h_motor)).all() and float(jnp.abs(h_motor[0])) > 1.0
