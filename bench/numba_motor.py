@@ -31,14 +31,16 @@ def pack(model):
         acc_node=model.accelerometer_node, acc_dir=np.asarray(model.accelerometer_direction),
         brg=np.array(brg), bz=np.asarray(model.bearing_z),
         em_amp=np.asarray(e.amplitudes), em_order=np.array(e.orders, dtype=np.float64),
-        em_tang=np.array(e.tangential), em_phase=np.asarray(e.phases),
-        arm_angle=np.asarray(e.armature_angles), g=float(model.gravity),
+        em_tang=np.array(e.tangential),
+        em_cph=np.cos(np.asarray(e.phases)), em_sph=np.sin(np.asarray(e.phases)),
+        arm_c=np.cos(np.asarray(e.armature_angles)), arm_s=np.sin(np.asarray(e.armature_angles)),
+        g=float(model.gravity),
         ramp=model.settings.ramp_s)
 
 
 @njit(cache=True, fastmath=False)
 def _vf(t, y, om, rotor, w, zeta, shapes, part_y, preload, seats, arms, brg, bz,
-        em_amp, em_order, em_tang, em_phase, arm_angle, g, ramp, out):
+        em_amp, em_order, em_tang, em_cph, em_sph, arm_c, arm_s, g, ramp, out):
     nm = w.shape[0]
     n = N_ROTOR + nm
     m, zg, i_d, i_p, mu, ru, phu, zu = rotor
@@ -66,16 +68,21 @@ def _vf(t, y, om, rotor, w, zeta, shapes, part_y, preload, seats, arms, brg, bz,
         fx = 0.0
         fy = 0.0
         psi = cage * om * t
+        cp, sp_ = math.cos(psi), math.sin(psi)
+        # ball j at ψ + β_j; the rotation by 2π/N is applied recursively
+        cb, sb = math.cos(math.pi / nb), math.sin(math.pi / nb)
+        cs, ss = math.cos(2 * math.pi / nb), math.sin(2 * math.pi / nb)
         for j in range(nb):
-            th = psi + 2.0 * math.pi * (j + 0.5) / nb
-            c, sn = math.cos(th), math.sin(th)
+            c, sn = cp * cb - sp_ * sb, sp_ * cb + cp * sb
+            cb, sb = cb * cs - sb * ss, sb * cs + cb * ss
             d = cos_a * (dx * c + dy * sn) - gap
             rate = cos_a * (vx * c + vy * sn)
             z = d / width
-            sp = z + math.log1p(math.exp(-z)) if z > 0 else math.log1p(math.exp(z))
+            e = math.exp(-abs(z))
+            sp = max(z, 0.0) + math.log1p(e)
             p = max(width * sp, width * 1e-12)
             sq = math.sqrt(p)
-            sig = 1.0 / (1.0 + math.exp(-z))
+            sig = (1.0 if z >= 0 else e) / (1.0 + e)
             q = k_b * p * sq + tau * 1.5 * k_b * sq * sig * rate
             fx -= cos_a * q * c
             fy -= cos_a * q * sn
@@ -93,12 +100,18 @@ def _vf(t, y, om, rotor, w, zeta, shapes, part_y, preload, seats, arms, brg, bz,
     gen[1] += uy
     gen[2] += -arm * uy
     gen[3] += arm * ux
+    no = em_amp.shape[0]
+    cn = np.empty(no)
+    sn_ = np.empty(no)
+    for o in range(no):
+        cn[o] = math.cos(em_order[o] * om * t)
+        sn_[o] = math.sin(em_order[o] * om * t)
     for a in range(arms.shape[0]):
-        ca, sa = math.cos(arm_angle[a]), math.sin(arm_angle[a])
+        ca, sa = arm_c[a], arm_s[a]
         fx = 0.0
         fy = 0.0
-        for o in range(em_amp.shape[0]):
-            mag = s * em_amp[o] * math.cos(em_order[o] * om * t + em_phase[o, a])
+        for o in range(no):
+            mag = s * em_amp[o] * (cn[o] * em_cph[o, a] - sn_[o] * em_sph[o, a])
             if em_tang[o]:
                 fx += -sa * mag
                 fy += ca * mag
@@ -120,38 +133,42 @@ def _vf(t, y, om, rotor, w, zeta, shapes, part_y, preload, seats, arms, brg, bz,
 
 @njit(cache=True)
 def simulate(y0, om, dt, n_settle, n_samples, dec, rotor, w, zeta, shapes, part_y, preload,
-             seats, arms, acc_node, acc_dir, brg, bz, em_amp, em_order, em_tang, em_phase,
-             arm_angle, g, ramp):
+             seats, arms, acc_node, acc_dir, brg, bz, em_amp, em_order, em_tang, em_cph, em_sph,
+             arm_c, arm_s, g, ramp):
     """RK4 at step dt; accelerometer every ``dec`` steps after ``n_settle`` steps."""
     ny = y0.shape[0]
     nm = w.shape[0]
     n = N_ROTOR + nm
     y = y0.copy()
-    k1, k2, k3, k4, tmp = (np.empty(ny) for _ in range(5))
+    k1 = np.empty(ny)
+    k2 = np.empty(ny)
+    k3 = np.empty(ny)
+    k4 = np.empty(ny)
+    tmp = np.empty(ny)
     sig = np.empty(n_samples)
     total = n_settle + n_samples * dec
     for i in range(total):
         t = i * dt
         _vf(t, y, om, rotor, w, zeta, shapes, part_y, preload, seats, arms, brg, bz, em_amp,
-            em_order, em_tang, em_phase, arm_angle, g, ramp, k1)
+            em_order, em_tang, em_cph, em_sph, arm_c, arm_s, g, ramp, k1)
         for j in range(ny):
             tmp[j] = y[j] + 0.5 * dt * k1[j]
         _vf(t + 0.5 * dt, tmp, om, rotor, w, zeta, shapes, part_y, preload, seats, arms, brg,
-            bz, em_amp, em_order, em_tang, em_phase, arm_angle, g, ramp, k2)
+            bz, em_amp, em_order, em_tang, em_cph, em_sph, arm_c, arm_s, g, ramp, k2)
         for j in range(ny):
             tmp[j] = y[j] + 0.5 * dt * k2[j]
         _vf(t + 0.5 * dt, tmp, om, rotor, w, zeta, shapes, part_y, preload, seats, arms, brg,
-            bz, em_amp, em_order, em_tang, em_phase, arm_angle, g, ramp, k3)
+            bz, em_amp, em_order, em_tang, em_cph, em_sph, arm_c, arm_s, g, ramp, k3)
         for j in range(ny):
             tmp[j] = y[j] + dt * k3[j]
         _vf(t + dt, tmp, om, rotor, w, zeta, shapes, part_y, preload, seats, arms, brg, bz,
-            em_amp, em_order, em_tang, em_phase, arm_angle, g, ramp, k4)
+            em_amp, em_order, em_tang, em_cph, em_sph, arm_c, arm_s, g, ramp, k4)
         for j in range(ny):
             y[j] += dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
         done = i + 1 - n_settle
         if done > 0 and done % dec == 0:
             _vf((i + 1) * dt, y, om, rotor, w, zeta, shapes, part_y, preload, seats, arms, brg,
-                bz, em_amp, em_order, em_tang, em_phase, arm_angle, g, ramp, k1)
+                bz, em_amp, em_order, em_tang, em_cph, em_sph, arm_c, arm_s, g, ramp, k1)
             a = 0.0
             for k in range(nm):
                 for d in range(3):
@@ -164,5 +181,5 @@ def run(p, y0, rpm, dt, n_settle, n_samples, dec):
     return simulate(np.asarray(y0), rpm * 2 * np.pi / 60, dt, n_settle, n_samples, dec,
                     p["rotor"], p["w"], p["zeta"], p["shapes"], p["part_y"], p["preload"],
                     p["seats"], p["arms"], p["acc_node"], p["acc_dir"], p["brg"], p["bz"],
-                    p["em_amp"], p["em_order"], p["em_tang"], p["em_phase"], p["arm_angle"],
-                    p["g"], p["ramp"])
+                    p["em_amp"], p["em_order"], p["em_tang"], p["em_cph"], p["em_sph"],
+                    p["arm_c"], p["arm_s"], p["g"], p["ramp"])

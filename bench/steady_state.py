@@ -103,10 +103,10 @@ def main():
         if d < 0.1:
             break
 
-    # gradient of a spectrum loss w.r.t. 12 parameters
+    # gradient of a spectrum loss w.r.t. 22 parameters (unbalance, phase, 5 EM, 14 dampings, clearance)
     def params(m):
         return (m.rotor.unbalance_mass, m.rotor.unbalance_phase, m.excitation.amplitudes,
-                m.housing.zeta[6:10], m.bearings[0].clearance)
+                m.housing.zeta, m.bearings[0].clearance)
 
     def loss(theta, m):
         m = eqx.tree_at(params, m, theta)

@@ -31,15 +31,26 @@ class EMForcing(eqx.Module):
     orders: tuple[int, ...] = eqx.field(static=True, default=ORDERS)
     tangential: tuple[bool, ...] = eqx.field(static=True, default=TANGENTIAL)
 
-    def forces(self, t, omega):
-        """Forces (n_armatures, 3) [N] at the armature centres."""
+    def magnitudes(self, t, omega):
+        """Signed force magnitudes (n_orders, n_armatures) [N] along each order's direction."""
         orders = jnp.asarray(self.orders, dtype=jnp.float64)[:, None]
-        mag = self.amplitudes[:, None] * jnp.cos(orders * omega * t + self.phases)
+        return self.amplitudes[:, None] * jnp.cos(orders * omega * t + self.phases)
+
+    def directions(self):
+        """Unit force directions (n_orders, n_armatures, 3): e_t or e_r at each armature."""
         c, s = jnp.cos(self.armature_angles), jnp.sin(self.armature_angles)
         tang = jnp.asarray(self.tangential)[:, None]
-        fx = jnp.where(tang, -s, c) * mag
-        fy = jnp.where(tang, c, s) * mag
-        return jnp.stack([fx.sum(0), fy.sum(0), jnp.zeros_like(c)], axis=-1)
+        return jnp.stack([jnp.where(tang, -s, c), jnp.where(tang, c, s),
+                          jnp.zeros((len(self.orders), c.shape[0]))], axis=-1)
+
+    def forces(self, t, omega):
+        """Forces (n_armatures, 3) [N] at the armature centres."""
+        return jnp.einsum("ok,okd->kd", self.magnitudes(t, omega), self.directions())
+
+    def modal_force(self, t, omega, armature_shapes):
+        """Generalised force Φᵀ F (n_modes,) for shapes (n_armatures, 3, n_modes)."""
+        projected = jnp.einsum("okd,kdm->okm", self.directions(), armature_shapes)
+        return jnp.einsum("ok,okm->m", self.magnitudes(t, omega), projected)
 
 
 def em_forcing_from_config(cfg, n_armatures: int) -> EMForcing:

@@ -90,16 +90,21 @@ class MotorModel(eqx.Module):
         return 0.5 * (1.0 - jnp.cos(jnp.pi * x))
 
     def bearing_forces(self, t, y, omega):
-        """Forces (2, 2) [N] on the inner rings (KTA, KT) at state y."""
+        """Forces (2, 2) [N] on the inner rings (KTA, KT) at state y.
+
+        Both bearings are evaluated as one vmapped batch when they share a type.
+        """
         q_r, q_h, v_r, v_h = self.split(y)
-        out = []
-        for b, bearing in enumerate(self.bearings):
-            z = self.bearing_z[b]
-            seat = self.housing.shapes[self.seat_nodes[b], :2]
-            delta = self.rotor.motion_at(q_r, z) - seat @ q_h
-            rate = self.rotor.motion_at(v_r, z) - seat @ v_h
-            out.append(bearing.force(delta, rate, bearing.cage_ratio() * omega * t))
-        return jnp.stack(out)
+        seats = self.housing.shapes[jnp.asarray(self.seat_nodes), :2]          # (2, 2, n)
+        delta = jax.vmap(self.rotor.motion_at, (None, 0))(q_r, self.bearing_z) - seats @ q_h
+        rate = jax.vmap(self.rotor.motion_at, (None, 0))(v_r, self.bearing_z) - seats @ v_h
+        a, b = self.bearings
+        if jax.tree_util.tree_structure(a) == jax.tree_util.tree_structure(b):
+            stacked = jax.tree_util.tree_map(lambda u, v: jnp.stack([u, v]), a, b)
+            force = lambda brg, d, r: brg.force(d, r, brg.cage_ratio() * omega * t)  # noqa: E731
+            return jax.vmap(force)(stacked, delta, rate)
+        return jnp.stack([brg.force(delta[i], rate[i], brg.cage_ratio() * omega * t)
+                          for i, brg in enumerate(self.bearings)])
 
     def suspension_preload(self):
         """Constant modal force [√kg·m/s²] of the pre-tensioned suspension strings.
@@ -124,17 +129,15 @@ class MotorModel(eqx.Module):
         q_r, q_h, v_r, v_h = self.split(y)
         s = self.ramp(t)
         f_b = self.bearing_forces(t, y, omega)
-        gen_r = sum(self.rotor.generalised_force(f_b[b], self.bearing_z[b]) for b in range(2))
+        gen_r = jnp.sum(jax.vmap(self.rotor.generalised_force)(f_b, self.bearing_z), axis=0)
         gen_r = gen_r + self.rotor.generalised_force(
             s * self.rotor.unbalance_force(t, omega), self.rotor.unbalance_z)
         a_r = self.rotor.acceleration(v_r, gen_r, omega, self.gravity)
         shapes = self.housing.shapes
         modal_f = -self.gravity * self.housing.participation[:, 1] + self.suspension_preload()
-        for b in range(2):
-            modal_f = modal_f - shapes[self.seat_nodes[b], :2].T @ f_b[b]
-        f_em = s * self.excitation.forces(t, omega)
+        modal_f = modal_f - jnp.einsum("bdm,bd->m", shapes[jnp.asarray(self.seat_nodes), :2], f_b)
         arm = shapes[jnp.asarray(self.armature_nodes)]
-        modal_f = modal_f + jnp.einsum("kdm,kd->m", arm, f_em)
+        modal_f = modal_f + s * self.excitation.modal_force(t, omega, arm)
         a_h = self.housing.modal_acceleration(q_h, v_h, modal_f)
         return jnp.concatenate([v_r, v_h, a_r, a_h])
 
