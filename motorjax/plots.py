@@ -14,8 +14,12 @@ LABELLED_ORDERS = (1, 2, 3, 6, 8, 12, 16, 18)
 
 
 def campbell_png(rpm, freq_hz, amplitude_db, *, title="Campbell diagram",
-                 orders=LABELLED_ORDERS, dynamic_range_db=80.0) -> bytes:
-    """Speed (y) against frequency (x), colour in dB re 1 m/s², labelled order lines."""
+                 orders=LABELLED_ORDERS, dynamic_range_db=140.0) -> bytes:
+    """Speed (y) against frequency (x), colour in dB re 1 m/s², labelled order lines.
+
+    The colour scale spans ``dynamic_range_db`` below the strongest line: simulated
+    spectra have no sensor noise, so the weak harmonics sit 100 dB under the EM lines.
+    """
     rpm, freq, amp = np.asarray(rpm), np.asarray(freq_hz), np.asarray(amplitude_db)
     fig, ax = plt.subplots(figsize=(10, 6), constrained_layout=True)
     vmax = float(np.max(amp))
@@ -34,7 +38,7 @@ def campbell_png(rpm, freq_hz, amplitude_db, *, title="Campbell diagram",
         f_line = k * speeds / 60.0
         ax.plot(f_line, speeds, color="w", lw=0.6, ls="--", alpha=0.8)
         if f_line[-1] < freq.max():
-            ax.text(f_line[-1], ylim[1], f"{k}X", color="w", fontsize=8, ha="center",
+            ax.text(f_line[-1], ylim[1], f"{k}X", color="k", fontsize=8, ha="center",
                     va="bottom", clip_on=False)
     ax.set_xlim(freq.min(), freq.max())
     ax.set_ylim(*ylim)

@@ -339,6 +339,17 @@ def linearize(model: MotorModel, rpm, *, y0=None) -> Linearisation:
                          jnp.imag(lam) / (2 * jnp.pi), -jnp.real(lam) / jnp.abs(lam))
 
 
+def natural_frequencies_vs_speed(model: MotorModel, rpms) -> tuple[np.ndarray, np.ndarray]:
+    """Linear natural frequencies [Hz] (n_rpm, n_modes) at each speed (whirl map).
+
+    One static equilibrium, then the Jacobian at each speed: gyroscopic coupling
+    splits each tilting mode into a backward and a forward whirl branch.
+    """
+    y0 = static_equilibrium(model)
+    rows = [np.asarray(linearize(model, r, y0=y0).natural_hz) for r in np.atleast_1d(rpms)]
+    return np.atleast_1d(np.asarray(rpms, dtype=float)), np.stack(rows)
+
+
 def linear_frf(model: MotorModel, lin: Linearisation, freq_hz, force_node: str,
                force_dir: str, response: str = "accelerometer"):
     """Inertance [m/s²/N] of the linearised motor: force on a housing node/direction to

@@ -182,3 +182,21 @@ def test_linear_frf_of_housing_alone_matches_modal_superposition(model, y0):
     f = jnp.array([1997.0 * np.sqrt(1 - 0.02**2)])
     h_motor = mj.simulate.linear_frf(model, lin, f, "armature 3", "y")
     assert np.isfinite(np.asarray(h_motor)).all() and float(jnp.abs(h_motor[0])) > 1.0
+
+
+def test_gyroscopic_whirl_split_grows_with_speed(model):
+    """At rest the motor's rocking pair on the suspension is (nearly) degenerate; with
+    spin the flywheel's polar inertia splits it, forward branch rising with speed (the
+    free-free nutation frequency tends to I_p Ω / I_d of the whole motor)."""
+    rpms, f = mj.simulate.natural_frequencies_vs_speed(model, [1.0, 5000.0, 10000.0])
+    forward = f[:, 5]            # the branch above the 5 Hz suspension modes
+    assert forward[0] < 6.0 < forward[1] < forward[2]
+    cfg = mj.load_config(mj.default_config_path())
+    h, r = cfg.housing, model.rotor
+    m_h, m_r = h.mass_kg, float(r.mass)
+    z_c = (m_h * h.cg_z_m + m_r * float(r.cg_z)) / (m_h + m_r)
+    i_d_total = (h.inertia_xx_kg_m2 + m_h * (h.cg_z_m - z_c) ** 2
+                 + float(r.diametral_inertia) + m_r * (float(r.cg_z) - z_c) ** 2)
+    omega = 10000 * 2 * np.pi / 60
+    assert forward[2] == pytest.approx(float(model.rotor.polar_inertia) * omega / i_d_total
+                                       / (2 * np.pi), rel=0.05)
