@@ -1,0 +1,271 @@
+"""Finite-element models of the Atlas housing parts (offline: numpy, scipy, scikit-fem).
+
+All parts live on one structured cylindrical lattice (r, θ, z). A part is a set of
+lattice cells; every cell is a hexahedron with straight edges between the lattice
+points (x = r cos θ, y = r sin θ), meshed with 27-node quadratic hexahedra
+(scikit-fem ``ElementHex2``). Parts assembled from the same lattice share their nodes
+where they touch: that is the thesis' welded interface (Section 4.2.4).
+
+Simplified geometry (every dimension in :class:`HousingGeometry`, metres):
+
+* **stator**: a yoke ring r ∈ [r_yoke_in, r_out] (laminated steel, one homogeneous
+  material as in the thesis) with 12 teeth r ∈ [r_tooth_tip, r_yoke_in] of the separate
+  "armature" material (teeth + windings + insulation smeared, Section 4.2.3), axial
+  length ``stack_length``;
+* **KTA / KT covers**: cups at either end: a plate of ``plate_thickness`` from the
+  bearing seat r_seat to r_out, a skirt r ∈ [r_yoke_in, r_out] of ``skirt_height`` that
+  sits on the yoke's end face, a hub r ∈ [r_seat, r_hub] of ``hub_length`` around the
+  bearing seat, and 4 screw lugs r ∈ [r_out, r_lug];
+* **screws**: 4 columns of "screw" material r ∈ [r_out, r_lug] joining the lugs of the
+  two covers (beam-like, no pretension; their modulus is scaled so that the column's
+  axial stiffness EA equals an M5 screw's, see ``screw_area``).
+
+Materials are isotropic; each has its own Young's modulus E and density ρ, so that the
+stiffness and mass matrices are exactly linear in them: K(θ) = Σ_m E_m K_m,
+M(θ) = Σ_m ρ_m M_m (the parametric form the reduction keeps).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+PARTS = ("KT", "KTA", "stator", "assembly")
+MATERIALS = ("KT", "KTA", "steel", "armature", "screw")
+# 3 Gauss points per direction: exact for the Hex2 mass and stiffness on affine cells
+# (scikit-fem's default, 2·maxdeg, uses 7 per direction and is 12x slower)
+INTORDER = 5
+
+
+@dataclass(frozen=True)
+class HousingGeometry:
+    """Dimensions [m] of the simplified housing (assumed; see the module docstring)."""
+
+    r_seat: float = 0.0175          # SKF 6202 outer diameter 35 mm
+    r_hub: float = 0.024
+    r_tooth_tip: float = 0.028      # stator bore (rotor r ≈ 27 mm, 0.75 kg)
+    r_yoke_in: float = 0.047
+    r_out: float = 0.053            # stator outer radius
+    r_lug: float = 0.060
+    radial_cells_plate: tuple[float, ...] = (0.0325, 0.038)   # extra radial lattice lines
+    n_teeth: int = 12
+    theta_cells_per_pitch: int = 4
+    tooth_cells: int = 2            # θ cells a tooth spans (tooth width = half the pitch)
+    lug_angles_deg: tuple[float, ...] = (45.0, 135.0, 225.0, 315.0)
+    plate_thickness: float = 0.005
+    skirt_height: float = 0.012
+    hub_length: float = 0.010
+    stack_length: float = 0.030
+    z_cells_plate: int = 1
+    z_cells_skirt: int = 2
+    z_cells_stack: int = 4
+    screw_area: float = 14.2e-6     # M5 stress area [m²]
+    refine: int = 1                 # uniform lattice refinement factor
+
+    def replace(self, **changes) -> "HousingGeometry":
+        return dataclasses.replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class Material:
+    youngs_modulus: float
+    poisson_ratio: float
+    density: float
+
+
+DEFAULT_MATERIALS = {
+    "KT": Material(70e9, 0.33, 2700.0),        # die-cast aluminium; density set by the mass
+    "KTA": Material(70e9, 0.33, 2700.0),
+    "steel": Material(200e9, 0.30, 7650.0),    # electrical steel laminations
+    "armature": Material(100e9, 0.30, 7650.0), # teeth + windings, E calibrated, ρ from mass
+    "screw": Material(210e9, 0.30, 7850.0),    # scaled by screw_area / column area
+}
+
+
+def _lines(points, cells):
+    """Lattice coordinates: each interval between ``points`` split into ``cells``."""
+    out = [points[0]]
+    for a, b in zip(points[:-1], points[1:]):
+        out.extend(np.linspace(a, b, cells + 1)[1:])
+    return np.asarray(out)
+
+
+@dataclass(frozen=True)
+class Lattice:
+    """The structured (r, θ, z) grid and the material of each cell (or None)."""
+
+    r: np.ndarray
+    theta: np.ndarray               # n_theta cell boundaries, periodic (no 2π duplicate)
+    z: np.ndarray
+    material: np.ndarray            # (n_r-1, n_theta, n_z-1) object array of str/None
+    part: np.ndarray                # same shape: "KT", "KTA", "stator", "screws" or None
+    z_marks: dict = field(default_factory=dict)
+
+
+def build_lattice(g: HousingGeometry) -> Lattice:
+    """Assign every lattice cell to a part and material (module docstring geometry)."""
+    k = g.refine
+    r_pts = sorted({g.r_seat, g.r_hub, g.r_tooth_tip, *g.radial_cells_plate, g.r_yoke_in,
+                    g.r_out, g.r_lug})
+    r = _lines(r_pts, k)
+    n_theta = g.n_teeth * g.theta_cells_per_pitch * k
+    theta = 2 * np.pi * np.arange(n_theta) / n_theta
+    z_kta_plate = g.plate_thickness
+    z_s0 = z_kta_plate + g.skirt_height
+    z_s1 = z_s0 + g.stack_length
+    z_kt_plate = z_s1 + g.skirt_height
+    z_end = z_kt_plate + g.plate_thickness
+    z_pts = [0.0, z_kta_plate, z_s0, z_s1, z_kt_plate, z_end]
+    cells = [g.z_cells_plate, g.z_cells_skirt, g.z_cells_stack, g.z_cells_skirt,
+             g.z_cells_plate]
+    z = [0.0]
+    for (a, b), c in zip(zip(z_pts[:-1], z_pts[1:]), cells):
+        z.extend(np.linspace(a, b, c * k + 1)[1:])
+    z = np.asarray(z)
+    rc = 0.5 * (r[:-1] + r[1:])
+    tc = theta + np.pi / n_theta
+    zc = 0.5 * (z[:-1] + z[1:])
+    R, T, Z = np.meshgrid(rc, tc, zc, indexing="ij")
+    pitch = 2 * np.pi / g.n_teeth
+    cell_in_pitch = np.floor((T % pitch) / pitch * g.theta_cells_per_pitch * k)
+    first = (g.theta_cells_per_pitch - g.tooth_cells) * k // 2
+    tooth = (cell_in_pitch >= first) & (cell_in_pitch < first + g.tooth_cells * k)
+    lug_half = 0.5 * 2 * np.pi / n_theta * k * 1.0001
+    lug = np.zeros_like(tooth)
+    for a in np.deg2rad(g.lug_angles_deg):
+        d = np.abs((T - a + np.pi) % (2 * np.pi) - np.pi)
+        lug |= d < lug_half
+    material = np.full(R.shape, None, dtype=object)
+    part = np.full(R.shape, None, dtype=object)
+
+    def put(mask, mat, prt):
+        material[mask] = mat
+        part[mask] = prt
+
+    in_r = lambda lo, hi: (R > lo) & (R < hi)  # noqa: E731
+    in_z = lambda lo, hi: (Z > lo) & (Z < hi)  # noqa: E731
+    for name, (p0, p1), (s0, s1), hub in (
+        ("KTA", (0.0, z_kta_plate), (z_kta_plate, z_s0), (0.0, g.hub_length)),
+        ("KT", (z_kt_plate, z_end), (z_s1, z_kt_plate), (z_end - g.hub_length, z_end)),
+    ):
+        put(in_r(g.r_seat, g.r_out) & in_z(p0, p1), name, name)
+        put(in_r(g.r_yoke_in, g.r_out) & in_z(s0, s1), name, name)
+        put(in_r(g.r_seat, g.r_hub) & in_z(*hub), name, name)
+        put(in_r(g.r_out, g.r_lug) & in_z(p0, p1) & lug, name, name)
+    put(in_r(g.r_yoke_in, g.r_out) & in_z(z_s0, z_s1), "steel", "stator")
+    put(in_r(g.r_tooth_tip, g.r_yoke_in) & in_z(z_s0, z_s1) & tooth, "armature", "stator")
+    put(in_r(g.r_out, g.r_lug) & in_z(z_kta_plate, z_kt_plate) & lug, "screw", "screws")
+    marks = {"kta_seat_z": 0.5 * g.hub_length, "kt_seat_z": z_end - 0.5 * g.hub_length,
+             "stator_z": 0.5 * (z_s0 + z_s1), "z_s0": z_s0, "z_s1": z_s1}
+    return Lattice(r, theta, z, material, part, marks)
+
+
+PART_CELLS = {"KT": ("KT",), "KTA": ("KTA",), "stator": ("stator",),
+              "assembly": ("KT", "KTA", "stator", "screws")}
+
+
+def part_mesh(lattice: Lattice, part: str):
+    """scikit-fem MeshHex of one part (or the assembly) and each cell's material."""
+    from skfem import MeshHex
+
+    if part not in PART_CELLS:
+        raise ValueError(f"unknown part {part!r}; expected one of {list(PART_CELLS)}")
+    keep = np.isin(lattice.part, PART_CELLS[part])
+    ir, it, iz = np.nonzero(keep)
+    n_r, n_t, n_z = len(lattice.r), len(lattice.theta), len(lattice.z)
+    vid = lambda a, b, c: (a * n_t + b % n_t) * n_z + c  # noqa: E731
+    corners = [(0, 0, 0), (0, 0, 1), (0, 1, 0), (1, 0, 0), (0, 1, 1), (1, 0, 1), (1, 1, 0),
+               (1, 1, 1)]                  # scikit-fem's reference order, (r, θ, z)
+    t = np.stack([vid(ir + a, it + b, iz + c) for a, b, c in corners])
+    used, t = np.unique(t, return_inverse=True)
+    t = t.reshape(8, -1)
+    a, rem = np.divmod(used, n_t * n_z)
+    b, c = np.divmod(rem, n_z)
+    rr, th, zz = lattice.r[a], lattice.theta[b], lattice.z[c]
+    p = np.stack([rr * np.cos(th), rr * np.sin(th), zz])
+    return MeshHex(p, t), lattice.material[ir, it, iz]
+
+
+def _forms():
+    from skfem import BilinearForm
+    from skfem.helpers import dot, ddot, sym_grad, eye, trace
+
+    def stiffness(nu):
+        lam = nu / ((1 + nu) * (1 - 2 * nu))          # Lamé parameters for E = 1
+        mu = 1.0 / (2 * (1 + nu))
+
+        @BilinearForm
+        def form(u, v, w):
+            e_u = sym_grad(u)
+            return ddot(2 * mu * e_u + lam * eye(trace(e_u), 3), sym_grad(v))
+        return form
+
+    @BilinearForm
+    def mass(u, v, w):
+        return dot(u, v)
+
+    return stiffness, mass
+
+
+@dataclass(frozen=True)
+class FEModel:
+    """Unit-material matrices of one part: K = Σ E_m K_m, M = Σ ρ_m M_m (SI)."""
+
+    part: str
+    basis: object
+    stiffness: dict          # material → sparse K_m (for E = 1 Pa)
+    mass: dict               # material → sparse M_m (for ρ = 1 kg/m³)
+    volume: dict             # material → volume [m³]
+
+    def matrices(self, materials: dict):
+        """(K, M) for the given {material: Material} (sparse CSR)."""
+        k = sum(materials[m].youngs_modulus * self.stiffness[m] for m in self.stiffness)
+        mm = sum(materials[m].density * self.mass[m] for m in self.mass)
+        return k.tocsr(), mm.tocsr()
+
+    def total_mass(self, materials: dict) -> float:
+        return float(sum(materials[m].density * v for m, v in self.volume.items()))
+
+
+def assemble(geometry: HousingGeometry, part: str, materials: dict | None = None) -> FEModel:
+    """Assemble per-material unit stiffness and mass matrices of a part."""
+    from skfem import Basis, ElementHex2, ElementVector
+
+    materials = DEFAULT_MATERIALS if materials is None else materials
+    lattice = build_lattice(geometry)
+    mesh, cell_mat = part_mesh(lattice, part)
+    element = ElementVector(ElementHex2())
+    basis = Basis(mesh, element, intorder=INTORDER)
+    stiffness_form, mass_form = _forms()
+    ks, ms, vols = {}, {}, {}
+    for mat in sorted(set(cell_mat)):
+        cells = np.flatnonzero(cell_mat == mat)
+        sub = Basis(mesh, element, elements=cells, intorder=INTORDER)
+        ks[mat] = stiffness_form(materials[mat].poisson_ratio).assemble(sub)
+        m = mass_form.assemble(sub)
+        ms[mat] = m
+        ux = _translation(basis, 0)
+        vols[mat] = float(ux @ (m @ ux))
+    if "screw" in ks:
+        # the 4 lattice columns carry the axial stiffness of an M5 screw each
+        ratio = geometry.screw_area / _column_area(lattice, geometry)
+        ks["screw"] = ks["screw"] * ratio
+    return FEModel(part, basis, ks, ms, vols)
+
+
+def _column_area(lattice: Lattice, g: HousingGeometry) -> float:
+    dtheta = lattice.theta[1] - lattice.theta[0]
+    return 0.5 * dtheta * g.refine * (g.r_lug**2 - g.r_out**2)
+
+
+def _translation(basis, direction: int) -> np.ndarray:
+    """Unit rigid translation along x, y or z as a DOF vector (all DOFs of a Hex2)."""
+    u = np.zeros(basis.N)
+    u[basis.nodal_dofs[direction]] = 1.0
+    for dofs in (basis.edge_dofs, basis.facet_dofs, basis.interior_dofs):
+        if dofs.size:
+            u[dofs[direction]] = 1.0
+    return u

@@ -1,0 +1,334 @@
+"""Parametric Craig–Bampton reduction of a housing FE model (offline, numpy/scipy).
+
+The FE matrices are linear in the material parameters, K(θ) = Σ_m E_m K_m and
+M(θ) = Σ_m ρ_m M_m (:mod:`motorjax.flexbody.fe`). The reduction keeps that form:
+
+    u = T q,   K_r(θ) = Σ_m E_m Tᵀ K_m T,   M_r(θ) = Σ_m ρ_m Tᵀ M_m T,
+
+with one basis T for the whole declared parameter range.
+
+* **Interface.** Each bearing seat is an RBE2 rigid ring: every DOF on the hub's bore
+  follows a master node on the axis (3 translations, 3 rotations), u = u_m + ω_m × d,
+  as a pressed-in bearing outer ring does. Armature centres, the accelerometer and
+  hammer points are single mesh vertices (3 translations each).
+* **Basis** (Craig & Bampton 1968), boundary DOFs b kept physical:
+
+      T = [[I, 0], [Ψ0, V]],   Ψ0 = −K_ii⁻¹ K_ib at the nominal θ,
+
+  and V is an orthonormal basis of the fixed-interface modes Φ(θ_k) and of the
+  constraint-mode changes Ψ(θ_k) − Ψ0 at the nominal point and at each parameter's
+  range ends θ_k ("enriched" so that it stays accurate over the range).
+* **Rigid-body motion** is exact in this basis: a rigid motion has u_i = Ψ u_b for any
+  stiffness, so in reduced coordinates it is [R_b; 0].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as la
+import scipy.sparse as sp
+import scipy.sparse.linalg as sla
+
+from motorjax.flexbody.fe import FEModel, HousingGeometry, build_lattice
+
+
+@dataclass(frozen=True)
+class InterfaceNode:
+    """A named interface point: a mesh vertex, or (``rigid_ring``) an RBE2 master."""
+
+    name: str
+    position: tuple[float, float, float]
+    rigid_ring: bool = False
+
+
+def interface_nodes(geometry: HousingGeometry, part: str) -> list[InterfaceNode]:
+    """Seats, armature centres, accelerometer and hammer points present in a part."""
+    lat = build_lattice(geometry)
+    zm = lat.z_marks
+    g = geometry
+    nodes = []
+    if part in ("KTA", "assembly"):
+        nodes += [InterfaceNode("KTA seat", (0.0, 0.0, zm["kta_seat_z"]), True),
+                  InterfaceNode("KTA hammer", (g.r_yoke_in, 0.0, 0.0))]
+    if part in ("KT", "assembly"):
+        z_end = lat.z[-1]
+        nodes += [InterfaceNode("KT seat", (0.0, 0.0, zm["kt_seat_z"]), True),
+                  InterfaceNode("KT hammer", (g.r_yoke_in, 0.0, z_end))]
+    if part in ("stator", "assembly"):
+        pitch = 2 * np.pi / g.n_teeth
+        for k in range(g.n_teeth):
+            th = (k + 0.5) * pitch
+            nodes.append(InterfaceNode(f"armature {k}", (g.r_tooth_tip * np.cos(th),
+                                                         g.r_tooth_tip * np.sin(th),
+                                                         zm["stator_z"])))
+        nodes.append(InterfaceNode("accelerometer", (0.0, g.r_out, zm["stator_z"])))
+    return nodes
+
+
+@dataclass(frozen=True)
+class ReducedModel:
+    """Parametric reduced matrices and the interface map (all SI).
+
+    stiffness[m], mass[m]: (n, n) unit-material reduced matrices; node_dofs: (n_nodes, 3)
+    reduced-coordinate indices of each node's x, y, z translation; rigid: (n, 6) rigid
+    translations and rotations about the origin in reduced coordinates; parameters:
+    nominal E and ρ per material with their declared (lo, hi) ranges.
+    """
+
+    materials: tuple[str, ...]
+    stiffness: dict
+    mass: dict
+    node_names: tuple[str, ...]
+    node_dofs: np.ndarray
+    node_positions: np.ndarray
+    rigid: np.ndarray
+    nominal_modulus: dict
+    nominal_density: dict
+    modulus_range: dict
+
+    def matrices(self, modulus: dict, density: dict):
+        k = sum(modulus[m] * self.stiffness[m] for m in self.materials)
+        mm = sum(density[m] * self.mass[m] for m in self.materials)
+        return k, mm
+
+
+def _components(basis) -> np.ndarray:
+    """Displacement component (0, 1, 2) of every DOF of a vector basis."""
+    comp = np.zeros(basis.N, dtype=int)
+    for c in range(3):
+        for dofs in (basis.nodal_dofs, basis.edge_dofs, basis.facet_dofs, basis.interior_dofs):
+            if dofs.size:
+                comp[dofs[c]] = c
+    return comp
+
+
+def _rigid_rows(comp, d) -> np.ndarray:
+    """Rows (n, 6) mapping (t, ω) to u_c = t_c + (ω × d)_c for DOFs of component comp at
+    offsets d (3, n): x: ω_y d_z − ω_z d_y, y: ω_z d_x − ω_x d_z, z: ω_x d_y − ω_y d_x."""
+    n = comp.size
+    g = np.zeros((n, 6))
+    g[np.arange(n), comp] = 1.0
+    dx, dy, dz = d
+    cx, cy, cz = comp == 0, comp == 1, comp == 2
+    g[cx, 4], g[cx, 5] = dz[cx], -dy[cx]
+    g[cy, 3], g[cy, 5] = -dz[cy], dx[cy]
+    g[cz, 3], g[cz, 4] = dy[cz], -dx[cz]
+    return g
+
+
+def _seat_dofs(basis, node: InterfaceNode, radius: float, half_length: float):
+    """DOFs on the seat bore (r = radius, |z − z_seat| ≤ half_length) and their RBE2 rows."""
+    x = basis.doflocs
+    r = np.hypot(x[0], x[1])
+    on = np.flatnonzero(np.isclose(r, radius, rtol=0, atol=1e-9)
+                        & (np.abs(x[2] - node.position[2]) <= half_length + 1e-12))
+    if on.size == 0:
+        raise ValueError(f"{node.name}: no FE DOF on the seat bore r = {radius} m")
+    d = x[:, on] - np.asarray(node.position)[:, None]
+    return on, _rigid_rows(_components(basis)[on], d)
+
+
+def _vertex_dofs(basis, mesh, node: InterfaceNode) -> np.ndarray:
+    dist = np.linalg.norm(mesh.p - np.asarray(node.position)[:, None], axis=0)
+    v = int(np.argmin(dist))
+    if dist[v] > 1e-9:
+        raise ValueError(f"{node.name}: point {node.position} is not a mesh vertex "
+                         f"(nearest is {dist[v]:.3g} m away)")
+    return basis.nodal_dofs[:, v]
+
+
+def _orthonormal_columns(blocks, rtol=1e-10) -> np.ndarray:
+    """Orthonormal basis of the span of the column blocks (each normalised first)."""
+    cols = np.hstack([b / np.maximum(np.linalg.norm(b, axis=0), 1e-300) for b in blocks])
+    u, s, _ = la.svd(cols, full_matrices=False)
+    return u[:, s > rtol * s[0]]
+
+
+def craig_bampton(fe: FEModel, geometry: HousingGeometry, nodes: list[InterfaceNode],
+                  modulus: dict, density: dict, modulus_range: dict | None = None,
+                  n_modes: int = 30) -> ReducedModel:
+    """Reduce ``fe`` onto the interface ``nodes`` (see the module docstring).
+
+    modulus, density: nominal E [Pa] and ρ [kg/m³] per material; modulus_range:
+    {material: (lo, hi)} over which the basis is enriched (fixed-interface modes and
+    constraint modes at each range end).
+    """
+    modulus_range = modulus_range or {}
+    basis = fe.basis
+    n = basis.N
+    seats = [nd for nd in nodes if nd.rigid_ring]
+    points = [nd for nd in nodes if not nd.rigid_ring]
+    seat_rows = [_seat_dofs(basis, nd, geometry.r_seat, 0.5 * geometry.hub_length)
+                 for nd in seats]
+    slave = np.concatenate([on for on, _ in seat_rows]) if seats else np.zeros(0, int)
+    if np.unique(slave).size != slave.size:
+        raise ValueError("two bearing seats share FE DOFs")
+    other = np.setdiff1d(np.arange(n), slave)
+    n_new = other.size + 6 * len(seats)
+    rows, cols, vals = [other], [np.arange(other.size)], [np.ones(other.size)]
+    for s_i, (on, g) in enumerate(seat_rows):
+        rr, cc = np.nonzero(g)
+        rows.append(on[rr])
+        cols.append(other.size + 6 * s_i + cc)
+        vals.append(g[rr, cc])
+    t_rbe = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                          shape=(n, n_new))
+    k_units = {m: (t_rbe.T @ fe.stiffness[m] @ t_rbe).tocsc() for m in fe.stiffness}
+    m_units = {m: (t_rbe.T @ fe.mass[m] @ t_rbe).tocsc() for m in fe.mass}
+    position_in_new = np.full(n, -1)
+    position_in_new[other] = np.arange(other.size)
+    boundary, node_dofs, rigid_b = [], [], []
+    for s_i, nd in enumerate(seats):
+        start = other.size + 6 * s_i
+        node_dofs.append((nd.name, len(boundary) + np.arange(3)))
+        boundary.extend(range(start, start + 6))
+        x = np.asarray(nd.position)
+        trans = _rigid_rows(np.arange(3), x[:, None] * np.ones((1, 3)))
+        rigid_b.extend(list(trans) + [np.eye(6)[3], np.eye(6)[4], np.eye(6)[5]])
+    for nd in points:
+        dofs = position_in_new[_vertex_dofs(basis, fe_mesh(fe), nd)]
+        node_dofs.append((nd.name, len(boundary) + np.arange(3)))
+        boundary.extend(dofs.tolist())
+        rigid_b.extend(_rigid_rows(np.arange(3), np.asarray(nd.position)[:, None] * np.ones((1, 3))))
+    b = np.asarray(boundary)
+    i = np.setdiff1d(np.arange(n_new), b)
+
+    def split(theta_e):
+        k = sum(theta_e[m] * k_units[m] for m in k_units)
+        mm = sum(density[m] * m_units[m] for m in m_units)
+        return k[i][:, i].tocsc(), k[i][:, b], mm[i][:, i].tocsc()
+
+    points_theta = [dict(modulus)]
+    for mat, (lo, hi) in modulus_range.items():
+        for v in (lo, hi):
+            th = dict(modulus)
+            th[mat] = v
+            points_theta.append(th)
+    psi0, blocks = None, []
+    for th in points_theta:
+        k_ii, k_ib, m_ii = split(th)
+        lu = sla.splu(k_ii)
+        psi = -lu.solve(k_ib.toarray())
+        op = sla.LinearOperator(k_ii.shape, matvec=lu.solve, dtype=float)
+        _, phi = sla.eigsh(k_ii, k=n_modes, M=m_ii, sigma=0.0, OPinv=op, which="LM")
+        if psi0 is None:
+            psi0 = psi
+        else:
+            blocks.append(psi - psi0)
+        blocks.append(phi)
+    v = _orthonormal_columns(blocks)
+    nb = b.size
+    t_cb = np.zeros((n_new, nb + v.shape[1]))
+    t_cb[b, np.arange(nb)] = 1.0
+    t_cb[np.ix_(i, np.arange(nb))] = psi0
+    t_cb[np.ix_(i, nb + np.arange(v.shape[1]))] = v
+    red_k = {m: t_cb.T @ (k_units[m] @ t_cb) for m in k_units}
+    red_m = {m: t_cb.T @ (m_units[m] @ t_cb) for m in m_units}
+    rigid = np.zeros((t_cb.shape[1], 6))
+    rigid[:nb] = np.asarray(rigid_b)
+    names = tuple(nm for nm, _ in node_dofs)
+    return ReducedModel(
+        materials=tuple(sorted(red_k)), stiffness=red_k, mass=red_m, node_names=names,
+        node_dofs=np.stack([d for _, d in node_dofs]),
+        node_positions=np.asarray([nd.position for nd in seats + points]),
+        rigid=rigid, nominal_modulus=dict(modulus), nominal_density=dict(density),
+        modulus_range=dict(modulus_range))
+
+
+def fe_mesh(fe: FEModel):
+    """The mesh behind an FE model's basis."""
+    return fe.basis.mesh
+
+
+class ReducedModelError(ValueError):
+    """A reduced-model file is malformed; the message names the file and the field."""
+
+
+def save_reduced(path, reduced: ReducedModel) -> None:
+    """Write a reduced model as ``.npz`` (the format :func:`load_reduced` reads)."""
+    arrays = {"materials": np.array(reduced.materials), "node_names": np.array(reduced.node_names),
+              "node_dofs": reduced.node_dofs, "node_positions": reduced.node_positions,
+              "rigid": reduced.rigid}
+    for m in reduced.materials:
+        arrays[f"K_{m}"] = reduced.stiffness[m]
+        arrays[f"M_{m}"] = reduced.mass[m]
+        arrays[f"E_{m}"] = np.array([reduced.nominal_modulus[m],
+                                     *reduced.modulus_range.get(m, (reduced.nominal_modulus[m],) * 2)])
+        arrays[f"rho_{m}"] = np.array(reduced.nominal_density[m])
+    np.savez_compressed(path, **arrays)
+
+
+def load_reduced(path) -> ReducedModel:
+    """Read and validate a reduced model ``.npz`` (ours, or a user's own FE reduction).
+
+    Required arrays: ``materials`` (names), per material ``K_<m>`` and ``M_<m>`` (n×n,
+    symmetric; Σ M_m positive definite), ``E_<m>`` = (nominal, lo, hi) [Pa], ``rho_<m>``
+    [kg/m³]; ``node_names`` and ``node_dofs`` (n_nodes × 3 reduced indices of x, y, z);
+    ``rigid`` (n × 6, rigid translations and rotations about the origin). Errors name the
+    file and the array.
+    """
+    where = str(path)
+    try:
+        data = np.load(path, allow_pickle=False)
+    except (OSError, ValueError) as exc:
+        raise ReducedModelError(f"{where}: cannot read as .npz ({exc})") from None
+
+    def get(key):
+        if key not in data:
+            raise ReducedModelError(f"{where}: missing array '{key}'")
+        return data[key]
+
+    mats = tuple(str(m) for m in get("materials"))
+    k, mm, e_nom, e_rng, rho = {}, {}, {}, {}, {}
+    n = None
+    for m in mats:
+        for key, store in ((f"K_{m}", k), (f"M_{m}", mm)):
+            a = np.asarray(get(key), dtype=float)
+            if a.ndim != 2 or a.shape[0] != a.shape[1] or (n is not None and a.shape[0] != n):
+                raise ReducedModelError(f"{where}: '{key}' must be square {n or 'n'}×{n or 'n'}, "
+                                        f"got shape {a.shape}")
+            n = a.shape[0]
+            if not np.all(np.isfinite(a)):
+                raise ReducedModelError(f"{where}: '{key}' has non-finite entries")
+            if np.max(np.abs(a - a.T)) > 1e-8 * max(np.max(np.abs(a)), 1e-300):
+                raise ReducedModelError(f"{where}: '{key}' is not symmetric")
+            store[m] = a
+        ev = np.asarray(get(f"E_{m}"), dtype=float).ravel()
+        if ev.size != 3 or not (0 < ev[1] <= ev[0] <= ev[2]):
+            raise ReducedModelError(f"{where}: 'E_{m}' must be (nominal, lo, hi) with "
+                                    f"0 < lo <= nominal <= hi, got {ev.tolist()}")
+        e_nom[m], e_rng[m] = float(ev[0]), (float(ev[1]), float(ev[2]))
+        rho[m] = float(np.asarray(get(f"rho_{m}")))
+        if not rho[m] > 0:
+            raise ReducedModelError(f"{where}: 'rho_{m}' must be > 0")
+    m_total = sum(rho[m] * mm[m] for m in mats)
+    try:
+        np.linalg.cholesky(m_total)
+    except np.linalg.LinAlgError:
+        raise ReducedModelError(f"{where}: the mass matrix Σ rho_m M_m is not positive "
+                                "definite") from None
+    names = tuple(str(s) for s in get("node_names"))
+    dofs = np.asarray(get("node_dofs"))
+    if dofs.shape != (len(names), 3) or dofs.min() < 0 or dofs.max() >= n:
+        raise ReducedModelError(f"{where}: 'node_dofs' must be {len(names)}×3 indices in "
+                                f"[0, {n}), got shape {dofs.shape}")
+    rigid = np.asarray(get("rigid"), dtype=float)
+    if rigid.shape != (n, 6):
+        raise ReducedModelError(f"{where}: 'rigid' must be {n}×6, got {rigid.shape}")
+    positions = np.asarray(data["node_positions"]) if "node_positions" in data else \
+        np.full((len(names), 3), np.nan)
+    return ReducedModel(mats, k, mm, names, dofs.astype(int), positions, rigid, e_nom, rho, e_rng)
+
+
+def check_parameters(reduced: ReducedModel, modulus: dict) -> None:
+    """Error if a modulus lies outside the range the basis was built for."""
+    for m, v in modulus.items():
+        if m not in reduced.modulus_range:
+            raise ReducedModelError(f"unknown material {m!r}; expected one of "
+                                    f"{list(reduced.materials)}")
+        lo, hi = reduced.modulus_range[m]
+        if not lo <= v <= hi:
+            raise ReducedModelError(f"E of material {m!r} = {v:.4g} Pa is outside the "
+                                    f"declared range [{lo:.4g}, {hi:.4g}] Pa of the reduction")

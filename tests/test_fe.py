@@ -1,0 +1,45 @@
+"""Housing FE (scikit-fem Hex2 on the cylindrical lattice): masses, rigid modes, linearity."""
+
+import numpy as np
+import pytest
+import scipy.sparse.linalg as sla
+
+from motorjax.flexbody.fe import DEFAULT_MATERIALS, HousingGeometry, assemble, build_lattice, part_mesh
+
+
+@pytest.fixture(scope="module")
+def stator():
+    return assemble(HousingGeometry(), "stator")
+
+
+def test_parts_share_nodes_at_the_welded_interfaces():
+    lat = build_lattice(HousingGeometry())
+    n_vertices = {p: part_mesh(lat, p)[0].p.shape[1] for p in ("KT", "KTA", "stator", "assembly")}
+    # the assembly has fewer vertices than its parts together: the skirt rims and the
+    # yoke end faces coincide (and the screw columns end on the lugs)
+    assert n_vertices["assembly"] < n_vertices["KT"] + n_vertices["KTA"] + n_vertices["stator"]
+
+
+def test_volumes_match_the_geometry(stator):
+    g = HousingGeometry()
+    yoke = np.pi * (g.r_out**2 - g.r_yoke_in**2) * g.stack_length
+    # straight-edged cells inscribe the circle: area factor sin(Δθ)/Δθ for 48 cells
+    dtheta = 2 * np.pi / 48
+    assert stator.volume["steel"] == pytest.approx(yoke * np.sin(dtheta) / dtheta, rel=1e-9)
+
+
+def test_six_rigid_modes_and_symmetric_matrices(stator):
+    k, m = stator.matrices(DEFAULT_MATERIALS)
+    assert abs(k - k.T).max() < 1e-9 * abs(k).max() and abs(m - m.T).max() < 1e-12 * abs(m).max()
+    w = sla.eigsh(k, k=8, M=m, sigma=-1e4, which="LM", return_eigenvectors=False)
+    f = np.sort(np.sqrt(np.abs(w))) / (2 * np.pi)
+    assert np.all(f[:6] < 1.0) and f[6] > 500.0
+
+
+def test_stiffness_is_linear_in_the_moduli(stator):
+    a = dict(DEFAULT_MATERIALS)
+    k1, _ = stator.matrices(a)
+    a["armature"] = type(a["armature"])(2 * a["armature"].youngs_modulus, 0.3, 7650.0)
+    k2, _ = stator.matrices(a)
+    diff = k2 - k1 - a["armature"].youngs_modulus / 2 * stator.stiffness["armature"]
+    assert abs(diff).max() < 1e-9 * abs(k1).max()

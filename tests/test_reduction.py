@@ -1,0 +1,123 @@
+"""Parametric Craig–Bampton reduction and the differentiable JAX flexbody."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+import scipy.sparse.linalg as sla
+
+from motorjax.flexbody.fe import DEFAULT_MATERIALS, Material, HousingGeometry, assemble
+from motorjax.flexbody.parametric import ParametricFlexbody
+from motorjax.flexbody.reduce import (ReducedModelError, check_parameters, craig_bampton,
+                                      interface_nodes, load_reduced, save_reduced)
+
+RANGE = (50e9, 150e9)     # declared armature modulus range [Pa]
+
+
+@pytest.fixture(scope="module")
+def stator():
+    g = HousingGeometry()
+    fe = assemble(g, "stator")
+    e = {m: DEFAULT_MATERIALS[m].youngs_modulus for m in fe.stiffness}
+    rho = {m: DEFAULT_MATERIALS[m].density for m in fe.mass}
+    red = craig_bampton(fe, g, interface_nodes(g, "stator"), e, rho, {"armature": RANGE})
+    return fe, red, e, rho
+
+
+def _full_hz(fe, e_arm):
+    mats = dict(DEFAULT_MATERIALS)
+    mats["armature"] = Material(e_arm, 0.30, DEFAULT_MATERIALS["armature"].density)
+    k, m = fe.matrices(mats)
+    w = sla.eigsh(k, k=24, M=m, sigma=-1e4, which="LM", return_eigenvectors=False)
+    f = np.sort(np.sqrt(np.abs(w))) / (2 * np.pi)
+    return f[6:]
+
+
+@pytest.mark.parametrize("e_arm,tol", [(100e9, 0.005), (RANGE[0], 0.01), (RANGE[1], 0.01),
+                                       (75e9, 0.01)])
+def test_reduced_frequencies_match_full_fe_below_3500_hz(stator, e_arm, tol):
+    fe, red, e, rho = stator
+    pf = ParametricFlexbody.from_reduced(red)
+    ev = jnp.array([e_arm if m == "armature" else e[m] for m in pf.materials])
+    rv = jnp.array([rho[m] for m in pf.materials])
+    full = _full_hz(fe, e_arm)
+    band = full < 3500.0
+    reduced = np.asarray(pf.natural_frequencies_hz(ev, rv, full.size))
+    assert band.sum() >= 4
+    np.testing.assert_allclose(reduced[band], full[band], rtol=tol)
+
+
+def test_rigid_motion_is_exact_in_the_reduced_basis(stator):
+    _, red, e, rho = stator
+    k, m = red.matrices(e, rho)
+    assert np.max(np.abs(k @ red.rigid)) < 1e-6 * np.max(np.abs(k)) * np.max(np.abs(red.rigid))
+    mass = red.rigid[:, 0] @ m @ red.rigid[:, 0]
+    assert mass == pytest.approx(sum(rho[x] * v for x, v in stator[0].volume.items()), rel=1e-9)
+
+
+def test_frequency_derivative_wrt_armature_modulus_matches_finite_differences(stator):
+    _, red, e, rho = stator
+    pf = ParametricFlexbody.from_reduced(red)
+    i = pf.materials.index("armature")
+    ev = jnp.array([e[m] for m in pf.materials])
+    rv = jnp.array([rho[m] for m in pf.materials])
+    f = lambda x: pf.natural_frequencies_hz(ev.at[i].set(x), rv, 6)  # noqa: E731
+    g = np.asarray(jax.jacfwd(f)(ev[i]))
+    h = 1e-4 * ev[i]
+    fd = np.asarray((f(ev[i] + h) - f(ev[i] - h)) / (2 * h))
+    np.testing.assert_allclose(g, fd, rtol=0.01)
+    g_rev = float(jax.grad(lambda x: jnp.sum(f(x)))(ev[i]))    # through a degenerate pair
+    assert np.isfinite(g_rev) and g_rev == pytest.approx(float(np.sum(fd)), rel=0.01)
+
+
+def test_single_mode_frf_is_the_sdof_expression(stator):
+    _, red, e, rho = stator
+    pf = ParametricFlexbody.from_reduced(red)
+    ev = jnp.array([e[m] for m in pf.materials])
+    rv = jnp.array([rho[m] for m in pf.materials])
+    body = pf.modal_body(ev, rv, jnp.full(4, 0.02), n_modes=4)
+    w = 2 * np.pi * np.array([700.0, 1500.0])
+    h = body.frf(w, "accelerometer", "y", "accelerometer", "y", kind="receptance")
+    a = body.shapes[body.node_index("accelerometer"), 1]
+    expected = np.sum(np.asarray(a**2)[None, :] / (np.asarray(body.omega**2)[None, :] - w[:, None]**2
+                      + 2j * np.asarray(body.zeta * body.omega)[None, :] * w[:, None]), axis=1)
+    np.testing.assert_allclose(np.asarray(h), expected, rtol=1e-12)
+    def frf_mag(z):
+        b = pf.modal_body(ev, rv, z, n_modes=4)
+        return jnp.abs(b.frf(2 * np.pi * 1088.0, "accelerometer", "y", "armature 3", "x"))
+
+    z0 = jnp.full(4, 0.02)
+    dz = np.asarray(jax.grad(frf_mag)(z0))
+    fd = np.array([(float(frf_mag(z0.at[k].add(1e-6))) - float(frf_mag(z0.at[k].add(-1e-6))))
+                   / 2e-6 for k in range(4)])
+    np.testing.assert_allclose(dz, fd, rtol=0.01, atol=1e-6 * np.max(np.abs(fd)))
+
+
+def test_reduced_model_round_trip_and_validation(stator, tmp_path):
+    _, red, e, rho = stator
+    path = tmp_path / "stator.npz"
+    save_reduced(path, red)
+    back = load_reduced(path)
+    assert back.node_names == red.node_names
+    np.testing.assert_array_equal(back.stiffness["armature"], red.stiffness["armature"])
+    check_parameters(back, {"armature": 80e9})
+    with pytest.raises(ReducedModelError, match="outside the declared range"):
+        check_parameters(back, {"armature": 200e9})
+    with pytest.raises(ReducedModelError, match="unknown material 'copper'"):
+        check_parameters(back, {"copper": 1e9})
+    data = dict(np.load(path))
+    bad = dict(data, K_steel=data["K_steel"][:-1])
+    np.savez(tmp_path / "bad_shape.npz", **bad)
+    with pytest.raises(ReducedModelError, match=r"bad_shape\.npz: 'K_steel' must be square"):
+        load_reduced(tmp_path / "bad_shape.npz")
+    asym = data["M_steel"].copy()
+    asym[0, 1] += 1.0
+    np.savez(tmp_path / "asym.npz", **dict(data, M_steel=asym))
+    with pytest.raises(ReducedModelError, match="'M_steel' is not symmetric"):
+        load_reduced(tmp_path / "asym.npz")
+    np.savez(tmp_path / "neg.npz", **dict(data, M_steel=-data["M_steel"], M_armature=-data["M_armature"]))
+    with pytest.raises(ReducedModelError, match="not positive definite"):
+        load_reduced(tmp_path / "neg.npz")
+    np.savez(tmp_path / "nodes.npz", **dict(data, node_dofs=data["node_dofs"][:-1]))
+    with pytest.raises(ReducedModelError, match="'node_dofs' must be"):
+        load_reduced(tmp_path / "nodes.npz")
