@@ -7,6 +7,7 @@ import pytest
 import scipy.sparse.linalg as sla
 
 from motorjax.flexbody.fe import DEFAULT_MATERIALS, Material, HousingGeometry, assemble
+from motorjax.flexbody.calibrate import calibrate, pair_by_frequency
 from motorjax.flexbody.parametric import ParametricFlexbody
 from motorjax.flexbody.reduce import (ReducedModelError, check_parameters, craig_bampton,
                                       interface_nodes, load_reduced, save_reduced)
@@ -121,3 +122,26 @@ def test_reduced_model_round_trip_and_validation(stator, tmp_path):
     np.savez(tmp_path / "nodes.npz", **dict(data, node_dofs=data["node_dofs"][:-1]))
     with pytest.raises(ReducedModelError, match="'node_dofs' must be"):
         load_reduced(tmp_path / "nodes.npz")
+
+
+def test_pairing_is_one_to_one_and_respects_candidates():
+    model = [900.0, 905.0, 1500.0, 1650.0, 3100.0]
+    assert pair_by_frequency(model, [986.0, 1516.0, 3133.0]) == [1, 2, 4]
+    assert pair_by_frequency(model, [986.0, 1516.0, 3133.0], candidates=[0, 3, 4]) == [0, 3, 4]
+
+
+def test_calibration_identifies_a_known_armature_modulus(stator):
+    """Frequencies made by the model at E = 70 GPa; the fit starts 43 % off, at 100 GPa."""
+    _, red, e, rho = stator
+    pf = ParametricFlexbody.from_reduced(red)
+    truth = dict(e, armature=70e9)
+    ev = jnp.array([truth[m] for m in pf.materials])
+    rv = jnp.array([rho[m] for m in pf.materials])
+    measured = np.asarray(pf.natural_frequencies_hz(ev, rv, 8))[[0, 2, 4, 6]]
+    cal = calibrate(pf, e, rho, measured, free=("armature",))
+    assert cal.converged
+    assert cal.modulus["armature"] == pytest.approx(70e9, rel=1e-6)
+    assert np.max(np.abs(cal.error_percent)) < 1e-6
+    assert "| 1 |" in cal.table("stator")
+    with pytest.raises(ValueError, match="free material 'copper'"):
+        calibrate(pf, e, rho, measured, free=("copper",))

@@ -37,7 +37,8 @@ def eigh_broadened(a):
     and the pair's eigenvalues do not depend on that rotation); ε = 1e-9·max|λ|.
     Eigenvalue derivatives are exact: dλ_i = (Vᵀ dA V)_ii.
     """
-    return jnp.linalg.eigh(a)
+    w, v = jnp.linalg.eigh(a)
+    return w, v
 
 
 @eigh_broadened.defjvp
