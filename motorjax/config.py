@@ -157,6 +157,31 @@ class SimulationConfig:
 
 
 @dataclass(frozen=True)
+class FlexbodyConfig:
+    """The FE-based parametric housing: reduced models and their material moduli.
+
+    ``reduced_model_dir`` holds ``<part>.npz`` (``python -m motorjax.flexbody.build``);
+    densities come from those files (set by the part masses). Paths are relative to
+    the config file that sets them.
+    """
+
+    reduced_model_dir: str = field(metadata=_spec())
+    kt_modulus_pa: float = _positive()
+    kta_modulus_pa: float = _positive()
+    steel_modulus_pa: float = _positive()
+    armature_modulus_pa: float = _positive()
+    screw_modulus_pa: float = _positive()
+    damping_ratio: float = field(metadata=_spec(0.0, 1.0, lo_open=True, hi_open=True))
+    n_modes: int = field(metadata=_spec(1, 200))
+
+    def moduli(self) -> dict[str, float]:
+        """{material: E [Pa]} in the reduced models' material names."""
+        return {"KT": self.kt_modulus_pa, "KTA": self.kta_modulus_pa,
+                "steel": self.steel_modulus_pa, "armature": self.armature_modulus_pa,
+                "screw": self.screw_modulus_pa}
+
+
+@dataclass(frozen=True)
 class MotorConfig:
     """The whole motor: one validated, SI-unit description."""
 
@@ -168,6 +193,7 @@ class MotorConfig:
     housing: HousingConfig
     excitation: ExcitationConfig
     simulation: SimulationConfig
+    flexbody: FlexbodyConfig
     source: str = ""
 
     def replace(self, section: str, **changes) -> "MotorConfig":
@@ -197,6 +223,15 @@ def _deep_merge(base: dict, over: dict) -> dict:
     return out
 
 
+def _resolve_paths(table: dict, folder: Path) -> None:
+    """Keys ending in ``_dir`` or ``_file`` are paths relative to the file setting them."""
+    for key, value in table.items():
+        if isinstance(value, dict):
+            _resolve_paths(value, folder)
+        elif isinstance(value, str) and key.endswith(("_dir", "_file")):
+            table[key] = str((folder / value).resolve())
+
+
 def _read_toml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
     path = path.resolve()
     if path in seen:
@@ -208,6 +243,7 @@ def _read_toml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
         raise ConfigError(f"{path}: file not found") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+    _resolve_paths(table, path.parent)
     base = table.pop("base", None)
     if base is None:
         return table

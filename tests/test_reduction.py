@@ -145,3 +145,27 @@ def test_calibration_identifies_a_known_armature_modulus(stator):
     assert "| 1 |" in cal.table("stator")
     with pytest.raises(ValueError, match="free material 'copper'"):
         calibrate(pf, e, rho, measured, free=("copper",))
+
+
+def test_matrix_market_import_reads_the_same_model(stator, tmp_path):
+    """A user's own reduction as Matrix Market files + model.toml loads like the .npz."""
+    import scipy.io
+
+    _, red, e, rho = stator
+    lines = [f"node_names = {list(red.node_names)!r}".replace("'", '"'),
+             f"node_dofs = {red.node_dofs.tolist()}", 'rigid_file = "rigid.mtx"']
+    scipy.io.mmwrite(tmp_path / "rigid.mtx", red.rigid)
+    for m in red.materials:
+        scipy.io.mmwrite(tmp_path / f"K_{m}.mtx", red.stiffness[m])
+        scipy.io.mmwrite(tmp_path / f"M_{m}.mtx", red.mass[m])
+        lo, hi = red.modulus_range.get(m, (red.nominal_modulus[m],) * 2)
+        lines += [f"[materials.{m}]", f'stiffness_file = "K_{m}.mtx"', f'mass_file = "M_{m}.mtx"',
+                  f"modulus_pa = [{red.nominal_modulus[m]!r}, {lo!r}, {hi!r}]",
+                  f"density_kg_m3 = {red.nominal_density[m]!r}"]
+    (tmp_path / "model.toml").write_text("\n".join(lines) + "\n")
+    back = load_reduced(tmp_path)
+    assert back.node_names == red.node_names
+    np.testing.assert_allclose(back.mass["steel"], red.mass["steel"], rtol=1e-12)
+    (tmp_path / "model.toml").write_text("node_names = []\n")
+    with pytest.raises(ReducedModelError, match="model.toml: missing key 'materials'"):
+        load_reduced(tmp_path)

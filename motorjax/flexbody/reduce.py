@@ -25,6 +25,7 @@ with one basis T for the whole declared parameter range.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import scipy.linalg as la
@@ -146,20 +147,11 @@ def _orthonormal_columns(blocks, rtol=1e-10) -> np.ndarray:
     return u[:, s > rtol * s[0]]
 
 
-def craig_bampton(fe: FEModel, geometry: HousingGeometry, nodes: list[InterfaceNode],
-                  modulus: dict, density: dict, modulus_range: dict | None = None,
-                  n_modes: int = 30) -> ReducedModel:
-    """Reduce ``fe`` onto the interface ``nodes`` (see the module docstring).
-
-    modulus, density: nominal E [Pa] and ρ [kg/m³] per material; modulus_range:
-    {material: (lo, hi)} over which the basis is enriched (fixed-interface modes and
-    constraint modes at each range end).
-    """
-    modulus_range = modulus_range or {}
+def rbe2_transform(fe: FEModel, geometry: HousingGeometry, seats: list[InterfaceNode]):
+    """u = T [u_other; q_seat1 (6); q_seat2 (6) …]: each seat bore follows its master
+    rigidly (RBE2). Returns (T sparse N × n_new, indices of the unconstrained DOFs)."""
     basis = fe.basis
     n = basis.N
-    seats = [nd for nd in nodes if nd.rigid_ring]
-    points = [nd for nd in nodes if not nd.rigid_ring]
     seat_rows = [_seat_dofs(basis, nd, geometry.r_seat, 0.5 * geometry.hub_length)
                  for nd in seats]
     slave = np.concatenate([on for on, _ in seat_rows]) if seats else np.zeros(0, int)
@@ -173,8 +165,35 @@ def craig_bampton(fe: FEModel, geometry: HousingGeometry, nodes: list[InterfaceN
         rows.append(on[rr])
         cols.append(other.size + 6 * s_i + cc)
         vals.append(g[rr, cc])
-    t_rbe = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                          shape=(n, n_new))
+    t = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                      shape=(n, n_new))
+    return t, other
+
+
+def constrained_matrices(fe: FEModel, geometry: HousingGeometry, nodes, materials: dict):
+    """Full FE (K, M) with the same RBE2 seats as the reduction: the model that
+    :func:`craig_bampton` approximates (for checking the reduction error alone)."""
+    t, _ = rbe2_transform(fe, geometry, [nd for nd in nodes if nd.rigid_ring])
+    k, m = fe.matrices(materials)
+    return (t.T @ k @ t).tocsc(), (t.T @ m @ t).tocsc()
+
+
+def craig_bampton(fe: FEModel, geometry: HousingGeometry, nodes: list[InterfaceNode],
+                  modulus: dict, density: dict, modulus_range: dict | None = None,
+                  n_modes: int = 30, n_enrich: int = 12, svd_rtol: float = 1e-6) -> ReducedModel:
+    """Reduce ``fe`` onto the interface ``nodes`` (see the module docstring).
+
+    modulus, density: nominal E [Pa] and ρ [kg/m³] per material; modulus_range:
+    {material: (lo, hi)} over which the basis is enriched (fixed-interface modes and
+    constraint modes at each range end, ``n_enrich`` modes each).
+    """
+    modulus_range = modulus_range or {}
+    basis = fe.basis
+    n = basis.N
+    seats = [nd for nd in nodes if nd.rigid_ring]
+    points = [nd for nd in nodes if not nd.rigid_ring]
+    t_rbe, other = rbe2_transform(fe, geometry, seats)
+    n_new = t_rbe.shape[1]
     k_units = {m: (t_rbe.T @ fe.stiffness[m] @ t_rbe).tocsc() for m in fe.stiffness}
     m_units = {m: (t_rbe.T @ fe.mass[m] @ t_rbe).tocsc() for m in fe.mass}
     position_in_new = np.full(n, -1)
@@ -207,18 +226,19 @@ def craig_bampton(fe: FEModel, geometry: HousingGeometry, nodes: list[InterfaceN
             th[mat] = v
             points_theta.append(th)
     psi0, blocks = None, []
-    for th in points_theta:
+    for p_i, th in enumerate(points_theta):
         k_ii, k_ib, m_ii = split(th)
         lu = sla.splu(k_ii)
         psi = -lu.solve(k_ib.toarray())
         op = sla.LinearOperator(k_ii.shape, matvec=lu.solve, dtype=float)
-        _, phi = sla.eigsh(k_ii, k=n_modes, M=m_ii, sigma=0.0, OPinv=op, which="LM")
+        _, phi = sla.eigsh(k_ii, k=n_modes if p_i == 0 else n_enrich, M=m_ii, sigma=0.0,
+                           OPinv=op, which="LM")
         if psi0 is None:
             psi0 = psi
         else:
             blocks.append(psi - psi0)
         blocks.append(phi)
-    v = _orthonormal_columns(blocks)
+    v = _orthonormal_columns(blocks, svd_rtol)
     nb = b.size
     t_cb = np.zeros((n_new, nb + v.shape[1]))
     t_cb[b, np.arange(nb)] = 1.0
@@ -260,8 +280,60 @@ def save_reduced(path, reduced: ReducedModel) -> None:
     np.savez_compressed(path, **arrays)
 
 
+def _matrix_market_arrays(folder) -> dict:
+    """Arrays of a Matrix Market reduced model: ``folder/model.toml`` names the files.
+
+    model.toml::
+
+        node_names = ["KT seat", ...]
+        node_dofs = [[0, 1, 2], ...]
+        rigid_file = "rigid.mtx"              # n × 6, array or coordinate format
+        [materials.steel]
+        stiffness_file = "K_steel.mtx"        # for E = 1 Pa
+        mass_file = "M_steel.mtx"             # for ρ = 1 kg/m³
+        modulus_pa = [200e9, 150e9, 230e9]    # nominal, lo, hi
+        density_kg_m3 = 7650.0
+    """
+    import tomllib
+
+    import scipy.io
+
+    folder = Path(folder)
+    manifest = folder / "model.toml"
+    try:
+        with open(manifest, "rb") as fh:
+            spec = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ReducedModelError(f"{folder}: no model.toml describing the Matrix Market "
+                                "files") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ReducedModelError(f"{manifest}: not valid TOML ({exc})") from None
+
+    def read(name):
+        try:
+            a = scipy.io.mmread(folder / name)
+        except (OSError, ValueError) as exc:
+            raise ReducedModelError(f"{folder / name}: cannot read as Matrix Market ({exc})") from None
+        return a.toarray() if hasattr(a, "toarray") else np.asarray(a)
+
+    try:
+        mats = spec["materials"]
+        arrays = {"materials": np.array(list(mats)), "node_names": np.array(spec["node_names"]),
+                  "node_dofs": np.asarray(spec["node_dofs"]), "rigid": read(spec["rigid_file"])}
+        for m, entry in mats.items():
+            arrays[f"K_{m}"] = read(entry["stiffness_file"])
+            arrays[f"M_{m}"] = read(entry["mass_file"])
+            arrays[f"E_{m}"] = np.asarray(entry["modulus_pa"], dtype=float)
+            arrays[f"rho_{m}"] = np.asarray(entry["density_kg_m3"], dtype=float)
+    except KeyError as exc:
+        raise ReducedModelError(f"{manifest}: missing key {exc.args[0]!r}") from None
+    return arrays
+
+
 def load_reduced(path) -> ReducedModel:
-    """Read and validate a reduced model ``.npz`` (ours, or a user's own FE reduction).
+    """Read and validate a reduced model: a ``.npz`` file (ours, or a user's own FE
+    reduction) or a folder of Matrix Market files described by ``model.toml``
+    (see :func:`_matrix_market_arrays`).
 
     Required arrays: ``materials`` (names), per material ``K_<m>`` and ``M_<m>`` (n×n,
     symmetric; Σ M_m positive definite), ``E_<m>`` = (nominal, lo, hi) [Pa], ``rho_<m>``
@@ -270,10 +342,13 @@ def load_reduced(path) -> ReducedModel:
     file and the array.
     """
     where = str(path)
-    try:
-        data = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as exc:
-        raise ReducedModelError(f"{where}: cannot read as .npz ({exc})") from None
+    if Path(path).is_dir():
+        data = _matrix_market_arrays(path)
+    else:
+        try:
+            data = dict(np.load(path, allow_pickle=False))
+        except (OSError, ValueError) as exc:
+            raise ReducedModelError(f"{where}: cannot read as .npz ({exc})") from None
 
     def get(key):
         if key not in data:

@@ -1,0 +1,89 @@
+"""Benchmark: housing FE build + reduction, FRF and gradient, simulator with the FE housing.
+
+Run:  python bench/flexbody.py   (after python -m motorjax.flexbody.build --out data/housing)
+
+Reports: FE assembly + Craig–Bampton time per part (fresh, in this process); a 3200-line
+inertance FRF of the welded assembly and its gradient w.r.t. all material moduli and
+modal dampings (target: FRF + gradient < 50 ms after compilation); the steady-state
+time of the core simulator with the FE assembly as housing against the config-modal one.
+"""
+
+import os
+
+os.environ.setdefault("XLA_FLAGS", f"--xla_force_host_platform_device_count={os.cpu_count()}")
+
+import dataclasses  # noqa: E402
+import time  # noqa: E402
+
+import equinox as eqx  # noqa: E402
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+
+import motorjax as mj  # noqa: E402
+from motorjax.flexbody.__main__ import load_part  # noqa: E402
+from motorjax.flexbody.build import build_part, nominal_properties  # noqa: E402
+from motorjax.flexbody.fe import HousingGeometry  # noqa: E402
+from motorjax.simulate import integrate_fixed, record_lengths  # noqa: E402
+
+
+def best_of(fn, n=5):
+    best = np.inf
+    for _ in range(n):
+        t0 = time.perf_counter()
+        jax.block_until_ready(fn())
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def main():
+    g = HousingGeometry()
+    modulus, density = nominal_properties(g)
+    for part in ("KT", "stator"):
+        t0 = time.perf_counter()
+        red = build_part(part, g, modulus, density)
+        print(f"FE build + reduction, {part}: {time.perf_counter() - t0:.1f} s "
+              f"({red.stiffness[red.materials[0]].shape[0]} reduced DOFs)")
+
+    cfg = mj.load_config(mj.default_config_path())
+    reduced, body, e, rho = load_part(cfg, "assembly")
+    n = cfg.flexbody.n_modes
+    f = jnp.linspace(1.0, 3200.0, 3200)
+
+    def frf_loss(e_log, zeta):
+        modal = body.modal_body(jnp.exp(e_log), rho, zeta, n_modes=n)
+        h = modal.frf(2 * jnp.pi * f, "accelerometer", "y", "KT hammer", "z")
+        return jnp.sum(jnp.log(jnp.abs(h)))
+
+    args = (jnp.log(e), jnp.full(n, 0.02))
+    frf = jax.jit(frf_loss)
+    grad = jax.jit(jax.value_and_grad(frf_loss, argnums=(0, 1)))
+    frf(*args)
+    grad(*args)
+    t_f = best_of(lambda: frf(*args))
+    t_g = best_of(lambda: grad(*args))
+    print(f"assembly ({e.size} materials, {n} elastic modes, "
+          f"{reduced.stiffness[reduced.materials[0]].shape[0]} reduced DOFs): 3200-line FRF "
+          f"{t_f * 1e3:.1f} ms; FRF + gradient w.r.t. {e.size} moduli and {n} dampings "
+          f"{t_g * 1e3:.1f} ms")
+
+    model = mj.atlas_example()
+    modal = body.modal_body(e, rho, jnp.full(n, 0.02), n_modes=n)
+    seat_z = reduced.node_positions[[reduced.node_names.index("KTA seat"),
+                                     reduced.node_names.index("KT seat")], 2]
+    fe_model = dataclasses.replace(
+        model, housing=modal, bearing_z=jnp.asarray(seat_z),
+        seat_nodes=tuple(modal.node_index(s) for s in ("KTA seat", "KT seat")),
+        armature_nodes=tuple(modal.node_index(f"armature {k}") for k in range(12)),
+        accelerometer_node=modal.node_index("accelerometer"))
+    ns, nr = record_lengths(model)
+    for name, m in (("config-modal housing (14 modes)", model),
+                    (f"FE assembly housing ({modal.n_modes} modes)", fe_model)):
+        y0 = mj.static_equilibrium(m)
+        run = eqx.filter_jit(lambda mm, y: integrate_fixed(mm, y, 10000.0, ns, nr)[0])
+        jax.block_until_ready(run(m, y0))
+        print(f"steady state at 10000 RPM with the {name}: {best_of(lambda: run(m, y0), 2):.2f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,80 @@
+"""Build the shipped reduced housing models: ``python -m motorjax.flexbody.build``.
+
+For each part (KT, KTA, stator, assembly) it meshes the simplified geometry
+(:mod:`motorjax.flexbody.fe`), reduces it by the parametric Craig–Bampton method
+(:mod:`motorjax.flexbody.reduce`) over the declared modulus ranges, and writes
+``OUT/<part>.npz``. Regenerate the shipped files with
+
+    python -m motorjax.flexbody.build --out data/housing
+
+Densities follow from the masses, as in the thesis (Sections 4.2.1–4.2.3): KT 0.350 kg
+and KTA 0.400 kg (measured); the stator's laminations are steel (7650 kg/m³) and the
+armature material takes the rest of an assumed 1.30 kg stator (50 laminations of a
+106 mm stator plus copper windings; the thesis does not give the stator mass); each
+screw column weighs 5 g (an M5 × 80 mm screw).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from motorjax.cli import run
+from motorjax.flexbody.fe import DEFAULT_MATERIALS, PARTS, HousingGeometry, assemble
+from motorjax.flexbody.reduce import craig_bampton, interface_nodes, save_reduced
+
+PART_MASS_KG = {"KT": 0.350, "KTA": 0.400, "stator": 1.30}
+SCREW_MASS_KG = 4 * 0.005
+MODULUS_RANGE = {                      # declared calibration ranges [Pa]
+    "KT": (35e9, 105e9), "KTA": (35e9, 105e9),
+    "steel": (150e9, 230e9), "armature": (2e9, 150e9),
+}
+N_MODES = 30                           # fixed-interface modes per parameter point
+
+
+def nominal_properties(geometry: HousingGeometry) -> tuple[dict, dict]:
+    """Nominal moduli [Pa] and the densities [kg/m³] that give the part masses."""
+    vol = assemble(geometry, "assembly").volume
+    modulus = {m: DEFAULT_MATERIALS[m].youngs_modulus for m in vol}
+    steel = DEFAULT_MATERIALS["steel"].density
+    density = {"KT": PART_MASS_KG["KT"] / vol["KT"], "KTA": PART_MASS_KG["KTA"] / vol["KTA"],
+               "steel": steel,
+               "armature": (PART_MASS_KG["stator"] - steel * vol["steel"]) / vol["armature"],
+               "screw": SCREW_MASS_KG / vol["screw"]}
+    return modulus, density
+
+
+def build_part(part: str, geometry: HousingGeometry, modulus: dict, density: dict):
+    fe = assemble(geometry, part)
+    ranges = {m: r for m, r in MODULUS_RANGE.items() if m in fe.stiffness}
+    return craig_bampton(fe, geometry, interface_nodes(geometry, part),
+                         {m: modulus[m] for m in fe.stiffness},
+                         {m: density[m] for m in fe.mass}, ranges, n_modes=N_MODES)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m motorjax.flexbody.build", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--out", default="data/housing", help="output folder")
+    parser.add_argument("--parts", nargs="+", default=list(PARTS), choices=PARTS)
+    args = parser.parse_args(argv)
+    geometry = HousingGeometry()
+    modulus, density = nominal_properties(geometry)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for part in args.parts:
+        t0 = time.perf_counter()
+        reduced = build_part(part, geometry, modulus, density)
+        tmp = out / f".{part}.tmp.npz"
+        save_reduced(tmp, reduced)
+        tmp.replace(out / f"{part}.npz")
+        print(f"{part}: {reduced.stiffness[reduced.materials[0]].shape[0]} reduced DOFs, "
+              f"{len(reduced.node_names)} interface nodes, {time.perf_counter() - t0:.1f} s",
+              flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run(main))

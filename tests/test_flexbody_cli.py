@@ -1,0 +1,64 @@
+"""The engineers' flexbody command and the shipped reduced housing models."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import scipy.sparse.linalg as sla
+
+from motorjax.config import load_config
+from motorjax.flexbody.__main__ import load_part
+from motorjax.flexbody.fe import DEFAULT_MATERIALS, HousingGeometry, Material, assemble
+from motorjax.flexbody.reduce import constrained_matrices, interface_nodes
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "motorjax.flexbody", *args], capture_output=True,
+                          text=True, timeout=600)
+
+
+def test_json_frequencies_of_the_stator(config_path):
+    r = _cli(str(config_path), "--part", "stator", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["part"] == "stator" and len(out["frequencies_hz"]) == 20
+    assert all(a <= b for a, b in zip(out["frequencies_hz"], out["frequencies_hz"][1:]))
+
+
+def test_frf_plot_and_unknown_node(config_path, tmp_path):
+    png = tmp_path / "frf.png"
+    r = _cli(str(config_path), "--part", "stator", "--frf", "accelerometer:y", "armature 3:x",
+             "--out", str(png))
+    assert r.returncode == 0, r.stderr
+    assert png.stat().st_size > 10_000
+    bad = _cli(str(config_path), "--part", "stator", "--frf", "nowhere:y", "armature 3:x",
+               "--out", str(png))
+    assert bad.returncode == 2 and "unknown node 'nowhere'" in bad.stderr
+
+
+def test_modulus_outside_the_declared_range_is_an_error(config_path, tmp_path):
+    text = config_path.read_text().replace("armature_modulus_pa = 100e9", "armature_modulus_pa = 900e9")
+    cfg_path = tmp_path / "c.toml"
+    cfg_path.write_text(text.replace('"../data/housing"', f'"{config_path.parent.parent / "data" / "housing"}"'))
+    r = _cli(str(cfg_path), "--part", "stator")
+    assert r.returncode == 2 and "outside the declared range" in r.stderr
+
+
+@pytest.mark.parametrize("part", ["KT", "KTA", "stator"])
+def test_shipped_reduced_part_matches_full_fe(config_path, part):
+    """Elastic modes below 3.5 kHz: reduced within 0.5 % of full FE (scipy eigsh), both
+    with the bearing seats as RBE2 rigid rings."""
+    cfg = load_config(config_path)
+    reduced, body, e, rho = load_part(cfg, part)
+    fe = assemble(HousingGeometry(), part)
+    mats = {m: Material(float(e[body.materials.index(m)]), DEFAULT_MATERIALS[m].poisson_ratio,
+                        float(rho[body.materials.index(m)])) for m in body.materials}
+    k, m = constrained_matrices(fe, HousingGeometry(), interface_nodes(HousingGeometry(), part), mats)
+    w = sla.eigsh(k, k=26, M=m, sigma=-1e4, which="LM", return_eigenvectors=False)
+    full = np.sort(np.sqrt(np.abs(w)))[6:] / (2 * np.pi)
+    red = np.asarray(body.natural_frequencies_hz(e, rho, full.size))
+    band = full < 3500.0
+    assert band.sum() >= 1
+    np.testing.assert_allclose(red[band], full[band], rtol=0.005)
