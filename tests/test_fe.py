@@ -43,3 +43,18 @@ def test_stiffness_is_linear_in_the_moduli(stator):
     k2, _ = stator.matrices(a)
     diff = k2 - k1 - a["armature"].youngs_modulus / 2 * stator.stiffness["armature"]
     assert abs(diff).max() < 1e-9 * abs(k1).max()
+
+
+def test_square_stator_corners_split_the_n2_pair():
+    """An axisymmetric-pitch stator has degenerate in-plane n=2 pairs; square corners (the
+    thesis' laminations carry pins at their corners) split the pair, as the measured
+    986/1516 Hz stator modes suggest."""
+    def first_two(g):
+        fe = assemble(g, "stator")
+        k, m = fe.matrices(DEFAULT_MATERIALS)
+        w = sla.eigsh(k, k=8, M=m, sigma=-1e4, which="LM", return_eigenvectors=False)
+        f = np.sort(np.sqrt(np.abs(w)))[6:8] / (2 * np.pi)
+        return f[1] / f[0]
+
+    assert first_two(HousingGeometry()) == pytest.approx(1.0, abs=1e-4)
+    assert first_two(HousingGeometry(stator_corners=((0.060, 30.0), (0.068, 15.0)))) > 1.3

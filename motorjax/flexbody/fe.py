@@ -55,6 +55,11 @@ class HousingGeometry:
     theta_cells_per_pitch: int = 4
     tooth_cells: int = 2            # θ cells a tooth spans (tooth width = half the pitch)
     lug_angles_deg: tuple[float, ...] = (45.0, 135.0, 225.0, 315.0)
+    # square-ish laminations: yoke material beyond r_out at the lug angles, as steps
+    # (outer radius [m], half-width [deg]); the screws pass through these corners
+    stator_corners: tuple[tuple[float, float], ...] = ()
+    # square-ish cover plates: plate material beyond r_out at the lug angles, as steps
+    cover_corners: tuple[tuple[float, float], ...] = ()
     plate_thickness: float = 0.005
     skirt_height: float = 0.012
     hub_length: float = 0.010
@@ -109,7 +114,7 @@ def build_lattice(g: HousingGeometry) -> Lattice:
     """Assign every lattice cell to a part and material (module docstring geometry)."""
     k = g.refine
     r_pts = sorted({g.r_seat, g.r_hub, g.r_tooth_tip, *g.radial_cells_plate, g.r_yoke_in,
-                    g.r_out, g.r_lug})
+                    g.r_out, g.r_lug, *(r for r, _ in g.stator_corners)})
     r = _lines(r_pts, k)
     n_theta = g.n_teeth * g.theta_cells_per_pitch * k
     theta = 2 * np.pi * np.arange(n_theta) / n_theta
@@ -155,9 +160,23 @@ def build_lattice(g: HousingGeometry) -> Lattice:
         put(in_r(g.r_yoke_in, g.r_out) & in_z(s0, s1), name, name)
         put(in_r(g.r_seat, g.r_hub) & in_z(*hub), name, name)
         put(in_r(g.r_out, g.r_lug) & in_z(p0, p1) & lug, name, name)
+        r_in = g.r_out
+        for r_step, half_deg in g.cover_corners:
+            near = np.zeros_like(tooth)
+            for a in np.deg2rad(g.lug_angles_deg):
+                near |= np.abs((T - a + np.pi) % (2 * np.pi) - np.pi) < np.deg2rad(half_deg)
+            put(in_r(r_in, r_step) & in_z(p0, p1) & near, name, name)
+            r_in = r_step
     put(in_r(g.r_yoke_in, g.r_out) & in_z(z_s0, z_s1), "steel", "stator")
     put(in_r(g.r_tooth_tip, g.r_yoke_in) & in_z(z_s0, z_s1) & tooth, "armature", "stator")
     put(in_r(g.r_out, g.r_lug) & in_z(z_kta_plate, z_kt_plate) & lug, "screw", "screws")
+    r_in = g.r_out
+    for r_step, half_deg in g.stator_corners:
+        near = np.zeros_like(tooth)
+        for a in np.deg2rad(g.lug_angles_deg):
+            near |= np.abs((T - a + np.pi) % (2 * np.pi) - np.pi) < np.deg2rad(half_deg)
+        put(in_r(r_in, r_step) & in_z(z_s0, z_s1) & near, "steel", "stator")
+        r_in = r_step
     marks = {"kta_seat_z": 0.5 * g.hub_length, "kt_seat_z": z_end - 0.5 * g.hub_length,
              "stator_z": 0.5 * (z_s0 + z_s1), "z_s0": z_s0, "z_s1": z_s1}
     return Lattice(r, theta, z, material, part, marks)
