@@ -23,9 +23,13 @@ def test_parts_share_nodes_at_the_welded_interfaces():
 def test_volumes_match_the_geometry(stator):
     g = HousingGeometry()
     yoke = np.pi * (g.r_out**2 - g.r_yoke_in**2) * g.stack_length
-    # straight-edged cells inscribe the circle: area factor sin(Δθ)/Δθ for 48 cells
-    dtheta = 2 * np.pi / 48
-    assert stator.volume["steel"] == pytest.approx(yoke * np.sin(dtheta) / dtheta, rel=1e-9)
+    n_theta = g.n_teeth * g.theta_cells_per_pitch
+    corner_cells = 4 * 14            # ±26.25° at 3.75° per cell around each corner
+    corners = corner_cells / n_theta * np.pi * (0.060**2 - g.r_out**2) * g.stack_length
+    # straight-edged cells inscribe the circle: area factor sin(Δθ)/Δθ
+    dtheta = 2 * np.pi / n_theta
+    expected = (yoke + corners) * np.sin(dtheta) / dtheta
+    assert stator.volume["steel"] == pytest.approx(expected, rel=1e-9)
 
 
 def test_six_rigid_modes_and_symmetric_matrices(stator):
@@ -56,5 +60,5 @@ def test_square_stator_corners_split_the_n2_pair():
         f = np.sort(np.sqrt(np.abs(w)))[6:8] / (2 * np.pi)
         return f[1] / f[0]
 
-    assert first_two(HousingGeometry()) == pytest.approx(1.0, abs=1e-4)
-    assert first_two(HousingGeometry(stator_corners=((0.060, 30.0), (0.068, 15.0)))) > 1.3
+    assert first_two(HousingGeometry(stator_corners=())) == pytest.approx(1.0, abs=1e-4)
+    assert first_two(HousingGeometry()) > 1.3

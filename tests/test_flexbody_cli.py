@@ -39,7 +39,11 @@ def test_frf_plot_and_unknown_node(config_path, tmp_path):
 
 
 def test_modulus_outside_the_declared_range_is_an_error(config_path, tmp_path):
-    text = config_path.read_text().replace("armature_modulus_pa = 100e9", "armature_modulus_pa = 900e9")
+    import re
+
+    text, n = re.subn(r"(?m)^armature_modulus_pa = \S+", "armature_modulus_pa = 900e9",
+                      config_path.read_text())
+    assert n == 1
     cfg_path = tmp_path / "c.toml"
     cfg_path.write_text(text.replace('"../data/housing"', f'"{config_path.parent.parent / "data" / "housing"}"'))
     r = _cli(str(cfg_path), "--part", "stator")
@@ -62,3 +66,34 @@ def test_shipped_reduced_part_matches_full_fe(config_path, part):
     band = full < 3500.0
     assert band.sum() >= 1
     np.testing.assert_allclose(red[band], full[band], rtol=0.005)
+
+
+def test_stator_calibration_reproduces_table_4_4(config_path, reference):
+    """The armature (and lamination) modulus identified from the stator's measured
+    in-plane modes alone, starting from the reduction's nominal 100 GPa / 200 GPa."""
+    from motorjax.flexbody.calibrate import FREE_MATERIALS, calibrate, in_plane_modes
+
+    cfg = load_config(config_path)
+    reduced, body, e, rho = load_part(cfg, "stator")
+    start = dict(reduced.nominal_modulus)
+    density = {m: float(v) for m, v in zip(body.materials, np.asarray(rho))}
+    e0 = np.array([start[m] for m in body.materials])
+    cal = calibrate(body, start, density, reference["modal"]["stator_measured_hz"],
+                    free=FREE_MATERIALS["stator"], candidates=in_plane_modes(body, e0, rho, 12),
+                    max_steps=100)
+    assert cal.converged
+    tol = 100 * reference["modal"]["component_tolerance_rel"]
+    assert np.all(np.abs(cal.error_percent) <= tol), cal.table()
+    lo, hi = reduced.modulus_range["armature"]
+    assert lo < cal.modulus["armature"] < hi
+    # the shipped config carries these calibrated moduli
+    assert cfg.flexbody.armature_modulus_pa == pytest.approx(cal.modulus["armature"], rel=1e-3)
+    assert cfg.flexbody.steel_modulus_pa == pytest.approx(cal.modulus["steel"], rel=1e-3)
+
+
+def test_calibration_command_json(config_path):
+    r = subprocess.run([sys.executable, "-m", "motorjax.flexbody.calibrate", str(config_path),
+                        "--part", "stator", "--json"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["converged"] and max(abs(x) for x in out["error_percent"]) <= 2.0

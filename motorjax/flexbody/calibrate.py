@@ -15,7 +15,12 @@ test could see, and the result reports the pairing it used.
 
 from __future__ import annotations
 
+import argparse
+import json
+import sys
+import tomllib
 from dataclasses import dataclass
+from pathlib import Path
 
 import jax.numpy as jnp
 import numpy as np
@@ -79,6 +84,9 @@ def calibrate(body: ParametricFlexbody, modulus: dict, density: dict, measured_h
                              f"{list(body.materials)}")
     measured = np.asarray(measured_hz, dtype=float)
     n_model = int(measured.size + 6)
+    for group in (pairing, candidates):
+        if group is not None:
+            n_model = max(n_model, int(max(group)) + 1)
     e0 = jnp.array([modulus[m] for m in body.materials])
     rho = jnp.array([density[m] for m in body.materials])
     free_idx = jnp.array([body.materials.index(m) for m in free])
@@ -108,3 +116,68 @@ def calibrate(body: ParametricFlexbody, modulus: dict, density: dict, measured_h
                        bool(sol.result == optx.RESULTS.successful),
                        int(sol.stats["num_steps"]))
 
+
+
+FREE_MATERIALS = {"KT": ("KT",), "KTA": ("KTA",), "stator": ("steel", "armature")}
+
+
+def in_plane_modes(body: ParametricFlexbody, modulus, density, n_modes: int,
+                   nodes=None, threshold: float = 0.5) -> list[int]:
+    """Elastic modes whose motion at ``nodes`` (default: the armature centres) is mostly
+    in the stator plane (axial share of the squared displacement < ``threshold``): the
+    modes a radial/tangential hammer test sees."""
+    _, phi = body.modes(jnp.asarray(modulus), jnp.asarray(density))
+    names = nodes or [n for n in body.node_names if n.startswith("armature")]
+    idx = np.asarray(body.node_dofs)[[body.node_names.index(n) for n in names]]
+    shapes = np.asarray(phi)[idx][:, :, 6:6 + n_modes]         # (nodes, 3, modes)
+    axial = (shapes[:, 2] ** 2).sum(0) / (shapes**2).sum((0, 1))
+    return [int(i) for i in np.flatnonzero(axial < threshold)]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m motorjax.flexbody.calibrate CONFIG --part {KT,KTA,stator}``: fit the
+    part's moduli to its measured frequencies (``--reference``, default the thesis'
+    Tables 4.2–4.4 in data/atlas_reference.toml) and print the table and the moduli."""
+    from motorjax.config import load_config
+    from motorjax.flexbody.__main__ import load_part
+
+    parser = argparse.ArgumentParser(prog="python -m motorjax.flexbody.calibrate",
+                                     description=main.__doc__)
+    parser.add_argument("config")
+    parser.add_argument("--part", required=True, choices=tuple(FREE_MATERIALS))
+    parser.add_argument("--reference", default=None,
+                        help="TOML with [modal] <part>_measured_hz (default: data/atlas_reference.toml)")
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    ref_path = Path(args.reference) if args.reference else \
+        Path(args.config).resolve().parent.parent / "data" / "atlas_reference.toml"
+    try:
+        with open(ref_path, "rb") as fh:
+            measured = tomllib.load(fh)["modal"][f"{args.part.lower()}_measured_hz"]
+    except (FileNotFoundError, KeyError) as exc:
+        raise ValueError(f"{ref_path}: no [modal] {args.part.lower()}_measured_hz ({exc})") from None
+    cfg = load_config(args.config)
+    reduced, body, e, rho = load_part(cfg, args.part)
+    modulus = {m: float(v) for m, v in zip(body.materials, np.asarray(e))}
+    density = {m: float(v) for m, v in zip(body.materials, np.asarray(rho))}
+    candidates = in_plane_modes(body, e, rho, 12) if args.part == "stator" else None
+    cal = calibrate(body, modulus, density, measured, free=FREE_MATERIALS[args.part],
+                    candidates=candidates, max_steps=100)
+    if args.json:
+        print(json.dumps({"part": args.part, "modulus_pa": {m: cal.modulus[m] for m in
+                                                             FREE_MATERIALS[args.part]},
+                          "pairing": cal.pairing, "measured_hz": cal.measured_hz.tolist(),
+                          "model_hz": cal.model_hz_after.tolist(),
+                          "error_percent": cal.error_percent.tolist(),
+                          "converged": cal.converged}))
+    else:
+        print(cal.table(f"{args.part}: measured vs calibrated model (model modes from 1)"))
+        for m in FREE_MATERIALS[args.part]:
+            print(f"{m.lower()}_modulus_pa = {cal.modulus[m]:.6e}")
+    return 0 if cal.converged else 1
+
+
+if __name__ == "__main__":
+    from motorjax.cli import run
+
+    sys.exit(run(main))

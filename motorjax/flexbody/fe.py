@@ -9,7 +9,9 @@ where they touch: that is the thesis' welded interface (Section 4.2.4).
 Simplified geometry (every dimension in :class:`HousingGeometry`, metres):
 
 * **stator**: a yoke ring r ∈ [r_yoke_in, r_out] (laminated steel, one homogeneous
-  material as in the thesis) with 12 teeth r ∈ [r_tooth_tip, r_yoke_in] of the separate
+  material as in the thesis) with four square corners out to 60 mm over ±26.25° (the
+  laminations carry pins at their corners; the corners split the n = 2 ring pair as
+  the measured 986/1516 Hz modes require) and 12 teeth r ∈ [r_tooth_tip, r_yoke_in] of the separate
   "armature" material (teeth + windings + insulation smeared, Section 4.2.3), axial
   length ``stack_length``;
 * **KTA / KT covers**: cups at either end: a plate of ``plate_thickness`` from the
@@ -52,12 +54,12 @@ class HousingGeometry:
     r_lug: float = 0.060
     radial_cells_plate: tuple[float, ...] = (0.0325, 0.038)   # extra radial lattice lines
     n_teeth: int = 12
-    theta_cells_per_pitch: int = 4
-    tooth_cells: int = 2            # θ cells a tooth spans (tooth width = half the pitch)
+    theta_cells_per_pitch: int = 8
+    tooth_cells: int = 4            # θ cells a tooth spans (tooth width = half the pitch)
     lug_angles_deg: tuple[float, ...] = (45.0, 135.0, 225.0, 315.0)
     # square-ish laminations: yoke material beyond r_out at the lug angles, as steps
     # (outer radius [m], half-width [deg]); the screws pass through these corners
-    stator_corners: tuple[tuple[float, float], ...] = ()
+    stator_corners: tuple[tuple[float, float], ...] = ((0.060, 26.25),)
     # square-ish cover plates: plate material beyond r_out at the lug angles, as steps
     cover_corners: tuple[tuple[float, float], ...] = ()
     plate_thickness: float = 0.005
