@@ -200,3 +200,12 @@ def test_gyroscopic_whirl_split_grows_with_speed(model):
     omega = 10000 * 2 * np.pi / 60
     assert forward[2] == pytest.approx(float(model.rotor.polar_inertia) * omega / i_d_total
                                        / (2 * np.pi), rel=0.05)
+
+
+def test_em_modal_force_is_the_projection_of_the_armature_forces(model):
+    """The simulator's modal EM force equals Φᵀ F of the forces at the armature centres."""
+    arm = model.housing.shapes[jnp.asarray(model.armature_nodes)]
+    t, omega = 0.0123, 1047.0
+    direct = jnp.einsum("kdm,kd->m", arm, model.excitation.forces(t, omega))
+    np.testing.assert_allclose(np.asarray(model.excitation.modal_force(t, omega, arm)),
+                               np.asarray(direct), rtol=1e-12, atol=1e-12)

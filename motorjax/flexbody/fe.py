@@ -140,11 +140,14 @@ def build_lattice(g: HousingGeometry) -> Lattice:
     cell_in_pitch = np.floor((T % pitch) / pitch * g.theta_cells_per_pitch * k)
     first = (g.theta_cells_per_pitch - g.tooth_cells) * k // 2
     tooth = (cell_in_pitch >= first) & (cell_in_pitch < first + g.tooth_cells * k)
-    lug_half = 0.5 * 2 * np.pi / n_theta * k * 1.0001
-    lug = np.zeros_like(tooth)
-    for a in np.deg2rad(g.lug_angles_deg):
-        d = np.abs((T - a + np.pi) % (2 * np.pi) - np.pi)
-        lug |= d < lug_half
+    def near_lugs(half_width_rad):
+        """Cells whose centre lies within ±half_width of a lug angle."""
+        out = np.zeros(T.shape, dtype=bool)
+        for a in np.deg2rad(g.lug_angles_deg):
+            out |= np.abs((T - a + np.pi) % (2 * np.pi) - np.pi) < half_width_rad
+        return out
+
+    lug = near_lugs(0.5 * 2 * np.pi / n_theta * k * 1.0001)
     material = np.full(R.shape, None, dtype=object)
     part = np.full(R.shape, None, dtype=object)
 
@@ -164,20 +167,15 @@ def build_lattice(g: HousingGeometry) -> Lattice:
         put(in_r(g.r_out, g.r_lug) & in_z(p0, p1) & lug, name, name)
         r_in = g.r_out
         for r_step, half_deg in g.cover_corners:
-            near = np.zeros_like(tooth)
-            for a in np.deg2rad(g.lug_angles_deg):
-                near |= np.abs((T - a + np.pi) % (2 * np.pi) - np.pi) < np.deg2rad(half_deg)
-            put(in_r(r_in, r_step) & in_z(p0, p1) & near, name, name)
+            put(in_r(r_in, r_step) & in_z(p0, p1) & near_lugs(np.deg2rad(half_deg)), name, name)
             r_in = r_step
     put(in_r(g.r_yoke_in, g.r_out) & in_z(z_s0, z_s1), "steel", "stator")
     put(in_r(g.r_tooth_tip, g.r_yoke_in) & in_z(z_s0, z_s1) & tooth, "armature", "stator")
     put(in_r(g.r_out, g.r_lug) & in_z(z_kta_plate, z_kt_plate) & lug, "screw", "screws")
     r_in = g.r_out
     for r_step, half_deg in g.stator_corners:
-        near = np.zeros_like(tooth)
-        for a in np.deg2rad(g.lug_angles_deg):
-            near |= np.abs((T - a + np.pi) % (2 * np.pi) - np.pi) < np.deg2rad(half_deg)
-        put(in_r(r_in, r_step) & in_z(z_s0, z_s1) & near, "steel", "stator")
+        put(in_r(r_in, r_step) & in_z(z_s0, z_s1) & near_lugs(np.deg2rad(half_deg)), "steel",
+            "stator")
         r_in = r_step
     marks = {"kta_seat_z": 0.5 * g.hub_length, "kt_seat_z": z_end - 0.5 * g.hub_length,
              "stator_z": 0.5 * (z_s0 + z_s1), "z_s0": z_s0, "z_s1": z_s1}
@@ -282,11 +280,16 @@ def _column_area(lattice: Lattice, g: HousingGeometry) -> float:
     return 0.5 * dtheta * g.refine * (g.r_lug**2 - g.r_out**2)
 
 
+def dof_components(basis) -> np.ndarray:
+    """Displacement component (0, 1, 2) of every DOF of a vector basis."""
+    comp = np.zeros(basis.N, dtype=int)
+    for c in range(3):
+        for dofs in (basis.nodal_dofs, basis.edge_dofs, basis.facet_dofs, basis.interior_dofs):
+            if dofs.size:
+                comp[dofs[c]] = c
+    return comp
+
+
 def _translation(basis, direction: int) -> np.ndarray:
     """Unit rigid translation along x, y or z as a DOF vector (all DOFs of a Hex2)."""
-    u = np.zeros(basis.N)
-    u[basis.nodal_dofs[direction]] = 1.0
-    for dofs in (basis.edge_dofs, basis.facet_dofs, basis.interior_dofs):
-        if dofs.size:
-            u[dofs[direction]] = 1.0
-    return u
+    return (dof_components(basis) == direction).astype(float)

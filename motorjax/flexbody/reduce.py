@@ -32,7 +32,7 @@ import scipy.linalg as la
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 
-from motorjax.flexbody.fe import FEModel, HousingGeometry, build_lattice
+from motorjax.flexbody.fe import FEModel, HousingGeometry, build_lattice, dof_components
 
 
 @dataclass(frozen=True)
@@ -95,16 +95,6 @@ class ReducedModel:
         return k, mm
 
 
-def _components(basis) -> np.ndarray:
-    """Displacement component (0, 1, 2) of every DOF of a vector basis."""
-    comp = np.zeros(basis.N, dtype=int)
-    for c in range(3):
-        for dofs in (basis.nodal_dofs, basis.edge_dofs, basis.facet_dofs, basis.interior_dofs):
-            if dofs.size:
-                comp[dofs[c]] = c
-    return comp
-
-
 def _rigid_rows(comp, d) -> np.ndarray:
     """Rows (n, 6) mapping (t, ω) to u_c = t_c + (ω × d)_c for DOFs of component comp at
     offsets d (3, n): x: ω_y d_z − ω_z d_y, y: ω_z d_x − ω_x d_z, z: ω_x d_y − ω_y d_x."""
@@ -128,7 +118,7 @@ def _seat_dofs(basis, node: InterfaceNode, radius: float, half_length: float):
     if on.size == 0:
         raise ValueError(f"{node.name}: no FE DOF on the seat bore r = {radius} m")
     d = x[:, on] - np.asarray(node.position)[:, None]
-    return on, _rigid_rows(_components(basis)[on], d)
+    return on, _rigid_rows(dof_components(basis)[on], d)
 
 
 def _vertex_dofs(basis, mesh, node: InterfaceNode) -> np.ndarray:
