@@ -55,7 +55,7 @@ def main():
     fs = s.sample_hz
     run = eqx.filter_jit(lambda m, r: integrate_fixed(m, y0, r, n_settle, n_samples)[0])
     t0 = time.perf_counter()
-    ref_sig = jax.block_until_ready(run(model, RPM))
+    jax.block_until_ready(run(model, RPM))
     t_first = time.perf_counter() - t0
     t_jax, sig = timed(lambda: run(model, RPM))
     print(f"JAX fixed path: first call {t_first:.2f} s, compile ≈ {t_first - t_jax:.2f} s, "

@@ -1,4 +1,4 @@
-"""Plots an NVH engineer looks at: Campbell diagrams and spectra (matplotlib, Agg)."""
+"""Plots an NVH engineer looks at: Campbell diagrams (matplotlib, Agg)."""
 
 from __future__ import annotations
 
@@ -46,19 +46,6 @@ def campbell_png(rpm, freq_hz, amplitude_db, *, title="Campbell diagram",
     ax.set_ylabel("shaft speed [RPM]")
     ax.set_title(title, pad=18)
     fig.colorbar(mesh, ax=ax, label="acceleration [dB re 1 m/s², peak]")
-    return _png(fig)
-
-
-def spectrum_png(freq_hz, amplitude_db, *, title="Spectrum", shaft_hz=None, n_orders=19) -> bytes:
-    """Amplitude spectrum in dB re 1 m/s² with shaft-order markers."""
-    fig, ax = plt.subplots(figsize=(10, 4), constrained_layout=True)
-    ax.plot(np.asarray(freq_hz), np.asarray(amplitude_db), lw=0.7)
-    if shaft_hz is not None:
-        for k in range(1, n_orders + 1):
-            ax.axvline(k * shaft_hz, color="r", lw=0.4, alpha=0.4)
-    ax.set_xlabel("frequency [Hz]")
-    ax.set_ylabel("acceleration [dB re 1 m/s², peak]")
-    ax.set_title(title)
     return _png(fig)
 
 

@@ -31,10 +31,6 @@ from motorjax.motor import N_ROTOR, MotorModel
 from motorjax.signal import amplitude_spectrum, to_db
 
 
-class SimulationError(RuntimeError):
-    """A run failed (non-finite state, solver failure); names the RPM."""
-
-
 _RK4_TABLEAU = diffrax.ButcherTableau(
     a_lower=(np.array([0.5]), np.array([0.0, 0.5]), np.array([0.0, 0.0, 1.0])),
     b_sol=np.array([1 / 6, 1 / 3, 1 / 3, 1 / 6]),

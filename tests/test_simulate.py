@@ -1,6 +1,5 @@
 """Simulation: equilibrium, solver agreement, vmap = loop, gradients, failures, linearisation."""
 
-import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp

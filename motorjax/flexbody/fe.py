@@ -33,10 +33,7 @@ import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
 
-PARTS = ("KT", "KTA", "stator", "assembly")
-MATERIALS = ("KT", "KTA", "steel", "armature", "screw")
 # 3 Gauss points per direction: exact for the Hex2 mass and stiffness on affine cells
 # (scikit-fem's default, 2·maxdeg, uses 7 per direction and is 12x slower)
 INTORDER = 5
@@ -184,6 +181,7 @@ def build_lattice(g: HousingGeometry) -> Lattice:
 
 PART_CELLS = {"KT": ("KT",), "KTA": ("KTA",), "stator": ("stator",),
               "assembly": ("KT", "KTA", "stator", "screws")}
+PARTS = tuple(PART_CELLS)
 
 
 def part_mesh(lattice: Lattice, part: str):
@@ -194,7 +192,7 @@ def part_mesh(lattice: Lattice, part: str):
         raise ValueError(f"unknown part {part!r}; expected one of {list(PART_CELLS)}")
     keep = np.isin(lattice.part, PART_CELLS[part])
     ir, it, iz = np.nonzero(keep)
-    n_r, n_t, n_z = len(lattice.r), len(lattice.theta), len(lattice.z)
+    n_t, n_z = len(lattice.theta), len(lattice.z)
     vid = lambda a, b, c: (a * n_t + b % n_t) * n_z + c  # noqa: E731
     corners = [(0, 0, 0), (0, 0, 1), (0, 1, 0), (1, 0, 0), (0, 1, 1), (1, 0, 1), (1, 1, 0),
                (1, 1, 1)]                  # scikit-fem's reference order, (r, θ, z)

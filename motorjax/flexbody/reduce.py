@@ -197,7 +197,7 @@ def craig_bampton(fe: FEModel, geometry: HousingGeometry, nodes: list[InterfaceN
         trans = _rigid_rows(np.arange(3), x[:, None] * np.ones((1, 3)))
         rigid_b.extend(list(trans) + [np.eye(6)[3], np.eye(6)[4], np.eye(6)[5]])
     for nd in points:
-        dofs = position_in_new[_vertex_dofs(basis, fe_mesh(fe), nd)]
+        dofs = position_in_new[_vertex_dofs(basis, basis.mesh, nd)]
         node_dofs.append((nd.name, len(boundary) + np.arange(3)))
         boundary.extend(dofs.tolist())
         rigid_b.extend(_rigid_rows(np.arange(3), np.asarray(nd.position)[:, None] * np.ones((1, 3))))
@@ -245,11 +245,6 @@ def craig_bampton(fe: FEModel, geometry: HousingGeometry, nodes: list[InterfaceN
         node_positions=np.asarray([nd.position for nd in seats + points]),
         rigid=rigid, nominal_modulus=dict(modulus), nominal_density=dict(density),
         modulus_range=dict(modulus_range))
-
-
-def fe_mesh(fe: FEModel):
-    """The mesh behind an FE model's basis."""
-    return fe.basis.mesh
 
 
 class ReducedModelError(ValueError):
