@@ -27,7 +27,7 @@ sys.path.insert(0, os.path.dirname(__file__))
 import motorjax as mj  # noqa: E402
 import numba_motor  # noqa: E402
 from motorjax.signal import order_amplitudes, to_db  # noqa: E402
-from motorjax.simulate import integrate_fixed, record_lengths, sweep  # noqa: E402
+from motorjax.simulate import integrate_fixed, record_lengths, sample_times, sweep  # noqa: E402
 
 RPM = 10000.0
 ORDERS = np.arange(1, 20)
@@ -86,7 +86,7 @@ def main():
 
     # scipy at matched spectral accuracy: loosest DOP853 rtol whose orders agree with the
     # JAX fast path within 0.1 dB (the accuracy the fast path is tested to)
-    ts = (n_settle + s.output_decimation * (1 + np.arange(n_samples))) / s.step_hz
+    ts = np.asarray(sample_times(model, n_settle, n_samples))
     args = {"omega": RPM * 2 * np.pi / 60}
     vf = jax.jit(lambda t, y: model.vector_field(t, y, args))
     acc = jax.jit(jax.vmap(lambda t, y: model.accelerometer(t, y, args)))

@@ -157,9 +157,8 @@ def integrate_adaptive(model: MotorModel, y0, rpm, n_settle_steps: int, n_sample
 
     Returns (signal, diffrax Solution) — the solution's ``result`` tells failures.
     """
-    s = model.settings
-    dt = 1.0 / s.step_hz
-    ts = (n_settle_steps + s.output_decimation * (1 + jnp.arange(n_samples))) * dt
+    dt = 1.0 / model.settings.step_hz
+    ts = sample_times(model, n_settle_steps, n_samples)
     args = _args(rpm)
     sol = diffrax.diffeqsolve(
         diffrax.ODETerm(model.vector_field), solver or diffrax.Dopri8(), 0.0, ts[-1], dt,
@@ -169,6 +168,12 @@ def integrate_adaptive(model: MotorModel, y0, rpm, n_settle_steps: int, n_sample
         max_steps=max_steps, throw=False)
     signal = jax.vmap(lambda t, y: model.accelerometer(t, y, args))(ts, sol.ys)
     return signal, sol
+
+
+def sample_times(model: MotorModel, n_settle_steps: int, n_samples: int):
+    """Times [s] of the accelerometer samples: every output_decimation steps after settling."""
+    s = model.settings
+    return (n_settle_steps + s.output_decimation * (1 + jnp.arange(n_samples))) / s.step_hz
 
 
 def record_lengths(model: MotorModel, settle_s=None, record_s=None) -> tuple[int, int]:
@@ -207,7 +212,7 @@ def _finish(model, rpm, signal, ok, n_settle):
     s = model.settings
     freq, amp = amplitude_spectrum(signal, s.sample_hz)
     keep = int(np.searchsorted(np.asarray(freq), s.band_hz, side="right"))
-    t = (n_settle + s.output_decimation * (1 + jnp.arange(signal.shape[-1]))) / s.step_hz
+    t = sample_times(model, n_settle, signal.shape[-1])
     ok = ok & jnp.all(jnp.isfinite(signal), axis=-1)
     return SteadyState(jnp.asarray(rpm, dtype=jnp.float64), t, signal, freq[:keep],
                        amp[..., :keep], to_db(amp[..., :keep]), ok, s.sample_hz)

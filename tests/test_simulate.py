@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 
 import motorjax as mj
 from motorjax.signal import order_amplitudes, to_db
-from motorjax.simulate import integrate_fixed, record_lengths, sweep
+from motorjax.simulate import integrate_fixed, record_lengths, sample_times, sweep
 
 ORDERS = np.arange(1, 20)
 RPM = 10000.0
@@ -58,7 +58,7 @@ def test_fast_path_agrees_with_scipy_dop853(model, y0):
     n_settle, n_samples = record_lengths(model, settle, record)
     fast, _ = integrate_fixed(model, y0, RPM, n_settle, n_samples)
     s = model.settings
-    ts = (n_settle + s.output_decimation * (1 + np.arange(n_samples))) / s.step_hz
+    ts = np.asarray(sample_times(model, n_settle, n_samples))
     args = {"omega": RPM * 2 * np.pi / 60}
     vf = jax.jit(lambda t, y: model.vector_field(t, y, args))
     acc = jax.jit(jax.vmap(lambda t, y: model.accelerometer(t, y, args)))
