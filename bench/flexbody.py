@@ -12,7 +12,6 @@ import os
 
 os.environ.setdefault("XLA_FLAGS", f"--xla_force_host_platform_device_count={os.cpu_count()}")
 
-import dataclasses  # noqa: E402
 import time  # noqa: E402
 
 import equinox as eqx  # noqa: E402
@@ -21,7 +20,7 @@ import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
 import motorjax as mj  # noqa: E402
-from motorjax.flexbody.__main__ import load_part  # noqa: E402
+from motorjax.flexbody.housing import load_part  # noqa: E402
 from motorjax.flexbody.build import build_part, nominal_properties  # noqa: E402
 from motorjax.flexbody.fe import HousingGeometry  # noqa: E402
 from motorjax.simulate import integrate_fixed, record_lengths  # noqa: E402
@@ -67,18 +66,9 @@ def main():
           f"{t_f * 1e3:.1f} ms; FRF + gradient w.r.t. {e.size} moduli and {n} dampings "
           f"{t_g * 1e3:.1f} ms")
 
-    model = mj.atlas_example()
-    modal = body.modal_body(e, rho, jnp.full(n, 0.02), n_modes=n)
-    seat_z = reduced.node_positions[[reduced.node_names.index("KTA seat"),
-                                     reduced.node_names.index("KT seat")], 2]
-    fe_model = dataclasses.replace(
-        model, housing=modal, bearing_z=jnp.asarray(seat_z),
-        seat_nodes=tuple(modal.node_index(s) for s in ("KTA seat", "KT seat")),
-        armature_nodes=tuple(modal.node_index(f"armature {k}") for k in range(12)),
-        accelerometer_node=modal.node_index("accelerometer"))
-    ns, nr = record_lengths(model)
-    for name, m in (("config-modal housing (14 modes)", model),
-                    (f"FE assembly housing ({modal.n_modes} modes)", fe_model)):
+    ns, nr = record_lengths(mj.atlas_example())
+    for name, m in (("config-modal housing (14 modes)", mj.atlas_example(housing={"model": "modes"})),
+                    (f"FE assembly housing ({6 + n} modes, the default)", mj.atlas_example())):
         y0 = mj.static_equilibrium(m)
         run = eqx.filter_jit(lambda mm, y: integrate_fixed(mm, y, 10000.0, ns, nr)[0])
         jax.block_until_ready(run(m, y0))

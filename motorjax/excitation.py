@@ -53,10 +53,14 @@ class EMForcing(eqx.Module):
         return jnp.einsum("ok,okm->m", self.magnitudes(t, omega), projected)
 
 
-def em_forcing_from_config(cfg, n_armatures: int) -> EMForcing:
-    """EM forcing with amplitudes from the config and phases from its seed."""
+def em_forcing_from_config(cfg, armature_angles) -> EMForcing:
+    """EM forcing with amplitudes from the config and phases from its seed.
+
+    armature_angles: (n_armatures,) angular positions θ_k [rad] of the armature centres.
+    """
+    angles = jnp.asarray(armature_angles, dtype=jnp.float64)
     key = jax.random.PRNGKey(cfg.phase_seed)
-    phases = jax.random.uniform(key, (len(ORDERS), n_armatures), jnp.float64, 0.0, 2 * jnp.pi)
+    phases = jax.random.uniform(key, (len(ORDERS), angles.shape[0]), jnp.float64, 0.0,
+                                2 * jnp.pi)
     amps = jnp.asarray([getattr(cfg, k) for k in AMPLITUDE_KEYS], dtype=jnp.float64)
-    angles = 2 * jnp.pi * jnp.arange(n_armatures) / n_armatures
     return EMForcing(amps, phases, angles)

@@ -27,12 +27,14 @@ from pathlib import Path
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from motorjax.bearing.bushing import BushingBearing
 from motorjax.bearing.contact import HertzBearing, hertz_bearing_from_config
-from motorjax.config import MotorConfig, default_config_path, load_config
+from motorjax.config import ConfigError, MotorConfig, default_config_path, load_config
 from motorjax.excitation import EMForcing, em_forcing_from_config
-from motorjax.flexbody.modal import ModalBody, housing_from_config
+from motorjax.flexbody.housing import fe_housing
+from motorjax.flexbody.modal import ModalBody, housing_from_config, housing_node_positions
 from motorjax.rotor import RigidRotor, rotor_from_config
 
 N_ROTOR = 4
@@ -68,6 +70,7 @@ class MotorModel(eqx.Module):
     armature_nodes: tuple[int, ...] = eqx.field(static=True)
     accelerometer_node: int = eqx.field(static=True)
     settings: SimSettings = eqx.field(static=True)
+    couplings: tuple = ()         # extra rotor–housing force elements (effects)
 
     @property
     def n_modes(self) -> int:
@@ -132,12 +135,15 @@ class MotorModel(eqx.Module):
         gen_r = jnp.sum(jax.vmap(self.rotor.generalised_force)(f_b, self.bearing_z), axis=0)
         gen_r = gen_r + self.rotor.generalised_force(
             s * self.rotor.unbalance_force(t, omega), self.rotor.unbalance_z)
-        a_r = self.rotor.acceleration(v_r, gen_r, omega, self.gravity)
         shapes = self.housing.shapes
         modal_f = -self.gravity * self.housing.participation[:, 1] + self.suspension_preload()
         modal_f = modal_f - jnp.einsum("bdm,bd->m", shapes[jnp.asarray(self.seat_nodes), :2], f_b)
         arm = shapes[jnp.asarray(self.armature_nodes)]
         modal_f = modal_f + s * self.excitation.modal_force(t, omega, arm)
+        for coupling in self.couplings:
+            g_r, g_h = coupling(self, t, (q_r, q_h, v_r, v_h), omega, s)
+            gen_r, modal_f = gen_r + g_r, modal_f + g_h
+        a_r = self.rotor.acceleration(v_r, gen_r, omega, self.gravity)
         a_h = self.housing.modal_acceleration(q_h, v_h, modal_f)
         return jnp.concatenate([v_r, v_h, a_r, a_h])
 
@@ -155,22 +161,49 @@ def _direction(cfg) -> jnp.ndarray:
     return jnp.asarray(vectors[cfg.accelerometer_direction], dtype=jnp.float64)
 
 
+def _check_fe_layout(cfg: MotorConfig, names, positions) -> None:
+    """The FE nodes must sit where the config's shaft and accelerometer say."""
+    for key, node in (("bearing_kta_z_m", "KTA seat"), ("bearing_kt_z_m", "KT seat")):
+        z = positions[names.index(node)][2]
+        if abs(getattr(cfg.shaft, key) - z) > 1e-9:
+            raise ConfigError(f"{cfg.source}: shaft.{key} = {getattr(cfg.shaft, key)} m but "
+                              f"the FE housing's {node} is at z = {z:.6g} m")
+    acc = positions[names.index("accelerometer")]
+    angle = np.arctan2(acc[1], acc[0])
+    if abs(np.angle(np.exp(1j * (cfg.housing.accelerometer_angle_rad - angle)))) > 1e-9:
+        raise ConfigError(f"{cfg.source}: housing.accelerometer_angle_rad = "
+                          f"{cfg.housing.accelerometer_angle_rad} but the FE accelerometer "
+                          f"node is at {angle:.6g} rad")
+    n_fe = sum(n.startswith("armature ") for n in names)
+    if n_fe != cfg.housing.n_armatures:
+        raise ConfigError(f"{cfg.source}: housing.n_armatures = {cfg.housing.n_armatures} "
+                          f"but the FE housing has {n_fe} armature nodes")
+
+
 def motor_from_config(cfg: MotorConfig | str | Path) -> MotorModel:
     """Assemble the :class:`MotorModel` described by a config (path or loaded)."""
     if not isinstance(cfg, MotorConfig):
         cfg = load_config(cfg)
     rotor = rotor_from_config(cfg.rotor, cfg.flywheel, cfg.unbalance)
-    housing = housing_from_config(cfg.housing, cfg.shaft)
+    n_arm = cfg.housing.n_armatures
+    fe = None
+    if cfg.housing.model == "fe":
+        fe = fe_housing(cfg)
+        housing, positions = fe.modal_body(), fe.positions
+        _check_fe_layout(cfg, housing.node_names, positions)
+    else:
+        housing = housing_from_config(cfg.housing, cfg.shaft)
+        positions = housing_node_positions(cfg.housing, cfg.shaft)[1]
     bearing = hertz_bearing_from_config(cfg.bearing)
     names = housing.node_names
-    n_arm = cfg.housing.n_armatures
+    arm = positions[[names.index(f"armature {k}") for k in range(n_arm)]]
     sim = cfg.simulation
     model = MotorModel(
         rotor=rotor,
         housing=housing,
         bearings=(bearing, bearing),
         bearing_z=jnp.asarray([cfg.shaft.bearing_kta_z_m, cfg.shaft.bearing_kt_z_m]),
-        excitation=em_forcing_from_config(cfg.excitation, n_arm),
+        excitation=em_forcing_from_config(cfg.excitation, np.arctan2(arm[:, 1], arm[:, 0])),
         accelerometer_direction=_direction(cfg.housing),
         gravity=jnp.asarray(sim.gravity_m_s2, dtype=jnp.float64),
         seat_nodes=(names.index("KTA seat"), names.index("KT seat")),
@@ -182,6 +215,9 @@ def motor_from_config(cfg: MotorConfig | str | Path) -> MotorModel:
     if cfg.bearing.model == "bushing":
         from motorjax.simulate import with_bushing_bearings
         model = with_bushing_bearings(model)
+    if cfg.effects:
+        from motorjax.effects import EffectContext, apply_effects
+        model = apply_effects(model, cfg, EffectContext(cfg, fe, positions))
     return model
 
 

@@ -53,9 +53,20 @@ def test_harmonics_stand_out_of_the_floor_up_to_12x(m3, ref):
     assert np.all(levels > _floor_db(m3) + 10.0), levels
 
 
-@pytest.mark.parametrize("order,key", [(2, "sideband_spacing_2x_hz"), (7, "sideband_spacing_7x_hz")])
-def test_sideband_spacing_with_contact_angle_and_clearance(m3, ref, order, key):
-    spacing, (lower, upper) = _spacing(m3, order)
+@pytest.fixture(scope="module")
+def m3_modal(rpm):
+    """M3 on the assumed modal housing. With the FE housing (the default) the lower 7X
+    sideband falls more than 80 dB under the 7X line, inside its Hann leakage skirt, so
+    the pair at 7X is checked on the modal housing (the mechanism is the bearing's)."""
+    return _run(rpm, housing={"model": "modes"})
+
+
+@pytest.mark.parametrize("order,key,housing", [(2, "sideband_spacing_2x_hz", "fe"),
+                                               (2, "sideband_spacing_2x_hz", "modes"),
+                                               (7, "sideband_spacing_7x_hz", "modes")])
+def test_sideband_spacing_with_contact_angle_and_clearance(m3, m3_modal, ref, order, key,
+                                                           housing):
+    spacing, (lower, upper) = _spacing(m3 if housing == "fe" else m3_modal, order)
     assert abs(lower - upper) < 1.0, "the pair must sit symmetrically around the order"
     assert spacing == pytest.approx(ref[key], rel=ref["spacing_tolerance_rel"])
 

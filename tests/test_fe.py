@@ -2,8 +2,8 @@
 
 import numpy as np
 import pytest
-import scipy.sparse.linalg as sla
 
+from motorjax.flexbody.reduce import natural_frequencies_full
 from motorjax.flexbody.fe import DEFAULT_MATERIALS, HousingGeometry, assemble, build_lattice, part_mesh
 
 
@@ -35,8 +35,7 @@ def test_volumes_match_the_geometry(stator):
 def test_six_rigid_modes_and_symmetric_matrices(stator):
     k, m = stator.matrices(DEFAULT_MATERIALS)
     assert abs(k - k.T).max() < 1e-9 * abs(k).max() and abs(m - m.T).max() < 1e-12 * abs(m).max()
-    w = sla.eigsh(k, k=8, M=m, sigma=-1e4, which="LM", return_eigenvectors=False)
-    f = np.sort(np.sqrt(np.abs(w))) / (2 * np.pi)
+    f = natural_frequencies_full(k, m, 8)
     assert np.all(f[:6] < 1.0) and f[6] > 500.0
 
 
@@ -56,8 +55,7 @@ def test_square_stator_corners_split_the_n2_pair():
     def first_two(g):
         fe = assemble(g, "stator")
         k, m = fe.matrices(DEFAULT_MATERIALS)
-        w = sla.eigsh(k, k=8, M=m, sigma=-1e4, which="LM", return_eigenvectors=False)
-        f = np.sort(np.sqrt(np.abs(w)))[6:8] / (2 * np.pi)
+        f = natural_frequencies_full(k, m, 8)[6:8]
         return f[1] / f[0]
 
     assert first_two(HousingGeometry(stator_corners=())) == pytest.approx(1.0, abs=1e-4)

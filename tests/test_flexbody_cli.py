@@ -6,12 +6,12 @@ import sys
 
 import numpy as np
 import pytest
-import scipy.sparse.linalg as sla
+
 
 from motorjax.config import load_config
-from motorjax.flexbody.__main__ import load_part
+from motorjax.flexbody.housing import load_part
 from motorjax.flexbody.fe import DEFAULT_MATERIALS, HousingGeometry, Material, assemble
-from motorjax.flexbody.reduce import constrained_matrices, interface_nodes
+from motorjax.flexbody.reduce import constrained_matrices, interface_nodes, natural_frequencies_full
 
 
 def _cli(*args):
@@ -42,7 +42,7 @@ def test_modulus_outside_the_declared_range_is_an_error(config_path, tmp_path):
     import re
 
     text, n = re.subn(r"(?m)^armature_modulus_pa = \S+", "armature_modulus_pa = 900e9",
-                      config_path.read_text())
+                      config_path.read_text(), count=1)     # the [flexbody] value
     assert n == 1
     cfg_path = tmp_path / "c.toml"
     cfg_path.write_text(text.replace('"../data/housing"', f'"{config_path.parent.parent / "data" / "housing"}"'))
@@ -60,8 +60,7 @@ def test_shipped_reduced_part_matches_full_fe(config_path, part):
     mats = {m: Material(float(e[body.materials.index(m)]), DEFAULT_MATERIALS[m].poisson_ratio,
                         float(rho[body.materials.index(m)])) for m in body.materials}
     k, m = constrained_matrices(fe, HousingGeometry(), interface_nodes(HousingGeometry(), part), mats)
-    w = sla.eigsh(k, k=26, M=m, sigma=-1e4, which="LM", return_eigenvectors=False)
-    full = np.sort(np.sqrt(np.abs(w)))[6:] / (2 * np.pi)
+    full = natural_frequencies_full(k, m, 26)[6:]
     red = np.asarray(body.natural_frequencies_hz(e, rho, full.size))
     band = full < 3500.0
     assert band.sum() >= 1

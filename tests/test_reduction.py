@@ -10,7 +10,8 @@ from motorjax.flexbody.fe import DEFAULT_MATERIALS, Material, HousingGeometry, a
 from motorjax.flexbody.calibrate import calibrate, pair_by_frequency
 from motorjax.flexbody.parametric import ParametricFlexbody
 from motorjax.flexbody.reduce import (ReducedModelError, check_parameters, craig_bampton,
-                                      interface_nodes, load_reduced, save_reduced)
+                                      interface_nodes, load_reduced, save_reduced,
+                                      natural_frequencies_full, vertex_dofs)
 
 RANGE = (50e9, 150e9)     # declared armature modulus range [Pa]
 
@@ -29,9 +30,7 @@ def _full_hz(fe, e_arm):
     mats = dict(DEFAULT_MATERIALS)
     mats["armature"] = Material(e_arm, 0.30, DEFAULT_MATERIALS["armature"].density)
     k, m = fe.matrices(mats)
-    w = sla.eigsh(k, k=24, M=m, sigma=-1e4, which="LM", return_eigenvectors=False)
-    f = np.sort(np.sqrt(np.abs(w))) / (2 * np.pi)
-    return f[6:]
+    return natural_frequencies_full(k, m, 24)[6:]
 
 
 @pytest.mark.parametrize("e_arm,tol", [(100e9, 0.005), (RANGE[0], 0.01), (RANGE[1], 0.01),
@@ -171,3 +170,29 @@ def test_matrix_market_import_reads_the_same_model(stator, tmp_path):
     (tmp_path / "model.toml").write_text("node_names = []\n")
     with pytest.raises(ReducedModelError, match="model.toml: missing key 'materials'"):
         load_reduced(tmp_path)
+
+
+def test_reduced_frf_matches_a_direct_full_fe_harmonic_solve(stator):
+    """Receptance (K − ω²M)⁻¹ of the full FE vs the reduced model, away from resonances."""
+    fe, red, e, rho = stator
+    nodes = {nd.name: nd for nd in interface_nodes(HousingGeometry(), "stator")}
+    mats = {m: Material(e[m], DEFAULT_MATERIALS[m].poisson_ratio, rho[m]) for m in e}
+    k, m = fe.matrices(mats)
+    a_dof = vertex_dofs(fe.basis, fe.basis.mesh, nodes["accelerometer"])[1]
+    b_dof = vertex_dofs(fe.basis, fe.basis.mesh, nodes["armature 3"])[0]
+    full_hz = _full_hz(fe, e["armature"])
+    pf = ParametricFlexbody.from_reduced(red)
+    ev = jnp.array([e[x] for x in pf.materials])
+    rv = jnp.array([rho[x] for x in pf.materials])
+    n_el = pf.stiffness.shape[1] - 6
+    body = pf.modal_body(ev, rv, jnp.full(n_el, 1e-9), n_modes=n_el, suspension_hz=1e-3,
+                         suspension_zeta=1e-9)
+    for f_hz in (500.0, 1250.0, 2600.0):
+        assert np.min(np.abs(full_hz / f_hz - 1.0)) > 0.05      # away from resonances
+        w = 2 * np.pi * f_hz
+        force = np.zeros(k.shape[0])
+        force[b_dof] = 1.0
+        direct = sla.spsolve((k - w**2 * m).tocsc(), force)[a_dof]
+        reduced = complex(body.frf(w, "accelerometer", "y", "armature 3", "x",
+                                   kind="receptance"))
+        assert reduced.real == pytest.approx(direct, rel=0.01)

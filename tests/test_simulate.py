@@ -25,6 +25,13 @@ def y0(model):
     return mj.static_equilibrium(model)
 
 
+@pytest.fixture(scope="module")
+def modal_model():
+    """The motor on the assumed modal housing (config modes: ring modes leave the seats
+    still, and the housing's mass and inertia are the config's), for closed-form checks."""
+    return mj.atlas_example(housing={"model": "modes"})
+
+
 def test_static_equilibrium_balances_the_rotor_weight(model, y0):
     acc = model.vector_field(0.0, y0, {"omega": 0.0})
     assert float(jnp.max(jnp.abs(acc))) < 1e-6                  # m/s², at rest
@@ -162,7 +169,9 @@ def test_gradient_with_respect_to_clearance(model, y0):
     assert g == pytest.approx(fd, rel=0.02)
 
 
-def test_linearisation_matches_the_vector_field_and_keeps_uncoupled_modes(model, y0):
+def test_linearisation_matches_the_vector_field_and_keeps_uncoupled_modes(modal_model):
+    model = modal_model
+    y0 = mj.static_equilibrium(model)
     lin = mj.linearize(model, 1.0, y0=y0)
     dy = 1e-9 * jnp.ones_like(y0)
     args = {"omega": 2 * np.pi / 60}
@@ -174,19 +183,21 @@ def test_linearisation_matches_the_vector_field_and_keeps_uncoupled_modes(model,
         assert np.min(np.abs(np.asarray(lin.natural_hz) - f_ring * np.sqrt(1 - 0.02**2))) < 0.5
 
 
-def test_linear_frf_of_housing_alone_matches_modal_superposition(model, y0):
+def test_linear_frf_of_housing_alone_matches_modal_superposition(modal_model):
     """A force on an armature, response at the accelerometer: the linearised motor's FRF
     tends to the housing ModalBody's FRF where the rotor does not take part (ring modes)."""
-    lin = mj.linearize(model, 1.0, y0=y0)
+    model = modal_model
+    lin = mj.linearize(model, 1.0)
     f = jnp.array([1997.0 * np.sqrt(1 - 0.02**2)])
     h_motor = mj.simulate.linear_frf(model, lin, f, "armature 3", "y")
     assert np.isfinite(np.asarray(h_motor)).all() and float(jnp.abs(h_motor[0])) > 1.0
 
 
-def test_gyroscopic_whirl_split_grows_with_speed(model):
+def test_gyroscopic_whirl_split_grows_with_speed(modal_model):
     """At rest the motor's rocking pair on the suspension is (nearly) degenerate; with
     spin the flywheel's polar inertia splits it, forward branch rising with speed (the
     free-free nutation frequency tends to I_p Ω / I_d of the whole motor)."""
+    model = modal_model
     rpms, f = mj.simulate.natural_frequencies_vs_speed(model, [1.0, 5000.0, 10000.0])
     forward = f[:, 5]            # the branch above the 5 Hz suspension modes
     assert forward[0] < 6.0 < forward[1] < forward[2]

@@ -18,26 +18,7 @@ import numpy as np
 
 from motorjax.cli import UsageError, atomic_write_bytes, run
 from motorjax.flexbody.fe import PARTS
-
-
-def load_part(cfg, part: str):
-    """(ReducedModel, ParametricFlexbody, E vector, ρ vector) of a part at the config."""
-    import jax.numpy as jnp
-
-    from motorjax.flexbody.parametric import ParametricFlexbody
-    from motorjax.flexbody.reduce import check_parameters, load_reduced
-
-    path = Path(cfg.flexbody.reduced_model_dir) / f"{part}.npz"
-    if not path.exists():
-        raise FileNotFoundError(f"{path}: reduced model missing; build it with "
-                                "python -m motorjax.flexbody.build")
-    reduced = load_reduced(path)
-    moduli = {m: v for m, v in cfg.flexbody.moduli().items() if m in reduced.materials}
-    check_parameters(reduced, {m: v for m, v in moduli.items() if m in reduced.modulus_range})
-    body = ParametricFlexbody.from_reduced(reduced)
-    e = jnp.array([moduli[m] for m in body.materials])
-    rho = jnp.array([reduced.nominal_density[m] for m in body.materials])
-    return reduced, body, e, rho
+from motorjax.flexbody.housing import load_part
 
 
 def _node_dir(text: str, names) -> tuple[str, str]:

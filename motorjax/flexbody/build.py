@@ -28,10 +28,15 @@ from motorjax.flexbody.reduce import craig_bampton, interface_nodes, save_reduce
 PART_MASS_KG = {"KT": 0.350, "KTA": 0.400, "stator": 1.30}
 SCREW_MASS_KG = 4 * 0.005
 MODULUS_RANGE = {                      # declared calibration ranges [Pa]
-    "KT": (35e9, 105e9), "KTA": (35e9, 105e9),
+    # covers: effective moduli of the solid simplified cups (the real die-cast covers
+    # have windows and thin webs the lattice lacks, see the README), hence the wide range
+    "KT": (2e9, 105e9), "KTA": (2e9, 105e9), "KT skirt": (2e9, 105e9),
+    "KTA skirt": (2e9, 105e9),
+    "KT joint": (0.5e9, 105e9), "KTA joint": (0.5e9, 105e9),   # joint_compliance effect
     "steel": (150e9, 230e9), "armature": (2e9, 150e9),
 }
 N_MODES = 30                           # fixed-interface modes per parameter point
+MAX_ENRICHMENT = {"assembly": 60}      # keeps the welded assembly at ~150 reduced DOFs
 
 
 def nominal_properties(geometry: HousingGeometry) -> tuple[dict, dict]:
@@ -39,10 +44,12 @@ def nominal_properties(geometry: HousingGeometry) -> tuple[dict, dict]:
     vol = assemble(geometry, "assembly").volume
     modulus = {m: DEFAULT_MATERIALS[m].youngs_modulus for m in vol}
     steel = DEFAULT_MATERIALS["steel"].density
-    density = {"KT": PART_MASS_KG["KT"] / vol["KT"], "KTA": PART_MASS_KG["KTA"] / vol["KTA"],
-               "steel": steel,
-               "armature": (PART_MASS_KG["stator"] - steel * vol["steel"]) / vol["armature"],
-               "screw": SCREW_MASS_KG / vol["screw"]}
+    cover = {c: PART_MASS_KG[c] / (vol[c] + vol[f"{c} skirt"] + vol[f"{c} joint"])
+             for c in ("KT", "KTA")}
+    density = {f"{c}{region}": cover[c] for c in ("KT", "KTA")
+               for region in ("", " skirt", " joint")}
+    density.update(steel=steel, screw=SCREW_MASS_KG / vol["screw"],
+                   armature=(PART_MASS_KG["stator"] - steel * vol["steel"]) / vol["armature"])
     return modulus, density
 
 
@@ -51,7 +58,8 @@ def build_part(part: str, geometry: HousingGeometry, modulus: dict, density: dic
     ranges = {m: r for m, r in MODULUS_RANGE.items() if m in fe.stiffness}
     return craig_bampton(fe, geometry, interface_nodes(geometry, part),
                          {m: modulus[m] for m in fe.stiffness},
-                         {m: density[m] for m in fe.mass}, ranges, n_modes=N_MODES)
+                         {m: density[m] for m in fe.mass}, ranges, n_modes=N_MODES,
+                         max_enrichment=MAX_ENRICHMENT.get(part))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -8,9 +8,10 @@ over the free moduli θ_p = log E_p (positive by construction), solved by optimi
 Levenberg–Marquardt with the Jacobian from JAX (through :func:`eigh_broadened`).
 
 Mode pairing is explicit: ``pairing[k]`` is the elastic model mode (0 = first elastic)
-paired with measured mode k. :func:`pair_by_frequency` proposes a one-to-one pairing
-that minimises Σ |ln(f_model/f_meas)| (Hungarian assignment) among the model modes a
-test could see, and the result reports the pairing it used.
+paired with measured mode k. :func:`pair_by_frequency` proposes an order-preserving
+one-to-one pairing that minimises Σ |ln(f_model/f_meas)| among the model modes a test
+could see; the calibration re-pairs at the fitted moduli until the pairing is stable,
+and the result reports the pairing it used.
 """
 
 from __future__ import annotations
@@ -25,24 +26,40 @@ from pathlib import Path
 import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
-from scipy.optimize import linear_sum_assignment
 
 from motorjax.flexbody.parametric import ParametricFlexbody
 
 
 def pair_by_frequency(model_hz, measured_hz, candidates=None) -> list[int]:
-    """One-to-one pairing measured → model mode minimising Σ |ln(f_model/f_meas)|.
+    """Order-preserving one-to-one pairing measured → model mode minimising
+    Σ |ln(f_model/f_meas)| (dynamic programming over the ascending lists).
 
-    candidates: indices of the model modes eligible (e.g. excluding a mode the test
-    cannot excite); default all.
+    Without measured mode shapes (no MAC) the order of the modes is the one thing a
+    frequency list tells, so the k-th measured mode pairs with a later model mode than
+    the (k−1)-th. candidates: indices of the model modes eligible (e.g. excluding
+    modes the test cannot excite); default all.
     """
     model_hz = np.asarray(model_hz, dtype=float)
+    measured = np.asarray(measured_hz, dtype=float)
     idx = np.arange(model_hz.size) if candidates is None else np.asarray(candidates)
-    cost = np.abs(np.log(model_hz[idx][None, :] / np.asarray(measured_hz, float)[:, None]))
-    rows, cols = linear_sum_assignment(cost)
-    out = [0] * len(measured_hz)
-    for r, c in zip(rows, cols):
-        out[r] = int(idx[c])
+    idx = idx[np.argsort(model_hz[idx], kind="stable")]
+    order = np.argsort(measured, kind="stable")
+    n, m = measured.size, idx.size
+    if m < n:
+        raise ValueError(f"{n} measured modes but only {m} candidate model modes")
+    cost = np.abs(np.log(model_hz[idx][None, :] / measured[order][:, None]))
+    best = np.full((n + 1, m + 1), np.inf)
+    best[0, :] = 0.0
+    for i in range(1, n + 1):
+        for j in range(i, m + 1):
+            best[i, j] = min(best[i, j - 1], best[i - 1, j - 1] + cost[i - 1, j - 1])
+    out = [0] * n
+    j = m
+    for i in range(n, 0, -1):
+        while best[i, j] == best[i, j - 1]:
+            j -= 1
+        out[order[i - 1]] = int(idx[j - 1])
+        j -= 1
     return out
 
 
@@ -97,17 +114,24 @@ def calibrate(body: ParametricFlexbody, modulus: dict, density: dict, measured_h
 
     x0 = jnp.log(e0[free_idx])
     before = np.asarray(model_hz(x0))
-    if pairing is None:
-        pairing = pair_by_frequency(before, measured, candidates)
-    pair = jnp.asarray(pairing)
     meas = jnp.asarray(measured)
 
-    def residual(log_e, _):
+    def residual(log_e, pair):
         return (model_hz(log_e)[pair] - meas) / meas
 
-    sol = optx.least_squares(residual, optx.LevenbergMarquardt(rtol=rtol, atol=atol), x0,
-                             max_steps=max_steps, throw=False)
-    after = np.asarray(model_hz(sol.value))
+    solver = optx.LevenbergMarquardt(rtol=rtol, atol=atol)
+    fixed = pairing is not None
+    pairing = list(pairing) if fixed else pair_by_frequency(before, measured, candidates)
+    x = x0
+    for _ in range(1 if fixed else 5):      # re-pair at the fitted moduli until stable
+        sol = optx.least_squares(residual, solver, x, args=jnp.asarray(pairing),
+                                 max_steps=max_steps, throw=False)
+        x = sol.value
+        after = np.asarray(model_hz(x))
+        new = pairing if fixed else pair_by_frequency(after, measured, candidates)
+        if new == pairing:
+            break
+        pairing = new
     fitted = dict(modulus)
     for m, v in zip(free, np.exp(np.asarray(sol.value))):
         fitted[m] = float(v)
@@ -118,7 +142,7 @@ def calibrate(body: ParametricFlexbody, modulus: dict, density: dict, measured_h
 
 
 
-FREE_MATERIALS = {"KT": ("KT",), "KTA": ("KTA",), "stator": ("steel", "armature")}
+FREE_MATERIALS = {"KT": ("KT", "KT skirt"), "KTA": ("KTA", "KTA skirt"), "stator": ("steel", "armature")}
 
 
 def in_plane_modes(body: ParametricFlexbody, modulus, density, n_modes: int,
@@ -139,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
     part's moduli to its measured frequencies (``--reference``, default the thesis'
     Tables 4.2–4.4 in data/atlas_reference.toml) and print the table and the moduli."""
     from motorjax.config import load_config
-    from motorjax.flexbody.__main__ import load_part
+    from motorjax.flexbody.housing import load_part
 
     parser = argparse.ArgumentParser(prog="python -m motorjax.flexbody.calibrate",
                                      description=main.__doc__)
@@ -173,7 +197,7 @@ def main(argv: list[str] | None = None) -> int:
     else:
         print(cal.table(f"{args.part}: measured vs calibrated model (model modes from 1)"))
         for m in FREE_MATERIALS[args.part]:
-            print(f"{m.lower()}_modulus_pa = {cal.modulus[m]:.6e}")
+            print(f"{m.lower().replace(' ', '_')}_modulus_pa = {cal.modulus[m]:.6e}")
     return 0 if cal.converged else 1
 
 

@@ -16,7 +16,11 @@ Simplified geometry (every dimension in :class:`HousingGeometry`, metres):
   length ``stack_length``;
 * **KTA / KT covers**: cups at either end: a plate of ``plate_thickness`` from the
   bearing seat r_seat to r_out, a skirt r ∈ [r_yoke_in, r_out] of ``skirt_height`` that
-  sits on the yoke's end face, a hub r ∈ [r_seat, r_hub] of ``hub_length`` around the
+  sits on the yoke's end face (its own material, "KT skirt"/"KTA skirt": the real
+  die-cast covers have windows and ribs in the plate that the solid lattice lacks, so
+  plate and skirt get separate effective moduli, with one density per cover; in the
+  assembly the skirt's cell layer on the yoke is the "KT joint"/"KTA joint" material,
+  equal to the skirt when welded and softer for the ``joint_compliance`` effect), a hub r ∈ [r_seat, r_hub] of ``hub_length`` around the
   bearing seat, and 4 screw lugs r ∈ [r_out, r_lug];
 * **screws**: 4 columns of "screw" material r ∈ [r_out, r_lug] joining the lugs of the
   two covers (beam-like, no pretension; their modulus is scaled so that the column's
@@ -58,14 +62,16 @@ class HousingGeometry:
     # (outer radius [m], half-width [deg]); the screws pass through these corners
     stator_corners: tuple[tuple[float, float], ...] = ((0.060, 26.25),)
     # square-ish cover plates: plate material beyond r_out at the lug angles, as steps
-    cover_corners: tuple[tuple[float, float], ...] = ()
+    cover_corners: tuple[tuple[float, float], ...] = ((0.060, 26.25),)
     plate_thickness: float = 0.005
-    skirt_height: float = 0.012
+    skirt_height: float = 0.020     # sets the bearing span: seats 70 mm apart (Adams model)
     hub_length: float = 0.010
     stack_length: float = 0.030
     z_cells_plate: int = 1
     z_cells_skirt: int = 2
     z_cells_stack: int = 4
+    z_start: float = 0.005          # KTA plate face: puts the KTA seat at z = 10 mm, the KT
+                                    # seat at 80 mm (the Adams model's bearing stations)
     screw_area: float = 14.2e-6     # M5 stress area [m²]
     refine: int = 1                 # uniform lattice refinement factor
 
@@ -83,6 +89,10 @@ class Material:
 DEFAULT_MATERIALS = {
     "KT": Material(70e9, 0.33, 2700.0),        # die-cast aluminium; density set by the mass
     "KTA": Material(70e9, 0.33, 2700.0),
+    "KT skirt": Material(70e9, 0.33, 2700.0),  # the cover's skirt: its own effective E
+    "KTA skirt": Material(70e9, 0.33, 2700.0),
+    "KT joint": Material(70e9, 0.33, 2700.0),  # assembly only: the skirt layer on the yoke
+    "KTA joint": Material(70e9, 0.33, 2700.0),
     "steel": Material(200e9, 0.30, 7650.0),    # electrical steel laminations
     "armature": Material(100e9, 0.30, 7650.0), # teeth + windings, E calibrated, ρ from mass
     "screw": Material(210e9, 0.30, 7850.0),    # scaled by screw_area / column area
@@ -117,15 +127,16 @@ def build_lattice(g: HousingGeometry) -> Lattice:
     r = _lines(r_pts, k)
     n_theta = g.n_teeth * g.theta_cells_per_pitch * k
     theta = 2 * np.pi * np.arange(n_theta) / n_theta
-    z_kta_plate = g.plate_thickness
+    z_kta_plate = g.z_start + g.plate_thickness
+    joint = g.skirt_height / g.z_cells_skirt       # the skirt cell layer on the yoke
     z_s0 = z_kta_plate + g.skirt_height
     z_s1 = z_s0 + g.stack_length
     z_kt_plate = z_s1 + g.skirt_height
     z_end = z_kt_plate + g.plate_thickness
-    z_pts = [0.0, z_kta_plate, z_s0, z_s1, z_kt_plate, z_end]
+    z_pts = [g.z_start, z_kta_plate, z_s0, z_s1, z_kt_plate, z_end]
     cells = [g.z_cells_plate, g.z_cells_skirt, g.z_cells_stack, g.z_cells_skirt,
              g.z_cells_plate]
-    z = [0.0]
+    z = [g.z_start]
     for (a, b), c in zip(zip(z_pts[:-1], z_pts[1:]), cells):
         z.extend(np.linspace(a, b, c * k + 1)[1:])
     z = np.asarray(z)
@@ -155,11 +166,14 @@ def build_lattice(g: HousingGeometry) -> Lattice:
     in_r = lambda lo, hi: (R > lo) & (R < hi)  # noqa: E731
     in_z = lambda lo, hi: (Z > lo) & (Z < hi)  # noqa: E731
     for name, (p0, p1), (s0, s1), hub in (
-        ("KTA", (0.0, z_kta_plate), (z_kta_plate, z_s0), (0.0, g.hub_length)),
+        ("KTA", (g.z_start, z_kta_plate), (z_kta_plate, z_s0),
+         (g.z_start, g.z_start + g.hub_length)),
         ("KT", (z_kt_plate, z_end), (z_s1, z_kt_plate), (z_end - g.hub_length, z_end)),
     ):
         put(in_r(g.r_seat, g.r_out) & in_z(p0, p1), name, name)
-        put(in_r(g.r_yoke_in, g.r_out) & in_z(s0, s1), name, name)
+        put(in_r(g.r_yoke_in, g.r_out) & in_z(s0, s1), f"{name} skirt", name)
+        joint_z = (z_s0 - joint, z_s0) if name == "KTA" else (z_s1, z_s1 + joint)
+        put(in_r(g.r_yoke_in, g.r_out) & in_z(*joint_z), f"{name} joint", name)
         put(in_r(g.r_seat, g.r_hub) & in_z(*hub), name, name)
         put(in_r(g.r_out, g.r_lug) & in_z(p0, p1) & lug, name, name)
         r_in = g.r_out
@@ -174,7 +188,7 @@ def build_lattice(g: HousingGeometry) -> Lattice:
         put(in_r(r_in, r_step) & in_z(z_s0, z_s1) & near_lugs(np.deg2rad(half_deg)), "steel",
             "stator")
         r_in = r_step
-    marks = {"kta_seat_z": 0.5 * g.hub_length, "kt_seat_z": z_end - 0.5 * g.hub_length,
+    marks = {"kta_seat_z": g.z_start + 0.5 * g.hub_length, "kt_seat_z": z_end - 0.5 * g.hub_length,
              "stator_z": 0.5 * (z_s0 + z_s1), "z_s0": z_s0, "z_s1": z_s1}
     return Lattice(r, theta, z, material, part, marks)
 
@@ -192,6 +206,9 @@ def part_mesh(lattice: Lattice, part: str):
         raise ValueError(f"unknown part {part!r}; expected one of {list(PART_CELLS)}")
     keep = np.isin(lattice.part, PART_CELLS[part])
     ir, it, iz = np.nonzero(keep)
+    material = lattice.material[ir, it, iz]
+    if part != "assembly":          # a lone cover has no joint: the layer is skirt
+        material = np.array([m.replace(" joint", " skirt") for m in material], dtype=object)
     n_t, n_z = len(lattice.theta), len(lattice.z)
     vid = lambda a, b, c: (a * n_t + b % n_t) * n_z + c  # noqa: E731
     corners = [(0, 0, 0), (0, 0, 1), (0, 1, 0), (1, 0, 0), (0, 1, 1), (1, 0, 1), (1, 1, 0),
@@ -203,7 +220,7 @@ def part_mesh(lattice: Lattice, part: str):
     b, c = np.divmod(rem, n_z)
     rr, th, zz = lattice.r[a], lattice.theta[b], lattice.z[c]
     p = np.stack([rr * np.cos(th), rr * np.sin(th), zz])
-    return MeshHex(p, t), lattice.material[ir, it, iz]
+    return MeshHex(p, t), material
 
 
 def _forms():

@@ -170,3 +170,32 @@ def housing_from_config(cfg, shaft) -> ModalBody:
         tuple(m.name for m in cfg.modes)
     return ModalBody(jnp.asarray(omega), jnp.asarray(zeta), jnp.asarray(shapes),
                      jnp.asarray(participation), names, mode_names)
+
+
+def add_point_mass(body: ModalBody, node: str, mass) -> ModalBody:
+    """The modal body with a point mass m [kg] (three translations) at ``node``.
+
+    In the body's modal coordinates the added mass gives M̃ = I + m S_aᵀ S_a (S_a the
+    (3, n) mode shapes at the node) with K̃ = diag(ω²): the generalized eigenproblem
+    K̃ x = λ M̃ x is solved by Cholesky of M̃ and a symmetric eigh, the new shapes are
+    Φ X, the participation (rigid-body momentum) gains m S_aᵀ, and the damping ratios
+    are the diagonal of Xᵀ C̃ X / (2ω). For one isolated mode this is Rayleigh's
+    quotient ω̃² = ω² / (1 + m |s_a|²) (Ewins, Modal Testing, 2000, Sec. 4.2: mass
+    loading by the transducer). At m = 0 it returns the body to rounding (eigenvector
+    signs may flip, which no response sees).
+    """
+    i = body.node_index(node)
+    s_a = body.shapes[i]                                       # (3, n)
+    m_t = jnp.eye(body.n_modes) + mass * s_a.T @ s_a
+    low = jnp.linalg.cholesky(m_t)
+    k_t = jnp.diag(body.omega**2)
+    a = jax.scipy.linalg.solve_triangular(low, k_t, lower=True)
+    a = jax.scipy.linalg.solve_triangular(low, a.T, lower=True)
+    w2, v = jnp.linalg.eigh(0.5 * (a + a.T))
+    x = jax.scipy.linalg.solve_triangular(low.T, v, lower=False)
+    omega = jnp.sqrt(jnp.abs(w2))
+    c = x.T @ jnp.diag(2.0 * body.zeta * body.omega) @ x
+    zeta = jnp.diag(c) / (2.0 * omega)
+    return ModalBody(omega, zeta, jnp.einsum("kdm,mn->kdn", body.shapes, x),
+                     x.T @ (body.participation + mass * s_a.T), body.node_names,
+                     body.mode_names, body.n_rigid)

@@ -52,7 +52,7 @@ def interface_nodes(geometry: HousingGeometry, part: str) -> list[InterfaceNode]
     nodes = []
     if part in ("KTA", "assembly"):
         nodes += [InterfaceNode("KTA seat", (0.0, 0.0, zm["kta_seat_z"]), True),
-                  InterfaceNode("KTA hammer", (g.r_yoke_in, 0.0, 0.0))]
+                  InterfaceNode("KTA hammer", (g.r_yoke_in, 0.0, g.z_start))]
     if part in ("KT", "assembly"):
         z_end = lat.z[-1]
         nodes += [InterfaceNode("KT seat", (0.0, 0.0, zm["kt_seat_z"]), True),
@@ -121,13 +121,25 @@ def _seat_dofs(basis, node: InterfaceNode, radius: float, half_length: float):
     return on, _rigid_rows(dof_components(basis)[on], d)
 
 
-def _vertex_dofs(basis, mesh, node: InterfaceNode) -> np.ndarray:
+def vertex_dofs(basis, mesh, node: InterfaceNode) -> np.ndarray:
     dist = np.linalg.norm(mesh.p - np.asarray(node.position)[:, None], axis=0)
     v = int(np.argmin(dist))
     if dist[v] > 1e-9:
         raise ValueError(f"{node.name}: point {node.position} is not a mesh vertex "
                          f"(nearest is {dist[v]:.3g} m away)")
     return basis.nodal_dofs[:, v]
+
+
+def natural_frequencies_full(k, m, n_modes: int, shift_hz: float = 10.0) -> np.ndarray:
+    """The n_modes lowest natural frequencies [Hz] of a full FE model (K, M), by scipy
+    eigsh in shift-invert mode about −(2π·shift)² with a symmetric-ordering LU (the
+    default COLAMD ordering fills 7x more on these meshes)."""
+    sigma = -(2 * np.pi * shift_hz) ** 2
+    lu = sla.splu((k - sigma * m).tocsc(), permc_spec="MMD_AT_PLUS_A")
+    op = sla.LinearOperator(k.shape, matvec=lu.solve, dtype=float)
+    w = sla.eigsh(k, k=n_modes, M=m, sigma=sigma, OPinv=op, which="LM",
+                  return_eigenvectors=False)
+    return np.sort(np.sqrt(np.abs(w))) / (2 * np.pi)
 
 
 def _orthonormal_columns(blocks, rtol=1e-10) -> np.ndarray:
@@ -170,12 +182,17 @@ def constrained_matrices(fe: FEModel, geometry: HousingGeometry, nodes, material
 
 def craig_bampton(fe: FEModel, geometry: HousingGeometry, nodes: list[InterfaceNode],
                   modulus: dict, density: dict, modulus_range: dict | None = None,
-                  n_modes: int = 30, n_enrich: int = 12, svd_rtol: float = 1e-6) -> ReducedModel:
+                  n_modes: int = 30, n_enrich: int = 12, svd_rtol: float = 1e-6,
+                  max_enrichment: int | None = None) -> ReducedModel:
     """Reduce ``fe`` onto the interface ``nodes`` (see the module docstring).
 
     modulus, density: nominal E [Pa] and ρ [kg/m³] per material; modulus_range:
     {material: (lo, hi)} over which the basis is enriched (fixed-interface modes and
-    constraint modes at each range end, ``n_enrich`` modes each).
+    constraint modes at each range end, ``n_enrich`` modes each). The enrichment
+    vectors are orthogonalised against the nominal modes and compressed by SVD to
+    their ``max_enrichment`` dominant directions (all above ``svd_rtol`` if None): the
+    welded assembly, with 57 interface DOFs and 4 ranges, would otherwise carry
+    ~550 enrichment vectors.
     """
     modulus_range = modulus_range or {}
     basis = fe.basis
@@ -197,7 +214,7 @@ def craig_bampton(fe: FEModel, geometry: HousingGeometry, nodes: list[InterfaceN
         trans = _rigid_rows(np.arange(3), x[:, None] * np.ones((1, 3)))
         rigid_b.extend(list(trans) + [np.eye(6)[3], np.eye(6)[4], np.eye(6)[5]])
     for nd in points:
-        dofs = position_in_new[_vertex_dofs(basis, basis.mesh, nd)]
+        dofs = position_in_new[vertex_dofs(basis, basis.mesh, nd)]
         node_dofs.append((nd.name, len(boundary) + np.arange(3)))
         boundary.extend(dofs.tolist())
         rigid_b.extend(_rigid_rows(np.arange(3), np.asarray(nd.position)[:, None] * np.ones((1, 3))))
@@ -218,7 +235,7 @@ def craig_bampton(fe: FEModel, geometry: HousingGeometry, nodes: list[InterfaceN
     psi0, blocks = None, []
     for p_i, th in enumerate(points_theta):
         k_ii, k_ib, m_ii = split(th)
-        lu = sla.splu(k_ii)
+        lu = sla.splu(k_ii, permc_spec="MMD_AT_PLUS_A")   # symmetric ordering: 27x faster than COLAMD here
         psi = -lu.solve(k_ib.toarray())
         op = sla.LinearOperator(k_ii.shape, matvec=lu.solve, dtype=float)
         _, phi = sla.eigsh(k_ii, k=n_modes if p_i == 0 else n_enrich, M=m_ii, sigma=0.0,
@@ -228,7 +245,13 @@ def craig_bampton(fe: FEModel, geometry: HousingGeometry, nodes: list[InterfaceN
         else:
             blocks.append(psi - psi0)
         blocks.append(phi)
-    v = _orthonormal_columns(blocks, svd_rtol)
+    v = _orthonormal_columns(blocks[:1], svd_rtol)
+    if len(blocks) > 1:
+        extra = _orthonormal_columns(blocks[1:], svd_rtol)
+        extra = extra - v @ (v.T @ extra)
+        u, sv, _ = la.svd(extra, full_matrices=False)
+        keep = u[:, sv > svd_rtol * sv[0]][:, :max_enrichment]
+        v = np.hstack([v, keep])
     nb = b.size
     t_cb = np.zeros((n_new, nb + v.shape[1]))
     t_cb[b, np.arange(nb)] = 1.0

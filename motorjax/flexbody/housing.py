@@ -1,0 +1,74 @@
+"""The FE housing of a config: reduced parts at the config's moduli, as a ModalBody.
+
+``load_part(cfg, part)`` reads ``<reduced_model_dir>/<part>.npz`` and checks the
+config's moduli against the ranges the reduction was enriched for;
+``fe_housing(cfg)`` gives the welded assembly, whose ``modal_body()`` is the motor's
+housing: the six
+free-free rigid modes on the config's suspension and the first ``flexbody.n_modes``
+elastic modes, all with the config's modal damping ratio.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from motorjax.flexbody.modal import ModalBody
+from motorjax.flexbody.parametric import ParametricFlexbody
+from motorjax.flexbody.reduce import check_parameters, load_reduced
+
+
+def load_part(cfg, part: str):
+    """(ReducedModel, ParametricFlexbody, E vector [Pa], ρ vector [kg/m³]) of a part."""
+    path = Path(cfg.flexbody.reduced_model_dir) / f"{part}.npz"
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: reduced model missing; build it with "
+                                "python -m motorjax.flexbody.build")
+    reduced = load_reduced(path)
+    moduli = {m: v for m, v in cfg.flexbody.moduli().items() if m in reduced.materials}
+    check_parameters(reduced, {m: v for m, v in moduli.items() if m in reduced.modulus_range})
+    body = ParametricFlexbody.from_reduced(reduced)
+    e = jnp.array([moduli[m] for m in body.materials])
+    rho = jnp.array([reduced.nominal_density[m] for m in body.materials])
+    return reduced, body, e, rho
+
+
+@dataclass(frozen=True)
+class FEHousing:
+    """The parametric welded assembly at a config: rebuilds the housing ModalBody for
+    changed moduli (differentiable in JAX), as the effects and the fit need."""
+
+    body: ParametricFlexbody
+    modulus: jax.Array            # (n_materials,) [Pa], the config's moduli
+    density: jax.Array            # (n_materials,) [kg/m³]
+    zeta: jax.Array               # (n_modes,) elastic modal damping ratios
+    positions: np.ndarray         # (n_nodes, 3) [m] interface node positions
+    n_modes: int
+    suspension_hz: float
+    suspension_zeta: float
+
+    def modal_body(self, modulus=None, zeta=None) -> ModalBody:
+        """ModalBody at ``modulus`` (default: the config's) and damping ``zeta``."""
+        return self.body.modal_body(self.modulus if modulus is None else modulus,
+                                    self.density, self.zeta if zeta is None else zeta,
+                                    n_modes=self.n_modes, suspension_hz=self.suspension_hz,
+                                    suspension_zeta=self.suspension_zeta)
+
+    def material_index(self, material: str) -> int:
+        if material not in self.body.materials:
+            raise ValueError(f"material {material!r} is not in the FE housing; expected one "
+                             f"of {list(self.body.materials)}")
+        return self.body.materials.index(material)
+
+
+def fe_housing(cfg) -> FEHousing:
+    """The welded assembly of ``cfg`` (``[flexbody]`` moduli, damping, mode count)."""
+    reduced, body, e, rho = load_part(cfg, "assembly")
+    fb, hs = cfg.flexbody, cfg.housing
+    return FEHousing(body, e, rho, jnp.full(fb.n_modes, fb.damping_ratio),
+                     np.asarray(reduced.node_positions), fb.n_modes, hs.suspension_hz,
+                     hs.suspension_damping_ratio)
