@@ -83,3 +83,19 @@ def sideband_pair(freq_hz, amplitude_db, centre_hz: float, *, search_hz: float =
     lo = peak_frequency(freq_hz, amplitude_db, centre_hz - search_hz, centre_hz - exclude_hz)
     hi = peak_frequency(freq_hz, amplitude_db, centre_hz + exclude_hz, centre_hz + search_hz)
     return lo[0], lo[1], hi[0], hi[1]
+
+
+def h1_coherence(force_spectra, response_spectra):
+    """H1 estimate and ordinary coherence from N averages (last axis frequency):
+
+        H1 = S_fx / S_ff,   γ² = |S_fx|² / (S_ff S_xx),
+
+    with S_fx = Σ_n F_n* X_n, S_ff = Σ_n |F_n|², S_xx = Σ_n |X_n|² over the averages
+    (Bendat & Piersol, Random Data, 2010, Sec. 9.1). H1 is unbiased by noise on the
+    response and biased low by noise on the force.
+    """
+    f, x = jnp.asarray(force_spectra), jnp.asarray(response_spectra)
+    s_fx = jnp.sum(jnp.conj(f) * x, axis=0)
+    s_ff = jnp.sum(jnp.abs(f) ** 2, axis=0)
+    s_xx = jnp.sum(jnp.abs(x) ** 2, axis=0)
+    return s_fx / s_ff, jnp.abs(s_fx) ** 2 / (s_ff * s_xx)

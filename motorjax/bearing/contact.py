@@ -68,13 +68,55 @@ def ball_contact_force(deflection, rate, stiffness, damping_time, width):
     return stiffness * p * sqrt_p + damping_time * tangent * rate
 
 
+class RaceProfile(eqx.Module):
+    """Departures of the raceways from round [m], added to each ball's deflection.
+
+    Outer race (fixed in the housing), at ball angle θ_j:
+
+        d · exp((cos(θ_j − θ_d) − 1)/w²)  +  a_o cos(n_o θ_j + φ_o)
+
+    a localized bump of depth d and angular half-width ≈ w at θ_d (the thesis'
+    0.001/0.002 mm bump on the outer contact circle), and waviness with n_o waves.
+    Inner race (turning with the shaft angle ψ): a_i cos(n_i (θ_j − ψ) + φ_i).
+    A positive value raises the contact interference. The von Mises-shaped bump is
+    smooth and periodic, so gradients stay finite at any angle. Used by the
+    ``outer_race_defect`` and ``race_waviness`` effects; all amplitudes zero is the
+    round bearing exactly.
+    """
+
+    defect_depth: jax.Array
+    defect_angle: jax.Array
+    defect_width: jax.Array
+    outer_amplitude: jax.Array
+    outer_phase: jax.Array
+    inner_amplitude: jax.Array
+    inner_phase: jax.Array
+    outer_waves: int = eqx.field(static=True, default=1)
+    inner_waves: int = eqx.field(static=True, default=1)
+
+    def __call__(self, theta, shaft_angle):
+        bump = jnp.exp((jnp.cos(theta - self.defect_angle) - 1.0) / self.defect_width**2)
+        return (self.defect_depth * bump
+                + self.outer_amplitude * jnp.cos(self.outer_waves * theta + self.outer_phase)
+                + self.inner_amplitude * jnp.cos(self.inner_waves * (theta - shaft_angle)
+                                                 + self.inner_phase))
+
+
+def round_races(outer_waves: int = 1, inner_waves: int = 1) -> RaceProfile:
+    """A :class:`RaceProfile` with every amplitude zero (round races)."""
+    z = jnp.zeros((), dtype=jnp.float64)
+    return RaceProfile(z, z, jnp.ones((), dtype=jnp.float64), z, z, z, z, outer_waves,
+                       inner_waves)
+
+
 class HertzBearing(eqx.Module):
     """One ball bearing, outer ring in the housing, inner ring on the shaft (model M3).
 
     Fields are SI arrays (differentiable); ``n_balls``, ``width`` and ``nominal`` are
     static. ``nominal=True`` is the thesis' previous model: nominal raceway radii,
     α = 0 and no clearance, whatever the geometry fields say. ``preloaded=True``: an
-    axial preload F_a (wave spring) keeps the radial clearance closed.
+    axial preload F_a (wave spring) keeps the radial clearance closed. ``races``: an
+    optional :class:`RaceProfile` (None: round races, the base model).
     """
 
     inner_race_radius: jax.Array
@@ -91,6 +133,7 @@ class HertzBearing(eqx.Module):
     width: float = eqx.field(static=True)
     nominal: bool = eqx.field(static=True, default=False)
     preloaded: bool = eqx.field(static=True, default=False)
+    races: RaceProfile | None = None
 
     def circles(self) -> ContactCircles:
         """Contact circles (Fig. 4.2), or the nominal ones for the previous model."""
@@ -134,6 +177,8 @@ class HertzBearing(eqx.Module):
         cos_t, sin_t = jnp.cos(theta), jnp.sin(theta)
         cos_a = jnp.cos(alpha)
         defl = cos_a * (delta[0] * cos_t + delta[1] * sin_t) - clearance
+        if self.races is not None:
+            defl = defl + self.races(theta, cage_angle / self.cage_ratio())
         rate = cos_a * (delta_rate[0] * cos_t + delta_rate[1] * sin_t)
         q = ball_contact_force(defl, rate, self.stiffness, self.damping_time, self.width)
         return -cos_a * jnp.stack([jnp.sum(q * cos_t), jnp.sum(q * sin_t)])

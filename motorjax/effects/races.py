@@ -1,0 +1,28 @@
+"""Shared by ``outer_race_defect`` and ``race_waviness``: give the chosen bearings a
+:class:`~motorjax.bearing.contact.RaceProfile` (both bearings get one, zero where the
+effect does not act, so that they stay one vmapped batch)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import equinox as eqx
+
+from motorjax.bearing.contact import round_races
+from motorjax.config import ConfigError
+from motorjax.effects import bearing_index
+
+
+def with_races(model, which: str, update, ctx, effect: str, **waves):
+    """Apply ``update(profile) -> profile`` to the race profiles of bearings ``which``;
+    ``waves`` (outer_waves / inner_waves) sets the waviness orders on both bearings."""
+    bearings = list(model.bearings)
+    for i, b in enumerate(bearings):
+        if not hasattr(b, "races"):
+            raise ConfigError(f"{ctx.cfg.source}: effects.{effect} needs Hertz bearings "
+                              "(bearing.model = \"hertz\")")
+        profile = dataclasses.replace(b.races or round_races(), **waves)
+        if i in bearing_index(which):
+            profile = update(profile)
+        bearings[i] = eqx.tree_at(lambda x: x.races, b, profile, is_leaf=lambda x: x is None)
+    return eqx.tree_at(lambda m: m.bearings, model, tuple(bearings))

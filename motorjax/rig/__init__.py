@@ -1,0 +1,166 @@
+"""The virtual test rig: a high-fidelity twin measured through the thesis' acquisition
+chain, written as a measurement set (``python -m motorjax.rig``).
+
+The twin is the motor of a *truth* config: usually ``configs/atlas_truth.toml``, the
+default motor plus effects the fitted model lacks, more retained modes and a finer
+time step. The rig measures it the way the thesis did:
+- free-free hammer FRFs (H1, coherence) of KT, KTA, the stator and the welded
+  assembly, the accelerometer's mass loading the response point;
+- steady-state accelerometer spectra at 10000 RPM (S1, fit) and at other speeds
+  (held out), each average at a tacho-jittered speed;
+- a run-up, measured as steady-state spectra every 100 RPM from 6500 to 10000 RPM
+  (held out). At the thesis' 5 RPM/s the speed changes by < 0.1 % over a 1-s record,
+  so each record of the real run-up is a steady state at its speed: the stepped
+  equivalent gives the same order-tracked Campbell diagram in ~minutes instead of
+  the 700-s sweep.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import jax.numpy as jnp
+import numpy as np
+
+from motorjax.config import load_config
+from motorjax.effects import on_structure, part_moduli
+from motorjax.flexbody.housing import load_part
+from motorjax.io.manifest import MeasurementSet, Record
+from motorjax.motor import motor_from_config
+from motorjax.rig.acquisition import (HammerSettings, RunningSettings, hammer_test,
+                                      exponential_window_damping, running_spectrum)
+from motorjax.simulate import sweep
+
+# (part, response node:dir, reference node:dir, role) of the hammer tests
+HAMMER_TESTS = (
+    ("KT", "KT hammer:z", "KT hammer:z", "fit"),
+    ("KTA", "KTA hammer:z", "KTA hammer:z", "fit"),
+    ("stator", "accelerometer:y", "accelerometer:y", "fit"),
+    ("stator", "accelerometer:y", "armature 0:x", "heldout"),
+    ("assembly", "accelerometer:y", "accelerometer:y", "fit"),
+    ("assembly", "accelerometer:y", "KT hammer:z", "fit"),
+    ("assembly", "KTA hammer:z", "KTA hammer:z", "heldout"),
+)
+S1_RPM = 10000.0
+OTHER_RPM = (7000.0, 8500.0)           # held out
+RUNUP_RPM = tuple(float(r) for r in range(6500, 10001, 100))
+
+
+@dataclass(frozen=True)
+class RigSettings:
+    hammer: HammerSettings = HammerSettings()
+    running: RunningSettings = RunningSettings()
+    averages: int = 4                  # running spectra
+    tacho_jitter_rpm: float = 3.0      # 1σ speed scatter between averages
+    hammer_tests: tuple = HAMMER_TESTS
+    s1_rpm: float = S1_RPM
+    other_rpm: tuple = OTHER_RPM
+    runup_rpm: tuple = RUNUP_RPM
+
+
+def _split(text: str) -> tuple[str, str]:
+    node, _, direction = text.rpartition(":")
+    return node, direction
+
+
+def part_body(cfg, part: str, response_node: str):
+    """The twin's free-free ModalBody of a part: FE at the config's moduli, all the
+    reduced model's modes (no truncation), with the
+    config's effects that act on a lone structure (joint compliance in the assembly,
+    lamination damping where there are armatures, the sensor mass at the response)."""
+    reduced, body, e, rho = load_part(cfg, part)
+    e = part_moduli(cfg, body.materials, e)
+    n = body.stiffness.shape[1] - 6          # every mode of the reduced model: no truncation
+    mb = body.modal_body(e, rho, jnp.full(n, cfg.flexbody.damping_ratio), n_modes=n,
+                         suspension_hz=cfg.housing.suspension_hz,
+                         suspension_zeta=cfg.housing.suspension_damping_ratio)
+    return on_structure(mb, cfg, response_node)
+
+
+def _assembly_positions(cfg) -> np.ndarray:
+    return np.asarray(load_part(cfg, "assembly")[0].node_positions)
+
+
+def measure(truth_config, *, seed: int = 0, settings: RigSettings = RigSettings(),
+            progress=print) -> tuple[MeasurementSet, dict]:
+    """Run the rig on a truth config: (measurement set, run-up Campbell arrays)."""
+    cfg = load_config(truth_config)
+    rng = np.random.default_rng(seed)
+    model = motor_from_config(cfg)
+    records = []
+    names = model.housing.node_names
+    positions = _assembly_positions(cfg)
+    for part, resp, ref, role in settings.hammer_tests:
+        body = part_body(cfg, part, _split(resp)[0])
+        a, b = _split(resp), _split(ref)
+        inertance = lambda f, body=body, a=a, b=b: body.frf(  # noqa: E731
+            2 * np.pi * jnp.asarray(f), a[0], a[1], b[0], b[1], kind="inertance")
+        f, h1, coh = hammer_test(inertance, rng, settings.hammer)
+        rid = f"{part}/{resp}/{ref}"
+        records.append(Record(f"frf/{rid}", "frf", part, a, b, None, role, f, h1))
+        records.append(Record(f"coherence/{rid}", "coherence", part, a, b, None, role, f, coh))
+        progress(f"hammer test {part} {resp} / {ref}: {settings.hammer.averages} averages")
+    node_xyz = {nm: (i + 1, tuple(float(v) for v in positions[i])) for i, nm in enumerate(names)}
+
+    speeds = [settings.s1_rpm, *settings.other_rpm]
+    n_avg = settings.averages
+    jitter = settings.tacho_jitter_rpm * rng.standard_normal(len(speeds) * n_avg)
+    rpms = np.concatenate([np.repeat(speeds, n_avg) + jitter, np.asarray(settings.runup_rpm)])
+    done = lambda k, total: progress(f"running twin: {k}/{total} speeds")  # noqa: E731
+    result = sweep(model, rpms, chunk_size=12, progress=done)
+    bad = result.failures()
+    if bad:
+        raise RuntimeError(f"the twin failed at {bad} RPM; no data written")
+    acc = np.asarray(result.acceleration)
+    sim_hz = model.settings.sample_hz
+    resp = ("accelerometer", _accelerometer_dir(cfg))
+    for k, rpm in enumerate(speeds):
+        sig = acc[k * n_avg:(k + 1) * n_avg]
+        f, amp = running_spectrum(sig, sim_hz, rng, settings.running)
+        role = "fit" if rpm == settings.s1_rpm else "heldout"
+        records.append(Record(f"spectrum/{rpm:.0f}", "spectrum", "motor", resp, None, rpm,
+                              role, f, amp))
+        if rpm == settings.s1_rpm:
+            t_sig = _analyser_time(sig[0], sim_hz, rng, settings.running)
+            records.append(Record(f"time/{rpm:.0f}", "time", "motor", resp, None, rpm, "fit",
+                                  np.arange(t_sig.size) / settings.running.analyser_hz, t_sig))
+    runup = []
+    for j, rpm in enumerate(settings.runup_rpm):
+        f, amp = running_spectrum(acc[len(speeds) * n_avg + j][None], sim_hz, rng,
+                                  settings.running)
+        runup.append(amp)
+        records.append(Record(f"runup/{rpm:.0f}", "runup", "motor", resp, None, rpm,
+                              "heldout", f, amp))
+    description = _description(cfg, truth_config, seed, settings)
+    mset = MeasurementSet("atlas_rig", tuple(records), node_xyz, True, description)
+    campbell = {"rpm": np.asarray(settings.runup_rpm), "freq_hz": f,
+                "amplitude_db": 20 * np.log10(np.maximum(np.stack(runup), 1e-12))}
+    return mset, campbell
+
+
+def _accelerometer_dir(cfg) -> str:
+    """The FE accelerometer sits on top (y); the radial direction there is y."""
+    if cfg.housing.accelerometer_direction not in ("radial", "y"):
+        raise ValueError(f"{cfg.source}: the rig's accelerometer measures radially (y); "
+                         f"housing.accelerometer_direction = "
+                         f"{cfg.housing.accelerometer_direction!r}")
+    return "y"
+
+
+def _analyser_time(signal, sim_hz, rng, s: RunningSettings) -> np.ndarray:
+    import scipy.signal
+
+    factor = int(round(sim_hz / s.analyser_hz))
+    x = scipy.signal.decimate(signal, factor, ftype="fir") if factor > 1 else signal
+    return x + s.sensor_noise_m_s2 * rng.standard_normal(x.shape)
+
+
+def _description(cfg, path, seed, s: RigSettings) -> str:
+    eff = ", ".join(f"{k} {v}" for k, v in cfg.effects.items()) or "none"
+    zeta = exponential_window_damping(1000.0, s.hammer)
+    return (f"SYNTHETIC: made by python -m motorjax.rig {path} --seed {seed}. Truth: "
+            f"{cfg.flexbody.n_modes} housing modes, step {cfg.simulation.step_hz:.0f} Hz, "
+            f"effects: {eff}. Hammer: {s.hammer.averages} averages, H1, exponential window "
+            f"(adds damping {zeta:.1e} at 1 kHz). Running: {s.averages} averages with "
+            f"{s.tacho_jitter_rpm} RPM tacho jitter, Hann, peak amplitude, sensor noise "
+            f"{s.running.sensor_noise_m_s2} m/s^2.")

@@ -1,0 +1,166 @@
+"""Candidate effects: each null value is the base model; one physical check per effect."""
+
+import dataclasses
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import motorjax as mj
+import motorjax.signal
+from motorjax.config import ConfigError
+from motorjax.effects import NAMES, EffectContext, effect_module
+from motorjax.flexbody.housing import fe_housing, load_part
+from motorjax.flexbody.modal import add_point_mass
+from motorjax.signal import order_amplitudes, to_db
+
+SHORT = dict(settle_s=0.15, record_s=0.25)
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return mj.load_config(mj.default_config_path())
+
+
+@pytest.fixture(scope="module")
+def base(cfg):
+    model = mj.motor_from_config(cfg)
+    return model, np.asarray(mj.steady_state(model, 10000.0, **SHORT).acceleration)
+
+
+def _traced_null(name):
+    """The effect's Params with every numeric null value as a JAX array, so that the
+    effect takes its full path (no shortcut for concrete zeros)."""
+    p = effect_module(name).Params()
+    return dataclasses.replace(p, **{f.name: jnp.asarray(getattr(p, f.name))
+                                     for f in dataclasses.fields(p)
+                                     if isinstance(getattr(p, f.name), float)})
+
+
+def test_switching_an_effect_on_at_its_null_value_is_the_base_model_bit_for_bit(cfg, base):
+    model, signal = base
+    for name in NAMES:
+        m = mj.motor_from_config(cfg.with_effect(name))
+        out = np.asarray(mj.steady_state(m, 10000.0, **SHORT).acceleration)
+        assert np.array_equal(out, signal), name
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_the_full_path_at_the_null_value_reproduces_the_base_model(cfg, base, name):
+    model, signal = base
+    fe = fe_housing(cfg)
+    ctx = EffectContext(cfg, fe, fe.positions)
+    m = effect_module(name).apply(model, _traced_null(name), ctx)
+    out = np.asarray(mj.steady_state(m, 10000.0, **SHORT).acceleration)
+    np.testing.assert_allclose(out, signal, rtol=0, atol=1e-12 * np.abs(signal).max())
+
+
+def test_unknown_effect_and_bad_parameter_are_config_errors(cfg):
+    with pytest.raises(ConfigError, match="unknown effect 'bearing_rust'"):
+        cfg.with_effect("bearing_rust")
+    with pytest.raises(ConfigError, match="effects.outer_race_defect.depth_m"):
+        cfg.with_effect("outer_race_defect", depth_m=-1e-6)
+
+
+def _kt_bpfo(model, rpm):
+    """BPFO = N f_r r_i/(r_i + r_o) from the KT bearing's contact circles (Eq. 2.10)."""
+    kt = model.bearings[1]
+    return kt.n_balls * rpm / 60.0 * float(kt.cage_ratio())
+
+
+def test_outer_race_defect_line_sits_at_bpfo_and_grows_with_depth(cfg):
+    levels = []
+    for depth in (0.0, 1e-6, 2e-6):
+        model = mj.motor_from_config(cfg.with_effect("outer_race_defect", depth_m=depth))
+        res = mj.steady_state(model, 10000.0)
+        bpfo = _kt_bpfo(model, 10000.0)
+        f, a = np.asarray(res.freq_hz), np.asarray(res.amplitude_db)
+        if depth > 0:
+            f_peak, _ = mj.signal.peak_frequency(f, a, 0.97 * bpfo, 1.03 * bpfo)
+            assert f_peak == pytest.approx(bpfo, rel=0.005)
+        levels.append(float(to_db(mj.signal.amplitude_at(res.acceleration, res.sample_hz,
+                                                         jnp.array([bpfo])))[0]))
+    assert levels[0] < levels[1] < levels[2]
+
+
+def test_sensor_mass_lowers_the_modes_as_rayleighs_quotient_predicts(cfg):
+    _, body, e, rho = load_part(cfg, "KT")
+    b0 = body.modal_body(e, rho, jnp.full(12, 0.02), n_modes=12)
+    m = 0.005
+    b1 = add_point_mass(b0, "KT hammer", m)
+    s = np.asarray(b0.shapes[b0.node_index("KT hammer")])        # (3, n)
+    f0, f1 = np.asarray(b0.omega[6:]), np.asarray(b1.omega[6:])
+    rayleigh = f0 / np.sqrt(1.0 + m * np.sum(s[:, 6:] ** 2, axis=0))
+    assert np.all(f1 <= f0 * (1 + 1e-12))
+    np.testing.assert_allclose(f1, rayleigh, rtol=0.01)
+    assert np.max(1 - f1 / f0) > 0.005      # the mass matters for some mode
+
+
+def test_stiff_joints_tend_to_the_welded_assembly_and_soft_ones_lower_the_modes(cfg):
+    welded = np.asarray(mj.motor_from_config(cfg).housing.omega[6:12])
+    stiff = mj.motor_from_config(cfg.with_effect("joint_compliance", kt_compliance_m3_per_n=1e-19,
+                                                 kta_compliance_m3_per_n=1e-19))
+    soft = mj.motor_from_config(cfg.with_effect("joint_compliance", kt_compliance_m3_per_n=1e-12,
+                                                kta_compliance_m3_per_n=1e-12))
+    np.testing.assert_allclose(np.asarray(stiff.housing.omega[6:12]), welded, rtol=1e-5)
+    assert np.all(np.asarray(soft.housing.omega[6:12]) < welded)
+
+
+def test_lamination_damping_damps_the_axial_modes_more_than_the_in_plane_ones(cfg):
+    from motorjax.effects.lamination_damping import axial_share
+    base = mj.motor_from_config(cfg)
+    damped = mj.motor_from_config(cfg.with_effect("lamination_damping", loss_factor=0.05))
+    a = np.asarray(axial_share(base.housing, base.armature_nodes))[6:]
+    dz = np.asarray(damped.housing.zeta - base.housing.zeta)[6:]
+    np.testing.assert_allclose(dz, 0.025 * a, rtol=1e-12)
+    assert dz[np.argmax(a)] > 10 * dz[np.argmin(a)]
+    np.testing.assert_array_equal(np.asarray(damped.housing.zeta[:6]),
+                                  np.asarray(base.housing.zeta[:6]))
+
+
+def test_misalignment_raises_2x(cfg, base):
+    model, signal = base
+    mis = mj.motor_from_config(cfg.with_effect("misalignment", force_2x_n=2.0))
+    sig = mj.steady_state(mis, 10000.0, **SHORT).acceleration
+    fs = model.settings.sample_hz
+    a0 = to_db(order_amplitudes(jnp.asarray(signal), fs, 10000 / 60, [2]))[0]
+    a1 = to_db(order_amplitudes(sig, fs, 10000 / 60, [2]))[0]
+    assert a1 > a0 + 6.0
+
+
+def test_contact_angle_shift_moves_the_cage_speed_as_the_contact_circles_say(cfg):
+    from motorjax.bearing.geometry import contact_circles
+    model = mj.motor_from_config(cfg.with_effect("contact_angle", delta_angle_rad=-0.1,
+                                                 delta_clearance_m=2e-6))
+    b, c = cfg.bearing, model.bearings[1]
+    expected = contact_circles(b.inner_groove_radius_m, b.inner_groove_curvature_radius_m,
+                               b.outer_groove_radius_m, b.outer_groove_curvature_radius_m,
+                               b.ball_radius_m, b.contact_angle_rad - 0.1,
+                               b.clearance_m + 2e-6).cage_ratio
+    assert float(c.cage_ratio()) == pytest.approx(float(expected), rel=1e-12)
+
+
+def test_inner_race_waviness_with_n_balls_waves_excites_bpfi(cfg):
+    def bpfi_level(model):
+        res = mj.steady_state(model, 10000.0, record_s=0.5)
+        kt = model.bearings[1]
+        bpfi = 10000 / 60 * kt.n_balls - _kt_bpfo(model, 10000.0)
+        return float(to_db(mj.signal.amplitude_at(res.acceleration, res.sample_hz,
+                                                  jnp.array([bpfi])))[0])
+    base = mj.motor_from_config(cfg)
+    wavy = mj.motor_from_config(cfg.with_effect("race_waviness", amplitude_m=0.5e-6,
+                                                waves=8, race="inner", bearing="KT"))
+    assert bpfi_level(wavy) > bpfi_level(base) + 20.0
+
+
+def test_rotor_em_forces_are_an_action_reaction_pair(cfg, base):
+    model, _ = base
+    m = mj.motor_from_config(cfg.with_effect("rotor_em_forces", reaction_share=1.0,
+                                             pull_stiffness_n_per_m=1e6, eccentricity_m=5e-5))
+    coupling = m.couplings[-1]
+    y = mj.static_equilibrium(m)
+    state = m.split(y)
+    g_r, g_h = coupling(m, 0.0123, state, 2 * np.pi * 10000 / 60, 1.0)
+    housing_resultant = np.asarray(m.housing.participation[:, :2].T @ g_h)
+    np.testing.assert_allclose(housing_resultant, -np.asarray(g_r[:2]), rtol=1e-9,
+                               atol=1e-12 * float(jnp.max(jnp.abs(g_r))))

@@ -1,0 +1,148 @@
+"""The virtual rig: acquisition chain (H1, coherence, hammer FRFs), reproducibility,
+and the default data set with its measured Campbell diagram."""
+
+import dataclasses
+from pathlib import Path
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from motorjax.config import load_config
+from motorjax.io import read_set, write_set
+from motorjax.rig import RigSettings, measure, part_body
+from motorjax.rig.acquisition import HammerSettings, hammer_test
+
+ROOT = Path(__file__).resolve().parent.parent
+TRUTH = ROOT / "configs" / "atlas_truth.toml"
+DATA = ROOT / "data" / "atlas_rig"
+
+
+def _sdof(f_n=900.0, zeta=0.02, m=0.3, window_tau=None):
+    """Inertance s²/(m(s² + 2ζω_n s + ω_n²)) at s = iω, or, seen through an exponential
+    window e^(−t/τ), at s = iω + 1/τ (the windowed impulse response's transform)."""
+    def inertance(f):
+        s = 2j * np.pi * np.asarray(f) + (0.0 if window_tau is None else 1.0 / window_tau)
+        wn = 2 * np.pi * f_n
+        return s**2 / (m * (s**2 + 2 * zeta * wn * s + wn**2))
+    return inertance
+
+
+def test_h1_converges_to_a_known_frf_as_averages_grow():
+    h = _sdof()
+    errors = []
+    for n in (2, 8, 64):
+        s = HammerSettings(averages=n, response_noise_m_s2=2.0, exp_end=0.5)
+        f, h1, coh = hammer_test(h, np.random.default_rng(1), s)
+        band = (f > 200) & (f < 3000)
+        tau = -s.record_s / np.log(s.exp_end)
+        exact = _sdof(window_tau=tau)(f)
+        errors.append(np.median(np.abs(h1[band] / exact[band] - 1)))
+        # the error is the random error the coherence predicts, ε = √(1−γ²)/(|γ|√(2N))
+        # (Bendat & Piersol 2010, Eq. 9.73): no bias is left once the window is modelled
+    assert errors[0] > errors[1] > errors[2]
+    eps = np.sqrt(1 - coh[band]) / (np.sqrt(coh[band]) * np.sqrt(2 * n))   # at N = 64
+    assert errors[-1] < 2.0 * np.median(eps)
+
+
+def test_coherence_is_near_one_at_high_snr():
+    s = HammerSettings(averages=10, force_noise_n=1e-4, response_noise_m_s2=1e-4)
+    f, _, coh = hammer_test(_sdof(), np.random.default_rng(0), s)
+    band = (f > 100) & (f < 3000)
+    assert np.min(coh[band]) > 0.99
+
+
+def test_hammer_frf_of_a_part_matches_the_model_frf_within_noise():
+    cfg = load_config(TRUTH)
+    body = part_body(cfg, "KT", "KT hammer")
+    s = HammerSettings()
+    tau = -s.record_s / np.log(s.exp_end)
+    windowed = dataclasses.replace(body, zeta=body.zeta + 1.0 / (body.omega * tau))
+    frf = lambda b: (lambda f: b.frf(2 * np.pi * jnp.asarray(f), "KT hammer", "z",  # noqa: E731
+                                     "KT hammer", "z"))
+    f, h1, coh = hammer_test(frf(body), np.random.default_rng(3), s)
+    model = np.asarray(frf(windowed)(f))
+    good = (coh > 0.98) & (f > 100)
+    assert good.sum() > 0.5 * f.size
+    np.testing.assert_allclose(np.abs(h1[good]), np.abs(model[good]), rtol=0.05)
+
+
+TINY = RigSettings(hammer=HammerSettings(averages=3), averages=2,
+                   hammer_tests=(("KT", "KT hammer:z", "KT hammer:z", "fit"),),
+                   other_rpm=(), runup_rpm=(9000.0, 10000.0))
+
+
+@pytest.fixture(scope="module")
+def tiny_sets(tmp_path_factory):
+    out = {}
+    for tag, seed in (("a", 0), ("b", 0), ("c", 1)):
+        folder = tmp_path_factory.mktemp(tag)
+        mset, _ = measure(TRUTH, seed=seed, settings=TINY, progress=lambda *_: None)
+        write_set(folder, mset, file_of=lambda r: f"{r.kind}_{r.part}.uff")
+        out[tag] = folder
+    return out
+
+
+def test_same_seed_gives_identical_files(tiny_sets):
+    a, b = tiny_sets["a"], tiny_sets["b"]
+    names = sorted(p.name for p in a.iterdir())
+    assert names == sorted(p.name for p in b.iterdir())
+    for name in names:
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+
+
+def test_different_seeds_differ_only_by_the_random_parts(tiny_sets):
+    a, c = read_set(tiny_sets["a"]), read_set(tiny_sets["c"])
+    assert [r.id for r in a.records] == [r.id for r in c.records]
+    assert a.nodes == c.nodes
+    s_a, s_c = a.get("spectrum/10000"), c.get("spectrum/10000")
+    assert not np.array_equal(s_a.data, s_c.data)
+    # the deterministic part agrees: the 6X line (≫ noise) within the tacho jitter
+    k = int(round(6 * 10000 / 60))
+    assert 20 * np.log10(s_a.data[k] / s_c.data[k]) == pytest.approx(0.0, abs=1.0)
+    f_a = a.get("frf/KT/KT hammer:z/KT hammer:z")
+    f_c = c.get("frf/KT/KT hammer:z/KT hammer:z")
+    assert not np.array_equal(f_a.data, f_c.data)
+    # the modes (deterministic) sit at the same lines whatever the noise
+    for lo, hi in ((900.0, 1100.0), (1950.0, 2150.0)):     # one dominant mode each
+        band = (f_a.x >= lo) & (f_a.x <= hi)
+        assert f_a.x[band][np.argmax(np.abs(f_a.data[band]))] == \
+            pytest.approx(f_c.x[band][np.argmax(np.abs(f_c.data[band]))], abs=1.0)
+
+
+def test_the_default_data_set_is_valid_and_has_fit_and_heldout_records():
+    mset = read_set(DATA)
+    assert mset.synthetic and "SYNTHETIC" in mset.description
+    kinds = {r.kind for r in mset.records}
+    assert {"frf", "coherence", "spectrum", "runup", "time"} <= kinds
+    assert mset.select(role="heldout") and mset.select(role="fit")
+    assert mset.get("spectrum/10000").role == "fit"
+    size = sum(p.stat().st_size for p in DATA.iterdir())
+    assert size < 20e6
+
+
+def test_the_measured_campbell_diagram_has_order_lines_with_the_right_slopes():
+    data = np.load(DATA / "campbell.npz")
+    rpm, f, a = data["rpm"], data["freq_hz"], data["amplitude_db"]
+    for order in (6, 8, 12):
+        peaks = []
+        for r, row in zip(rpm, a):
+            centre = order * r / 60
+            near = np.abs(f - centre) < 5
+            peaks.append(f[near][np.argmax(row[near])])
+        slope = np.polyfit(rpm, peaks, 1)[0]
+        assert slope == pytest.approx(order / 60, rel=0.005), order
+
+
+def test_the_measured_campbell_diagram_shows_the_resonance_regions():
+    """The 16X line (radial EM order) peaks where it crosses a natural frequency of the
+    truth's motor housing."""
+    import motorjax as mj
+    data = np.load(DATA / "campbell.npz")
+    rpm, f, a = data["rpm"], data["freq_hz"], data["amplitude_db"]
+    level = [row[np.abs(f - 16 * r / 60) < 2.5].max() for r, row in zip(rpm, a)]
+    k = int(np.argmax(level))
+    assert 0 < k < len(rpm) - 1 and level[k] > np.median(level) + 10.0
+    housing = mj.motor_from_config(load_config(TRUTH)).housing
+    natural = np.asarray(housing.omega[6:]) / (2 * np.pi)
+    assert np.min(np.abs(natural / (16 * rpm[k] / 60) - 1)) < 0.03
