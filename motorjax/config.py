@@ -112,8 +112,15 @@ class HousingModeConfig:
 
 @dataclass(frozen=True)
 class HousingConfig:
-    """Covers + stator as a free-free modal body on soft suspension springs."""
+    """Covers + stator as a free-free modal body on soft suspension springs.
 
+    ``model = "fe"``: the welded FE assembly of ``[flexbody]`` (the default; nodes,
+    mass and inertia come from the FE model, and the config's accelerometer angle must
+    match the FE accelerometer node). ``model = "modes"``: the assumed rigid body
+    (mass, inertias, CG) and the ``modes`` table below.
+    """
+
+    model: str = field(metadata=_spec(choices=("fe", "modes")))
     mass_kg: float = _positive()
     inertia_xx_kg_m2: float = _positive()
     inertia_yy_kg_m2: float = _positive()
@@ -168,6 +175,8 @@ class FlexbodyConfig:
     reduced_model_dir: str = field(metadata=_spec())
     kt_modulus_pa: float = _positive()
     kta_modulus_pa: float = _positive()
+    kt_skirt_modulus_pa: float = _positive()
+    kta_skirt_modulus_pa: float = _positive()
     steel_modulus_pa: float = _positive()
     armature_modulus_pa: float = _positive()
     screw_modulus_pa: float = _positive()
@@ -177,6 +186,9 @@ class FlexbodyConfig:
     def moduli(self) -> dict[str, float]:
         """{material: E [Pa]} in the reduced models' material names."""
         return {"KT": self.kt_modulus_pa, "KTA": self.kta_modulus_pa,
+                "KT skirt": self.kt_skirt_modulus_pa, "KTA skirt": self.kta_skirt_modulus_pa,
+                # welded: the joint layer is skirt (the joint_compliance effect softens it)
+                "KT joint": self.kt_skirt_modulus_pa, "KTA joint": self.kta_skirt_modulus_pa,
                 "steel": self.steel_modulus_pa, "armature": self.armature_modulus_pa,
                 "screw": self.screw_modulus_pa}
 
@@ -194,6 +206,11 @@ class MotorConfig:
     excitation: ExcitationConfig
     simulation: SimulationConfig
     flexbody: FlexbodyConfig
+    # candidate effects switched on: name → its parameter dataclass (motorjax.effects);
+    # absent = off. TOML: [effects.outer_race_defect] depth_m = 2e-6
+    effects: dict = field(default_factory=dict)
+    # the updating job's settings (motorjax.fit.settings.FitSettings); None: defaults
+    fit: Any = None
     source: str = ""
 
     def replace(self, section: str, **changes) -> "MotorConfig":
@@ -202,6 +219,20 @@ class MotorConfig:
         new = dataclasses.replace(sec, **changes)
         _validate_dataclass(new, section, self.source or "<replace>")
         return dataclasses.replace(self, **{section: new})
+
+    def with_effect(self, name: str, **params) -> "MotorConfig":
+        """Return a copy with effect ``name`` switched on (null values where not given)."""
+        from motorjax.effects import effect_module
+
+        module = effect_module(name, self.source or "<with_effect>")
+        base = self.effects.get(name, module.Params())
+        new = dataclasses.replace(base, **params)
+        _validate_dataclass(new, f"effects.{name}", self.source or "<with_effect>")
+        return dataclasses.replace(self, effects={**self.effects, name: new})
+
+    def without_effects(self) -> "MotorConfig":
+        """The base model: the same config with every effect off."""
+        return dataclasses.replace(self, effects={})
 
 
 def default_config_path() -> Path:
@@ -305,9 +336,17 @@ def _build(cls: type, table: Any, prefix: str, file: str) -> Any:
             if f.default is not dataclasses.MISSING:
                 kwargs[f.name] = f.default
                 continue
+            if f.default_factory is not dataclasses.MISSING:
+                kwargs[f.name] = f.default_factory()
+                continue
             raise ConfigError(f"{file}: missing key '{key}'")
         value = table[f.name]
-        if dataclasses.is_dataclass(hint):
+        if cls is MotorConfig and f.name == "effects":
+            kwargs[f.name] = _build_effects(value, file)
+        elif cls is MotorConfig and f.name == "fit":
+            from motorjax.fit.settings import fit_settings_from_table
+            kwargs[f.name] = fit_settings_from_table(value, file)
+        elif dataclasses.is_dataclass(hint):
             kwargs[f.name] = _build(hint, value, key, file)
         elif get_origin(hint) is tuple:
             item_cls = get_args(hint)[0]
@@ -318,6 +357,16 @@ def _build(cls: type, table: Any, prefix: str, file: str) -> Any:
         else:
             kwargs[f.name] = _check_value(value, hint, f.metadata, key, file)
     return cls(**kwargs)
+
+
+def _build_effects(table: Any, file: str) -> dict:
+    """[effects.NAME] tables → {name: Params} (unknown names are errors)."""
+    from motorjax.effects import effect_module
+
+    if not isinstance(table, dict):
+        raise ConfigError(f"{file}: key 'effects' must be a table of [effects.NAME] tables")
+    return {name: _build(effect_module(name, file).Params, sub, f"effects.{name}", file)
+            for name, sub in table.items()}
 
 
 def load_config(path: str | Path) -> MotorConfig:

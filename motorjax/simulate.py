@@ -1,9 +1,9 @@
 """Simulation: static equilibrium, steady-state runs, RPM sweeps and linearisation.
 
-Two integration paths, both through diffrax:
+Two integration paths:
 
-* **fixed** (fast): classical RK4 (a diffrax ``AbstractERK`` with the RK4 tableau)
-  stepped by hand inside ``lax.scan`` at ``step_hz``; the accelerometer is evaluated
+* **fixed** (fast): classical RK4 (:func:`rk4_step`, forward- and reverse-mode
+  differentiable) stepped inside ``lax.scan`` at ``step_hz``; the accelerometer is evaluated
   every ``output_decimation`` steps inside the loop, so only the signal is stored.
 * **adaptive** (reference): ``diffrax.diffeqsolve`` with Dopri8 and a PID controller,
   saving the state at the output instants.
@@ -14,15 +14,12 @@ rest, with the forcing ramped in (see :mod:`motorjax.motor`).
 
 from __future__ import annotations
 
-from typing import ClassVar, Callable
-
 import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
-from diffrax._local_interpolation import ThirdOrderHermitePolynomialInterpolation
 from jax.sharding import NamedSharding, PartitionSpec
 
 from motorjax.bearing.bushing import linearise_bearing
@@ -31,26 +28,21 @@ from motorjax.motor import N_ROTOR, MotorModel
 from motorjax.signal import amplitude_spectrum, to_db
 
 
-_RK4_TABLEAU = diffrax.ButcherTableau(
-    a_lower=(np.array([0.5]), np.array([0.0, 0.5]), np.array([0.0, 0.0, 1.0])),
-    b_sol=np.array([1 / 6, 1 / 3, 1 / 3, 1 / 6]),
-    b_error=np.array([1 / 6, 1 / 3, 1 / 3, 1 / 6]) - np.array([0.0, 0.0, 0.0, 1.0]),
-    c=np.array([0.5, 0.5, 1.0]),
-)
+def rk4_step(vector_field, t, y, dt, args):
+    """One classical Runge–Kutta step (Kutta 1901):
 
+        k1 = f(t, y),  k2 = f(t + h/2, y + h/2 k1),  k3 = f(t + h/2, y + h/2 k2),
+        k4 = f(t + h, y + h k3),  y ← y + h/6 (k1 + 2 k2 + 2 k3 + k4).
 
-class RK4(diffrax.AbstractERK):
-    """Classical 4th-order Runge–Kutta (Kutta 1901) as a diffrax solver.
-
-    The embedded "error" weights are a dummy (RK4 − Euler-at-end); use it with a
-    constant step only.
+    Written out rather than taken from diffrax: diffrax's ERK step runs its stages in a
+    checkpointed while loop, which supports reverse-mode AD only, and the updating
+    job's Jacobians are forward mode (``jax.jacfwd``).
     """
-
-    tableau: ClassVar[diffrax.ButcherTableau] = _RK4_TABLEAU
-    interpolation_cls: ClassVar[Callable] = ThirdOrderHermitePolynomialInterpolation.from_k
-
-    def order(self, terms):
-        return 4
+    k1 = vector_field(t, y, args)
+    k2 = vector_field(t + 0.5 * dt, y + 0.5 * dt * k1, args)
+    k3 = vector_field(t + 0.5 * dt, y + 0.5 * dt * k2, args)
+    k4 = vector_field(t + dt, y + dt * k3, args)
+    return y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
 # --------------------------------------------------------------------------- equilibrium
@@ -128,15 +120,11 @@ def integrate_fixed(model: MotorModel, y0, rpm, n_settle_steps: int, n_samples: 
     """
     s = model.settings
     dt = 1.0 / s.step_hz
-    term = diffrax.ODETerm(model.vector_field)
-    solver = RK4()
     args = _args(rpm)
 
     def step(carry, _):
         i, y = carry
-        t = i * dt
-        y1, _, _, _, _ = solver.step(term, t, t + dt, y, args, None, made_jump=False)
-        return (i + 1, y1), None
+        return (i + 1, rk4_step(model.vector_field, i * dt, y, dt, args)), None
 
     def sample(carry, _):
         carry, _ = jax.lax.scan(step, carry, None, length=s.output_decimation)
@@ -210,8 +198,10 @@ def _check_rpm(rpm):
 
 def _finish(model, rpm, signal, ok, n_settle):
     s = model.settings
-    freq, amp = amplitude_spectrum(signal, s.sample_hz)
-    keep = int(np.searchsorted(np.asarray(freq), s.band_hz, side="right"))
+    _, amp = amplitude_spectrum(signal, s.sample_hz)
+    freq = np.fft.rfftfreq(signal.shape[-1], 1.0 / s.sample_hz)     # static: also under jit
+    keep = int(np.searchsorted(freq, s.band_hz, side="right"))
+    freq = jnp.asarray(freq)
     t = sample_times(model, n_settle, signal.shape[-1])
     ok = ok & jnp.all(jnp.isfinite(signal), axis=-1)
     return SteadyState(jnp.asarray(rpm, dtype=jnp.float64), t, signal, freq[:keep],

@@ -1,0 +1,100 @@
+"""Features and residuals for model updating: pure functions of spectra and FRFs.
+
+Running spectra are compared through *spectral features*, never time traces, so the
+fit is blind to phases, chaos and noise: the same estimator is applied to the
+model's and the measured spectrum (Hann, peak scaling, same 1 Hz grid):
+
+* line level of a shaft order or sideband: L = 10 log10(Σ_{|f−f_c| ≤ 2.5 Hz} A² + P_floor)
+  [dB re 1 (m/s²)²]; the power sum over ±2.5 bins is blind to Hann scalloping and to
+  the tacho jitter of the averages, and the measured noise floor P_floor (median line
+  power × bins in the window) is added to both sides, so lines under the floor carry
+  no weight;
+* sideband spacing at 2X: measured by :func:`motorjax.signal.sideband_pair`, modelled
+  exactly as BPFO − round(BPFO/f)·f from the contact circles (the nearest pair around
+  kX, see issue 2);
+* band levels of the resonance regions and the overall level 10–3200 Hz.
+
+FRFs: ln-magnitude residuals over a band, weighted by √γ² (coherence), so
+antiresonances and noisy lines count little.
+"""
+
+from __future__ import annotations
+
+import jax.numpy as jnp
+import numpy as np
+
+from motorjax.signal import sideband_pair
+
+LINE_HALF_WIDTH_HZ = 2.5
+ORDERS = tuple(range(1, 20))
+RESONANCE_BANDS_HZ = ((1150.0, 1450.0), (1850.0, 2150.0), (2500.0, 2850.0), (2950.0, 3200.0))
+
+
+def line_power(freq_hz, amplitude, centre_hz, half_width_hz: float = LINE_HALF_WIDTH_HZ):
+    """Σ A² [(m/s²)²] over the bins within half_width of centre (centre: concrete)."""
+    mask = np.abs(np.asarray(freq_hz) - float(centre_hz)) <= half_width_hz + 1e-9
+    return jnp.sum(jnp.asarray(amplitude)[mask] ** 2)
+
+
+def band_power(freq_hz, amplitude, lo_hz: float, hi_hz: float):
+    f = np.asarray(freq_hz)
+    return jnp.sum(jnp.asarray(amplitude)[(f >= lo_hz) & (f <= hi_hz)] ** 2)
+
+
+def noise_floor_power(freq_hz, amplitude, half_width_hz: float = LINE_HALF_WIDTH_HZ) -> float:
+    """Median line power of a spectrum × bins per line window (the floor a line sits on)."""
+    df = float(np.asarray(freq_hz)[1] - np.asarray(freq_hz)[0])
+    n_bins = 2 * int(round(half_width_hz / df)) + 1
+    return float(np.median(np.asarray(amplitude) ** 2) * n_bins)
+
+
+def measured_spacing_hz(freq_hz, amplitude, shaft_hz: float, order: int = 2) -> float:
+    """Sideband spacing around order·f_shaft in a measured spectrum [Hz]."""
+    db = 20 * np.log10(np.maximum(np.asarray(amplitude), 1e-12))
+    lo, _, hi, _ = sideband_pair(np.asarray(freq_hz), db, order * shaft_hz)
+    return 0.5 * (hi - lo)
+
+
+def model_spacing_hz(bearing, shaft_hz):
+    """BPFO − round(BPFO/f)·f [Hz] from the bearing's contact circles."""
+    bpfo = bearing.n_balls * shaft_hz * bearing.cage_ratio()
+    return jnp.abs(bpfo - jnp.round(bpfo / shaft_hz) * shaft_hz)
+
+
+def spectrum_features(freq_hz, amplitude, shaft_hz: float, spacing_hz: float | None,
+                      floor_power: float) -> dict:
+    """{name: level [dB]} of the 10000 RPM features (module docstring); no sideband
+    levels when spacing_hz is None."""
+    lvl = lambda p: 10.0 * jnp.log10(p + floor_power)  # noqa: E731
+    out = {f"order {k}X": lvl(line_power(freq_hz, amplitude, k * shaft_hz)) for k in ORDERS}
+    for side, sign in (("lower", -1), ("upper", 1)) if spacing_hz is not None else ():
+        out[f"sideband 2X {side}"] = lvl(line_power(freq_hz, amplitude,
+                                                    2 * shaft_hz + sign * spacing_hz, 1.5))
+    for lo, hi in RESONANCE_BANDS_HZ:
+        out[f"band {lo:.0f}-{hi:.0f} Hz"] = lvl(band_power(freq_hz, amplitude, lo, hi))
+    out["overall 10-3200 Hz"] = lvl(band_power(freq_hz, amplitude, 10.0, 3200.0))
+    return out
+
+
+def frf_residuals(h_model, h_measured, coherence, freq_hz, band=(100.0, 3200.0)):
+    """√γ² · (ln|H_model| − ln|H_measured|) over the band (one per line)."""
+    f = np.asarray(freq_hz)
+    keep = (f >= band[0]) & (f <= band[1])
+    w = np.sqrt(np.clip(np.asarray(coherence)[keep], 0.0, 1.0))
+    return w * (jnp.log(jnp.abs(jnp.asarray(h_model)[keep]))
+                - np.log(np.abs(np.asarray(h_measured)[keep])))
+
+
+def frf_rms_db(h_model, h_measured, coherence, freq_hz, band=(100.0, 3200.0)) -> float:
+    """Coherence-weighted RMS of 20 log10|H_model/H_measured| over the band [dB]."""
+    r = np.asarray(frf_residuals(h_model, h_measured, coherence, freq_hz, band))
+    w = np.sqrt(np.clip(np.asarray(coherence), 0, 1))
+    f = np.asarray(freq_hz)
+    w = w[(f >= band[0]) & (f <= band[1])]
+    return float(20 / np.log(10) * np.sqrt(np.sum(r**2) / np.sum(w**2)))
+
+
+def frequency_residuals(model_hz, measured_hz, pairing):
+    """(f_model[pairing] − f_measured) / f_measured."""
+    meas = jnp.asarray(measured_hz)
+    return (jnp.asarray(model_hz)[jnp.asarray(pairing)] - meas) / meas

@@ -1,0 +1,100 @@
+"""Levenberg–Marquardt with a checkpoint after every iteration.
+
+Minimises ½‖r(u)‖² over the internal variables u (see :mod:`motorjax.fit.params`):
+the Jacobian J = ∂r/∂u comes from JAX (forward mode, one JVP per parameter); the
+step solves (JᵀJ + λ diag(JᵀJ)) δ = −Jᵀr (Marquardt's scaling; Nocedal & Wright,
+Numerical Optimization, 2006, Sec. 10.3). A step that lowers the cost is accepted
+and λ is divided by 3; otherwise λ is multiplied by 4 and the step retried.
+Convergence: an accepted step lowering the cost by less than ``tol`` (relative), or a
+vanishing gradient; no step lowering the cost even at large λ ends the run too. The state after every iteration
+is handed to ``checkpoint(state)``; passing that state back as ``resume`` continues
+exactly where the run stopped (the iteration is deterministic).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+
+@dataclass
+class LMState:
+    u: list
+    lam: float = 1e-2
+    iteration: int = 0
+    cost: float = float("nan")
+    evaluations: int = 0           # residual evaluations
+    jacobians: int = 0             # Jacobian evaluations
+    converged: bool = False
+    reason: str = ""
+    history: list = field(default_factory=list)
+
+    def to_json(self) -> dict:
+        return dict(self.__dict__)
+
+    @classmethod
+    def from_json(cls, d: dict) -> "LMState":
+        return cls(**d)
+
+
+def levenberg_marquardt(residual, u0, *, max_iterations: int = 25, tol: float = 1e-6,
+                        resume: LMState | None = None, checkpoint=None, progress=None,
+                        max_retries: int = 8) -> tuple[LMState, np.ndarray]:
+    """Run LM on ``residual(u) -> r``; returns (final state, Jacobian at the solution)."""
+    res_fn = jax.jit(residual)
+    jac_fn = jax.jit(jax.jacfwd(residual))
+    st = resume if resume is not None else LMState(u=[float(x) for x in np.asarray(u0)])
+    u = np.asarray(st.u, dtype=float)
+    r = np.asarray(res_fn(jnp.asarray(u)))
+    st.evaluations += 1
+    st.cost = 0.5 * float(r @ r)
+    if not np.isfinite(st.cost):
+        raise FloatingPointError("the residual is not finite at the start point")
+    if not st.history:
+        st.history.append({"iteration": 0, "cost": st.cost, "u": list(u)})
+    j = np.asarray(jac_fn(jnp.asarray(u)))
+    st.jacobians += 1
+    while not st.converged and st.iteration < max_iterations:
+        g = j.T @ r
+        a = j.T @ j
+        if np.linalg.norm(g, np.inf) < 1e-12 * max(1.0, st.cost):
+            st.converged, st.reason = True, "gradient vanished"
+            break
+        accepted = False
+        for _ in range(max_retries):
+            d = np.diag(a).copy()
+            d[d <= 0] = 1e-12
+            delta = np.linalg.solve(a + st.lam * np.diag(d), -g)
+            u_new = u + delta
+            r_new = np.asarray(res_fn(jnp.asarray(u_new)))
+            st.evaluations += 1
+            cost_new = 0.5 * float(r_new @ r_new)
+            if np.isfinite(cost_new) and cost_new < st.cost:
+                accepted = True
+                break
+            st.lam *= 4.0
+        st.iteration += 1
+        if not accepted:
+            st.converged, st.reason = True, "no step lowers the cost (local minimum)"
+            break
+        decrease = (st.cost - cost_new) / max(st.cost, 1e-300)
+        u, r, st.cost = u_new, r_new, cost_new
+        st.u = [float(x) for x in u]
+        st.lam = max(st.lam / 3.0, 1e-12)
+        st.history.append({"iteration": st.iteration, "cost": st.cost, "u": list(st.u)})
+        if decrease < tol:
+            st.converged, st.reason = True, "relative cost decrease below tolerance"
+        else:
+            j = np.asarray(jac_fn(jnp.asarray(u)))
+            st.jacobians += 1
+        if progress is not None:
+            progress(st)
+        if checkpoint is not None:
+            checkpoint(st)
+    if not st.converged:
+        st.reason = f"iteration cap ({max_iterations}) reached"
+    j = np.asarray(jac_fn(jnp.asarray(u)))
+    return st, j

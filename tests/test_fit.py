@@ -1,0 +1,140 @@
+"""Model updating: parameter transforms, loss gradients, resume, bad input, and the
+default job on the virtual rig's data (recovery, 1X, held-out records)."""
+
+import json
+import math
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from motorjax.config import ConfigError, load_config
+from motorjax.fit import PARAMETERS, FitError, FitSettings, fit
+from motorjax.fit.__main__ import main as fit_main
+from motorjax.fit.job import (RUNNING_RPM, RunningTarget, _frf_pairs, _spectrum,
+                              frf_stage_residual, running_residual)
+from motorjax.fit.model import FitModel
+from motorjax.io import read_set
+
+ROOT = Path(__file__).resolve().parent.parent
+CONFIG = ROOT / "configs" / "atlas.toml"
+DATA = ROOT / "data" / "atlas_rig"
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return load_config(CONFIG)
+
+
+@pytest.fixture(scope="module")
+def data():
+    return read_set(DATA)
+
+
+@pytest.fixture(scope="module")
+def fm(cfg):
+    return FitModel.from_config(cfg)
+
+
+def test_transforms_round_trip_and_keep_inside_bounds():
+    for p in PARAMETERS.values():
+        mid = math.sqrt(p.lo * p.hi) if p.transform == "log" and p.lo > 0 else 0.5 * (p.lo + p.hi)
+        assert float(p.to_physical(p.to_internal(mid))) == pytest.approx(mid, rel=1e-12, abs=1e-15)
+        for u in (-40.0, 40.0):
+            v = float(p.to_physical(jnp.asarray(u)))
+            assert p.lo <= v <= p.hi and p.at_bound(v)
+        with pytest.raises(ValueError, match=p.name):
+            p.to_internal(p.hi * 2 if p.hi > 0 else 1.0)
+
+
+def _fd_check(residual, u0, rel=0.02):
+    jac = np.asarray(jax.jacfwd(residual)(jnp.asarray(u0)))
+    h = 1e-5
+    for i in range(len(u0)):
+        e = np.zeros(len(u0))
+        e[i] = h
+        fd = (np.asarray(residual(jnp.asarray(u0 + e))) - np.asarray(residual(jnp.asarray(u0 - e)))) / (2 * h)
+        g_ad, g_fd = jac[:, i], fd
+        assert np.all(np.isfinite(g_ad))
+        big = np.abs(g_fd) > 0.05 * np.abs(g_fd).max()
+        np.testing.assert_allclose(g_ad[big], g_fd[big], rtol=rel)
+
+
+def test_frf_loss_gradient_matches_finite_differences(fm, data):
+    names = ["armature_modulus_pa", "steel_modulus_pa", "damping_ratio"]
+    values = fm.initial_values()
+    fixed = {k: jnp.asarray(v) for k, v in values.items() if k not in names}
+    res = frf_stage_residual(fm, _frf_pairs(data, ("stator",), "fit"), names, fixed)
+    u0 = np.asarray([PARAMETERS[n].to_internal(values[n] * 1.1) for n in names])
+    _fd_check(res, u0)
+
+
+def test_running_loss_gradient_matches_finite_differences_and_is_finite_at_zero_clearance(fm, data):
+    values = fm.initial_values()
+    target = RunningTarget.from_record(_spectrum(data, RUNNING_RPM, "fit"))
+
+    def residual_for(names):
+        fixed = {k: jnp.asarray(v) for k, v in values.items() if k not in names}
+        return running_residual(fm, target, names, fixed)
+
+    names = ["unbalance_kg_m", "tangential_6x_n", "radial_8x_n"]
+    u0 = np.asarray([PARAMETERS[n].to_internal(values[n] * 1.2) for n in names])
+    _fd_check(residual_for(names), u0)
+    # the clearance bound 0 is reached only as u → −∞; there the Jacobian stays finite
+    names = ["unbalance_kg_m", "clearance_m"]
+    u_edge = np.asarray([PARAMETERS[names[0]].to_internal(values[names[0]]), -30.0])
+    assert np.all(np.isfinite(np.asarray(jax.jacfwd(residual_for(names))(jnp.asarray(u_edge)))))
+
+
+def _components_only(cfg, max_iterations=6):
+    free = ("armature_modulus_pa", "steel_modulus_pa", "damping_ratio")
+    return FitSettings(free=free, initial={"armature_modulus_pa": 8.34e9,
+                                           "steel_modulus_pa": 2.272e11, "damping_ratio": 0.026},
+                       max_iterations=max_iterations)
+
+
+def test_an_interrupted_job_resumes_to_the_same_parameters(cfg, data, tmp_path):
+    settings = _components_only(cfg)
+    full = fit(cfg, data, settings=settings, out_dir=tmp_path / "full", progress=lambda *_: None)
+
+    class Killed(Exception):
+        pass
+
+
+    def dying(msg):
+        if "iteration 2," in str(msg):
+            raise Killed
+    (tmp_path / "cut").mkdir()
+    with pytest.raises(Killed):
+        fit(cfg, data, settings=settings, out_dir=tmp_path / "cut", progress=dying)
+    ckpt = json.loads((tmp_path / "cut" / ".checkpoint.json").read_text())
+    assert ckpt["lm"]["iteration"] >= 1
+    resumed = fit(cfg, data, settings=settings, out_dir=tmp_path / "cut", resume=True,
+                  progress=lambda *_: None)
+    for name, p in full.parameters.items():
+        assert resumed.parameters[name]["value"] == pytest.approx(p["value"], rel=1e-10)
+
+
+def test_bad_inputs_give_clear_errors_and_no_outputs(cfg, tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(f'base = "{CONFIG}"\n[fit]\nfree = ["armature_modulus", "damping_ratio"]\n')
+    with pytest.raises(ConfigError, match="unknown parameter 'armature_modulus'"):
+        load_config(bad)
+    bad.write_text(f'base = "{CONFIG}"\n[fit.initial]\nclearance_m = 1e-3\n')
+    with pytest.raises(ConfigError, match="fit.initial.clearance_m"):
+        load_config(bad)
+    # a set without the 10000 RPM spectrum that the running parameters need
+    from motorjax.io import MeasurementSet, write_set
+    full = read_set(DATA)
+    frfs = tuple(r for r in full.records if r.kind in ("frf", "coherence"))
+    write_set(tmp_path / "frf_only", MeasurementSet("frf_only", frfs, full.nodes))
+    with pytest.raises(FitError, match="no spectrum at 10000 RPM"):
+        fit(cfg, read_set(tmp_path / "frf_only"), settings=FitSettings(), progress=lambda *_: None)
+    # the CLI: one-line error, exit 2, no fit.json
+    from motorjax.cli import run
+    out = tmp_path / "out"
+    (tmp_path / "broken").mkdir()
+    assert run(fit_main, [str(CONFIG), "--data", str(tmp_path / "broken"), "--out", str(out)]) == 2
+    assert not (out / "fit.json").exists()
