@@ -56,12 +56,12 @@ def main():
 
     t0 = time.perf_counter()
     nm = minimize(cost, u0, method="Nelder-Mead",
-                  options={"maxfev": 20000, "xatol": 1e-10, "fatol": 1e-10 * st.cost})
+                  options={"maxfev": 4000, "xatol": 1e-10, "fatol": 1e-10 * st.cost})
     t_nm = time.perf_counter() - t0
     n = len(names)
     lm_evals = st.evaluations + st.jacobians
     print(f"components stage, {n} parameters, {res_j(jnp.asarray(u0)).size} residuals")
-    print(f"  LM: final cost {st.cost:.6g} after {st.iterations} iterations, {st.evaluations} "
+    print(f"  LM: final cost {st.cost:.6g} after {st.iteration} iterations, {st.evaluations} "
           f"residual + {st.jacobians} Jacobian evaluations ({st.evaluations + n * st.jacobians} "
           f"counting a Jacobian as {n}), {t_lm:.1f} s incl. compilation")
     print(f"  Nelder-Mead: final cost {nm.fun:.6g} after {nm.nfev} evaluations, {t_nm:.1f} s; "

@@ -78,7 +78,9 @@ def levenberg_marquardt(residual, u0, *, max_iterations: int = 25, tol: float = 
             st.lam *= 4.0
         st.iteration += 1
         if not accepted:
-            st.converged, st.reason = True, "no step lowers the cost (local minimum)"
+            at_rounding = st.cost <= 1e-12 * max(st.history[0]["cost"], 1e-300)
+            st.converged, st.reason = True, ("residual at rounding level" if at_rounding
+                                             else "no step lowers the cost (local minimum)")
             break
         decrease = (st.cost - cost_new) / max(st.cost, 1e-300)
         u, r, st.cost = u_new, r_new, cost_new
