@@ -138,3 +138,11 @@ def test_bad_inputs_give_clear_errors_and_no_outputs(cfg, tmp_path):
     (tmp_path / "broken").mkdir()
     assert run(fit_main, [str(CONFIG), "--data", str(tmp_path / "broken"), "--out", str(out)]) == 2
     assert not (out / "fit.json").exists()
+
+
+def test_a_fit_stopped_by_the_iteration_cap_says_so(cfg, data):
+    settings = _components_only(cfg, max_iterations=1)
+    res = fit(cfg, data, settings=settings, progress=lambda *_: None)
+    assert res.converged is False
+    assert any("did not converge" in m and "iteration cap" in m for m in res.messages)
+    assert res.to_json()["converged"] is False
