@@ -36,7 +36,7 @@ def main():
     values.update(cfg.fit.initial)
     fixed = {k: jnp.asarray(v) for k, v in values.items() if k not in names}
     residual = frf_stage_residual(fm, _frf_pairs(data, ("KT", "KTA", "stator"), "fit"), names,
-                                  fixed)
+                                  fixed, cfg.fit.frf_averages)
     u0 = np.asarray([PARAMETERS[n].to_internal(values[n]) for n in names])
     t0 = time.perf_counter()
     st, _ = levenberg_marquardt(residual, u0, max_iterations=50)

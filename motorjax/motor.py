@@ -148,9 +148,23 @@ class MotorModel(eqx.Module):
         return jnp.concatenate([v_r, v_h, a_r, a_h])
 
     def accelerometer(self, t, y, args):
-        """Accelerometer acceleration [m/s²] along its sensing direction at state y."""
+        """Accelerometer acceleration [m/s²] along its sensing direction at state y.
+
+        With a truncated housing (``housing.residual_flexibility``) the EM forces' share of
+        the modes left out is added quasi-statically, a_res = d·R_acc,arm·s F̈_em (the
+        mode-acceleration correction, see :class:`~motorjax.flexbody.modal.ModalBody`):
+        the EM forces act at the stiff, locally flexible teeth, where 20 modes missed up
+        to 18 dB of an order line near an antiresonance. The bearing forces get no such
+        term (they depend on the state; their lines converge with the kept modes).
+        """
         a_h = self.vector_field(t, y, args)[N_ROTOR + self.n_modes + N_ROTOR:]
-        return self.accelerometer_direction @ (self.housing.shapes[self.accelerometer_node] @ a_h)
+        acc = self.housing.shapes[self.accelerometer_node] @ a_h
+        r = self.housing.residual_flexibility
+        if r is not None:
+            r_arm = r[self.accelerometer_node][:, jnp.asarray(self.armature_nodes)]  # (3, k, 3)
+            f2 = self.ramp(t) * self.excitation.forces_second_derivative(t, args["omega"])
+            acc = acc + jnp.einsum("dkj,kj->d", r_arm, f2)
+        return self.accelerometer_direction @ acc
 
 
 def _direction(cfg) -> jnp.ndarray:
@@ -218,7 +232,24 @@ def motor_from_config(cfg: MotorConfig | str | Path) -> MotorModel:
     if cfg.effects:
         from motorjax.effects import EffectContext, apply_effects
         model = apply_effects(model, cfg, EffectContext(cfg, fe, positions))
+    _check_rk4_stability(cfg, model)
     return model
+
+
+RK4_STABILITY_LIMIT = 2.0 * np.sqrt(2.0)
+"""|ω Δt| below which classical RK4 is stable for an undamped oscillator (its
+stability region meets the imaginary axis at ±2√2; Hairer & Wanner, Solving ODEs II)."""
+
+
+def _check_rk4_stability(cfg, model) -> None:
+    """The fixed-step path must resolve the stiffest housing mode (clear error otherwise)."""
+    w_max = float(np.max(np.asarray(model.housing.omega)))
+    z = w_max / cfg.simulation.step_hz
+    if z > RK4_STABILITY_LIMIT:
+        raise ConfigError(
+            f"{cfg.source}: the highest kept housing mode ({w_max / (2 * np.pi):.0f} Hz) makes "
+            f"RK4 at simulation.step_hz = {cfg.simulation.step_hz:g} unstable (omega dt = "
+            f"{z:.2f} > {RK4_STABILITY_LIMIT:.2f}): lower flexbody.n_modes or raise step_hz")
 
 
 def atlas_example(**section_changes) -> MotorModel:

@@ -66,7 +66,7 @@ def test_frf_loss_gradient_matches_finite_differences(fm, data):
     names = ["armature_modulus_pa", "steel_modulus_pa", "damping_ratio"]
     values = fm.initial_values()
     fixed = {k: jnp.asarray(v) for k, v in values.items() if k not in names}
-    res = frf_stage_residual(fm, _frf_pairs(data, ("stator",), "fit"), names, fixed)
+    res = frf_stage_residual(fm, _frf_pairs(data, ("stator",), "fit"), names, fixed, 10)
     u0 = np.asarray([PARAMETERS[n].to_internal(values[n] * 1.1) for n in names])
     _fd_check(res, u0)
 

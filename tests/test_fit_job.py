@@ -1,9 +1,10 @@
 """The main job (README's first command) on the default rig data: what it recovers.
 
-The rig's truth is the default motor plus three effects the fitted model lacks
-(compliant joints, lamination damping, sensor mass; data/README.md), so only the
-parameters whose signature those effects leave alone can be recovered exactly;
-the tolerances are the issue's."""
+The rig's truth is the default motor plus compliant joints, lamination damping and a
+5 g sensor (data/README.md), measured with more modes and a finer step. The main job's
+model class (configs/atlas_fit.toml) has those effects, with the sensor mass known and
+the other two free, so every fitted parameter exists in the truth; the tolerances are
+the issue's (moduli 3 %, unbalance 5 %, EM amplitudes 10 %, damping 20 %, 1X 0.3 dB)."""
 
 import json
 import subprocess
@@ -14,13 +15,20 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 TRUTH = {"armature_modulus_pa": 6.415005e9, "steel_modulus_pa": 1.975593e11,
-         "unbalance_kg_m": 2.0e-4 * 0.065, "radial_16x_n": 1.0}
+         "kt_modulus_pa": 2.849726e10, "kt_skirt_modulus_pa": 5.029860e9,
+         "kta_modulus_pa": 8.599998e9, "kta_skirt_modulus_pa": 2.802982e10,
+         "unbalance_kg_m": 2.0e-4 * 0.065, "damping_ratio": 0.02,
+         "tangential_6x_n": 2.0, "tangential_12x_n": 1.0, "tangential_18x_n": 0.5,
+         "radial_8x_n": 3.0, "radial_16x_n": 1.0}                   # configs/atlas_truth.toml
+TOLERANCE = {**{k: 0.03 for k in TRUTH if k.endswith("modulus_pa")}, "unbalance_kg_m": 0.05,
+             "damping_ratio": 0.20,
+             **{k: 0.10 for k in TRUTH if k.startswith(("tangential", "radial"))}}
 
 
 @pytest.fixture(scope="module")
 def job(tmp_path_factory):
     out = tmp_path_factory.mktemp("fit")
-    r = subprocess.run([sys.executable, "-m", "motorjax.fit", str(ROOT / "configs" / "atlas.toml"),
+    r = subprocess.run([sys.executable, "-m", "motorjax.fit", str(ROOT / "configs" / "atlas_fit.toml"),
                         "--out", str(out)], capture_output=True, text=True, cwd=ROOT)
     assert r.returncode in (0, 1), r.stderr
     return out, json.loads((out / "fit.json").read_text()), r
@@ -39,21 +47,30 @@ def test_outputs_follow_the_contract(job):
     assert "iteration" in r.stdout
 
 
-# issue tolerances: modulus 3 %, unbalance 5 %, EM amplitude 10 %. Not asserted because
-# not met on this data (see the README): the other EM amplitudes and the modal damping,
-# which absorb the unmodelled joint compliance and lamination damping.
-@pytest.mark.parametrize("name,tol", [("armature_modulus_pa", 0.03), ("steel_modulus_pa", 0.03),
-                                      ("unbalance_kg_m", 0.05), ("radial_16x_n", 0.10)])
-def test_parameters_in_the_model_class_are_recovered(job, name, tol):
+@pytest.mark.parametrize("name", sorted(TRUTH))
+def test_parameters_in_the_model_class_are_recovered(job, name):
     p = job[1]["parameters"][name]
     assert abs(p["initial"] / TRUTH[name] - 1) > 0.14            # started 15–30 % away
-    assert p["value"] == pytest.approx(TRUTH[name], rel=tol)
+    assert p["value"] == pytest.approx(TRUTH[name], rel=TOLERANCE[name])
 
 
-def test_fit_records_and_held_out_frfs_improve(job):
+def test_every_em_order_is_fitted_where_it_stands_10_db_above_the_floor(job):
+    """The EM tolerance applies to orders 10 dB above the floor: all five are (metrics
+    list exactly those orders)."""
+    m = job[1]["metrics"]
+    for k in (6, 8, 12, 16, 18):
+        assert f"fit 10000 RPM: order {k}X error dB" in m
+
+
+def test_1x_after_the_fit_is_within_0_3_db(job):
+    assert abs(job[1]["metrics"]["fit 10000 RPM: 1X error dB"]["after"]) < 0.3  # thesis: 0.31
+
+
+def test_fit_and_held_out_records_improve(job):
     m = job[1]["metrics"]
     for key, v in m.items():
         if "FRF rms dB" in key:
             assert v["after"] < v["before"], key
-    assert m["fit 10000 RPM: order level rms error dB"]["after"] < \
-        m["fit 10000 RPM: order level rms error dB"]["before"]
+    for key in ("fit 10000 RPM", "heldout 7000 RPM", "heldout 8500 RPM"):
+        v = m[f"{key}: order level rms error dB"]
+        assert v["after"] < v["before"], key

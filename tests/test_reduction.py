@@ -1,5 +1,6 @@
 """Parametric Craig–Bampton reduction and the differentiable JAX flexbody."""
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -79,9 +80,11 @@ def test_single_mode_frf_is_the_sdof_expression(stator):
     w = 2 * np.pi * np.array([700.0, 1500.0])
     h = body.frf(w, "accelerometer", "y", "accelerometer", "y", kind="receptance")
     a = body.shapes[body.node_index("accelerometer"), 1]
+    i = body.node_index("accelerometer")
+    residual = float(body.residual_flexibility[i, 1, i, 1])        # the modes left out, statically
     expected = np.sum(np.asarray(a**2)[None, :] / (np.asarray(body.omega**2)[None, :] - w[:, None]**2
                       + 2j * np.asarray(body.zeta * body.omega)[None, :] * w[:, None]), axis=1)
-    np.testing.assert_allclose(np.asarray(h), expected, rtol=1e-12)
+    np.testing.assert_allclose(np.asarray(h), expected + residual, rtol=1e-12)
     def frf_mag(z):
         b = pf.modal_body(ev, rv, z, n_modes=4)
         return jnp.abs(b.frf(2 * np.pi * 1088.0, "accelerometer", "y", "armature 3", "x"))
@@ -91,6 +94,30 @@ def test_single_mode_frf_is_the_sdof_expression(stator):
     fd = np.array([(float(frf_mag(z0.at[k].add(1e-6))) - float(frf_mag(z0.at[k].add(-1e-6))))
                    / 2e-6 for k in range(4)])
     np.testing.assert_allclose(dz, fd, rtol=0.01, atol=1e-6 * np.max(np.abs(fd)))
+
+
+def test_residual_flexibility_restores_a_truncated_frf_below_the_cut(stator):
+    """Mode-acceleration correction (Craig & Kurdila 2006, Sec. 14.6): keeping 4 modes plus
+    the static compliance of the others reproduces the all-mode cross FRF away from the
+    left-out modes to O((ω/ω_cut)²), where the bare 4-mode sum misses by more."""
+    _, red, e, rho = stator
+    pf = ParametricFlexbody.from_reduced(red)
+    ev = jnp.array([e[m] for m in pf.materials])
+    rv = jnp.array([rho[m] for m in pf.materials])
+    n_all = pf.stiffness.shape[1] - 6
+    full = pf.modal_body(ev, rv, jnp.full(n_all, 0.02), n_modes=n_all)
+    cut = pf.modal_body(ev, rv, jnp.full(4, 0.02), n_modes=4)
+    assert full.residual_flexibility is None
+    f_cut = float(cut.omega[-1]) / (2 * np.pi)
+    w = 2 * np.pi * np.linspace(0.1, 0.3, 21) * f_cut
+    args = ("accelerometer", "y", "armature 3", "x")
+    h_full = np.asarray(full.frf(w, *args, kind="receptance"))
+    h_cut = np.asarray(cut.frf(w, *args, kind="receptance"))
+    h_bare = np.asarray(eqx.tree_at(lambda b: b.residual_flexibility, cut, None,
+                                    is_leaf=lambda x: x is None).frf(w, *args, kind="receptance"))
+    err = lambda h: np.linalg.norm(h - h_full) / np.linalg.norm(h_full)  # noqa: E731
+    # bound: the first left-out mode's dynamic amplification at 0.3 ω_cut, (0.3)² ≈ 9 %
+    assert err(h_cut) < 0.09 and err(h_bare) > 2 * err(h_cut), (err(h_cut), err(h_bare))
 
 
 def test_reduced_model_round_trip_and_validation(stator, tmp_path):

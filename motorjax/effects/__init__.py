@@ -50,26 +50,32 @@ def apply_effects(model, cfg, ctx: EffectContext):
     return model
 
 
-def part_moduli(cfg, materials: tuple, modulus):
-    """A lone structure's moduli with the config's ``joint_compliance`` (assembly only)."""
-    if "joint_compliance" not in cfg.effects:
+STRUCTURAL = ("joint_compliance", "sensor_mass", "lamination_damping")
+"""Effects that change the housing structure (and so the parts' hammer FRFs too)."""
+
+
+def part_moduli(effects: dict, materials: tuple, modulus):
+    """A lone structure's moduli under ``effects["joint_compliance"]`` if on (assembly only).
+
+    ``effects``: name → Params, as ``cfg.effects`` (fields may be traced values)."""
+    if "joint_compliance" not in effects:
         return modulus
     from motorjax.effects.joint_compliance import soften_joints
-    return soften_joints(materials, modulus, cfg.effects["joint_compliance"])
+    return soften_joints(materials, modulus, effects["joint_compliance"])
 
 
-def on_structure(body, cfg, response_node: str):
-    """A free-free structure's ModalBody under the config's structural effects: the
+def on_structure(body, effects: dict, response_node: str):
+    """A free-free structure's ModalBody under the structural ``effects``: the
     lamination damping where it has armatures, the sensor mass at the response node
     (a hammer test's accelerometer sits where the response is measured)."""
     from motorjax.effects.lamination_damping import damp_axial_modes
     from motorjax.flexbody.modal import add_point_mass
 
     arm = tuple(i for i, n in enumerate(body.node_names) if n.startswith("armature "))
-    if "lamination_damping" in cfg.effects and arm:
-        body = damp_axial_modes(body, arm, cfg.effects["lamination_damping"].loss_factor)
-    if "sensor_mass" in cfg.effects and not is_null(cfg.effects["sensor_mass"].mass_kg):
-        body = add_point_mass(body, response_node, cfg.effects["sensor_mass"].mass_kg)
+    if "lamination_damping" in effects and arm:
+        body = damp_axial_modes(body, arm, effects["lamination_damping"].loss_factor)
+    if "sensor_mass" in effects and not is_null(effects["sensor_mass"].mass_kg):
+        body = add_point_mass(body, response_node, effects["sensor_mass"].mass_kg)
     return body
 
 

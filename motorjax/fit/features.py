@@ -14,8 +14,15 @@ model's and the measured spectrum (Hann, peak scaling, same 1 Hz grid):
   kX, see issue 2);
 * band levels of the resonance regions and the overall level 10–3200 Hz.
 
-FRFs: ln-magnitude residuals over a band, weighted by √γ² (coherence), so
-antiresonances and noisy lines count little.
+FRFs: ln-magnitude residuals over a band, each divided by its standard error
+
+    σ_i² = σ_model² + (1 − γ_i²) / (2 n_avg γ_i²),
+
+the second term being the random error of |Ĥ1| from n_avg averages at coherence γ²
+(Bendat & Piersol, Random Data, 4th ed., 2010, Eq. 9.73), so antiresonances and noisy
+lines count little and a line with γ² = 0.1 (where the noise lifts |Ĥ1| by ~10 dB)
+carries 1/30 the weight of a clean one. The reported FRF metric is the √γ²-weighted
+RMS in dB.
 """
 
 from __future__ import annotations
@@ -83,6 +90,17 @@ def frf_residuals(h_model, h_measured, coherence, freq_hz, band=(100.0, 3200.0))
     w = np.sqrt(np.clip(np.asarray(coherence)[keep], 0.0, 1.0))
     return w * (jnp.log(jnp.abs(jnp.asarray(h_model)[keep]))
                 - np.log(np.abs(np.asarray(h_measured)[keep])))
+
+
+def frf_standardised_residuals(h_model, h_measured, coherence, freq_hz, averages: int,
+                                sigma_model: float, band=(100.0, 3200.0)):
+    """(ln|H_model| − ln|H_measured|) / σ_i over the band (module docstring)."""
+    f = np.asarray(freq_hz)
+    keep = (f >= band[0]) & (f <= band[1])
+    g2 = np.clip(np.asarray(coherence)[keep], 1e-6, 1.0)
+    sigma = np.sqrt(sigma_model**2 + (1.0 - g2) / (2.0 * averages * g2))
+    return (jnp.log(jnp.abs(jnp.asarray(h_model)[keep]))
+            - np.log(np.abs(np.asarray(h_measured)[keep]))) / sigma
 
 
 def frf_rms_db(h_model, h_measured, coherence, freq_hz, band=(100.0, 3200.0)) -> float:

@@ -6,10 +6,17 @@ fit (:mod:`motorjax.fit.optimise`) of the free parameters it can see:
 ==========  =====================================  ====================================
 stage       data (role ``fit``)                    parameters (those that are free)
 ==========  =====================================  ====================================
-components  hammer FRFs of KT, KTA, stator         moduli, modal damping
-assembly    hammer FRFs of the welded assembly     modal damping
-running     10000 RPM spectrum (S1)                unbalance, EM amplitudes, clearance
+components  hammer FRFs of KT, KTA, stator         moduli, modal damping; sensor_mass
+assembly    hammer FRFs of the assembly            modal damping; joint_compliance,
+                                                   lamination_damping
+running     10000 RPM spectrum (S1)                unbalance, EM amplitudes, clearance;
+                                                   the other effects
 ==========  =====================================  ====================================
+
+(an effect's parameters, "EFFECT.FIELD", are free only if the config switches it on;
+the lamination loss factor waits for the assembly, whose cross FRF KT hammer:z →
+accelerometer:y excites the stator's axial modes: the stator's own in-plane FRFs barely
+see it and would let it drift to a bound).
 
 After each stage the values carry over. The Gauss–Newton covariance of a stage,
 C_u = s² (JᵀJ)⁻¹ with s² = ‖r‖²/(m − n), is mapped to the physical parameters and
@@ -29,24 +36,26 @@ import jax.numpy as jnp
 import numpy as np
 
 from motorjax.cli import atomic_write_bytes
-from motorjax.fit.features import (frf_residuals, frf_rms_db, measured_spacing_hz,
+from motorjax.effects import NAMES, STRUCTURAL
+from motorjax.fit.features import (frf_rms_db, frf_standardised_residuals, measured_spacing_hz,
                                    model_spacing_hz, noise_floor_power, spectrum_features)
 from motorjax.fit.model import MATERIALS, FitModel
 from motorjax.fit.optimise import LMState, levenberg_marquardt
-from motorjax.fit.params import PARAMETERS
+from motorjax.fit.params import PARAMETERS, effect_of
 from motorjax.fit.settings import FitSettings
 from motorjax.simulate import static_equilibrium, steady_state
 
-STAGES = (
-    ("components", (*MATERIALS, "damping_ratio"), ("KT", "KTA", "stator")),
-    ("assembly", ("damping_ratio",), ("assembly",)),
+STAGES = (   # (stage, model parameters, effects whose parameters it fits, parts it sees)
+    ("components", (*MATERIALS, "damping_ratio"), ("sensor_mass",), ("KT", "KTA", "stator")),
+    ("assembly", ("damping_ratio",), ("joint_compliance", "lamination_damping"), ("assembly",)),
     ("running", ("unbalance_kg_m", "unbalance_phase_rad", "tangential_6x_n", "tangential_12x_n",
-                 "tangential_18x_n", "radial_8x_n", "radial_16x_n", "clearance_m"), ("motor",)),
+                 "tangential_18x_n", "radial_8x_n", "radial_16x_n", "clearance_m"),
+     tuple(n for n in NAMES if n not in STRUCTURAL), ("motor",)),
 )
 RUNNING_RPM = 10000.0
 LEVEL_SIGMA_DB = 1.0          # weight of a spectral level residual
 SPACING_SIGMA_HZ = 0.01       # weight of the sideband-spacing residual
-FRF_SIGMA_LN = 0.05           # weight of an FRF ln-magnitude residual (≈ 0.43 dB)
+FRF_SIGMA_LN = 0.05           # model-error floor of an FRF ln-magnitude residual (≈ 0.43 dB)
 
 
 class FitError(ValueError):
@@ -90,10 +99,15 @@ def _spectrum(data, rpm, role=None):
     return recs[0] if recs else None
 
 
+def stage_free(names, effects, free) -> list:
+    """The free parameters a stage fits: its model parameters and its effects' fields."""
+    return [n for n in free if n in names or effect_of(n) in effects]
+
+
 def check_data(settings: FitSettings, data) -> None:
     """Every free parameter must have data that sees it (clear error otherwise)."""
-    for stage, names, parts in STAGES:
-        free = [n for n in names if n in settings.free]
+    for stage, names, effects, parts in STAGES:
+        free = stage_free(names, effects, settings.free)
         if not free:
             continue
         if stage == "running":
@@ -107,8 +121,9 @@ def check_data(settings: FitSettings, data) -> None:
 
 # ------------------------------------------------------------------------ residuals
 
-def frf_stage_residual(fm: FitModel, pairs, names, fixed: dict):
-    """u ↦ stacked FRF residuals / σ for the records in ``pairs``."""
+def frf_stage_residual(fm: FitModel, pairs, names, fixed: dict, averages: int):
+    """u ↦ stacked FRF residuals / σ for the records in ``pairs`` (σ: model-error floor
+    and the H1 random error of ``averages`` averages, :mod:`motorjax.fit.features`)."""
     specs = [PARAMETERS[n] for n in names]
 
     def residual(u):
@@ -119,7 +134,8 @@ def frf_stage_residual(fm: FitModel, pairs, names, fixed: dict):
             body = fm.part_body(rec.part, values, rec.response[0])
             h = body.frf(2 * jnp.pi * jnp.asarray(rec.x), rec.response[0], rec.response[1],
                          rec.reference[0], rec.reference[1], kind="inertance")
-            out.append(frf_residuals(h, rec.data, coh.data, rec.x) / FRF_SIGMA_LN)
+            out.append(frf_standardised_residuals(h, rec.data, coh.data, rec.x, averages,
+                                                  FRF_SIGMA_LN))
         return jnp.concatenate(out)
     return residual
 
@@ -253,6 +269,10 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
     initial = dict(config_values)
     initial.update(settings.initial)
     for name in settings.free:
+        effect = effect_of(name)
+        if effect is not None and effect not in cfg.effects:
+            raise FitError(f"fit.free has {name!r} but the config does not switch the effect "
+                           f"on: add an [effects.{effect}] table (its values are the start)")
         PARAMETERS[name].to_internal(initial[name])        # bounds check, clear error
     ckpt_path = Path(out_dir) / ".checkpoint.json" if out_dir is not None else None
     state = {"values": dict(initial), "stage": 0, "lm": None, "stages": []}
@@ -263,8 +283,8 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
         progress(f"resuming at stage {state['stage'] + 1}")
     jvals = lambda v: {k: jnp.asarray(x, dtype=jnp.float64) for k, x in v.items()}  # noqa: E731
     before = metrics(fm, jvals(initial), data)
-    for i_stage, (stage, names, parts) in enumerate(STAGES):
-        free = [n for n in names if n in settings.free]
+    for i_stage, (stage, names, effects, parts) in enumerate(STAGES):
+        free = stage_free(names, effects, settings.free)
         if i_stage < state["stage"] or not free:
             continue
         values = {k: float(v) for k, v in state["values"].items()}
@@ -273,7 +293,8 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
             target = RunningTarget.from_record(_spectrum(data, RUNNING_RPM, "fit"))
             residual = running_residual(fm, target, free, fixed)
         else:
-            residual = frf_stage_residual(fm, _frf_pairs(data, parts, "fit"), free, fixed)
+            residual = frf_stage_residual(fm, _frf_pairs(data, parts, "fit"), free, fixed,
+                                          settings.frf_averages)
         u0 = np.asarray([PARAMETERS[n].to_internal(values[n]) for n in free])
         lm = LMState.from_json(state["lm"]) if state["lm"] is not None else None
         stage_t0 = time.perf_counter()

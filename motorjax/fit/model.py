@@ -4,17 +4,26 @@
 and builds, for a dict of parameter values (JAX scalars, SI), a differentiable
 ``MotorModel`` (housing re-solved at the new moduli and damping; unbalance, EM
 amplitudes and clearance replaced) and the parts' ``ModalBody`` for the FRFs.
+
+Effects switched on in the config are part of the model class; their parameters
+("EFFECT.FIELD", :mod:`motorjax.fit.params`) may be free. The structural ones
+(:data:`motorjax.effects.STRUCTURAL`) act through the housing and the parts; the
+others are re-applied to the motor at every evaluation, after the model's own
+parameters, in the order of :data:`motorjax.effects.NAMES`.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import equinox as eqx
 import jax.numpy as jnp
 
-from motorjax.effects import on_structure, part_moduli
+from motorjax.effects import NAMES, STRUCTURAL, EffectContext, effect_module, on_structure, \
+    part_moduli
 from motorjax.excitation import AMPLITUDE_KEYS
+from motorjax.fit.params import effect_of
 from motorjax.flexbody.housing import FEHousing, fe_housing, load_part
 from motorjax.motor import MotorModel, motor_from_config
 
@@ -29,7 +38,7 @@ MATERIALS = {
 @dataclass(frozen=True)
 class FitModel:
     cfg: object
-    motor: MotorModel
+    motor: MotorModel        # the config's motor without its non-structural effects
     fe: FEHousing
     parts: dict              # part → (ParametricFlexbody, E, ρ)
 
@@ -38,7 +47,9 @@ class FitModel:
         if cfg.housing.model != "fe":
             raise ValueError(f"{cfg.source}: the updating job needs housing.model = \"fe\"")
         parts = {p: load_part(cfg, p)[1:] for p in ("KT", "KTA", "stator")}
-        return cls(cfg, motor_from_config(cfg), fe_housing(cfg), parts)
+        structural = {k: v for k, v in cfg.effects.items() if k in STRUCTURAL}
+        motor = motor_from_config(dataclasses.replace(cfg, effects=structural))
+        return cls(cfg, motor, fe_housing(cfg), parts)
 
     def initial_values(self) -> dict:
         """Every parameter's value in the config (SI)."""
@@ -50,7 +61,20 @@ class FitModel:
         for key in AMPLITUDE_KEYS:
             values[key] = getattr(c.excitation, key)
         values["clearance_m"] = c.bearing.clearance_m
+        for effect, params in c.effects.items():
+            for f in dataclasses.fields(params):
+                if f.type in (float, "float"):
+                    values[f"{effect}.{f.name}"] = getattr(params, f.name)
         return values
+
+    def effects_at(self, values: dict) -> dict:
+        """The config's effects (name → Params) with the fields in ``values`` replaced."""
+        out = dict(self.cfg.effects)
+        for name, v in values.items():
+            effect = effect_of(name)
+            if effect is not None:
+                out[effect] = dataclasses.replace(out[effect], **{name.split(".", 1)[1]: v})
+        return out
 
     def moduli(self, body, e0, values: dict):
         e = e0
@@ -73,16 +97,18 @@ class FitModel:
         # FRFs use every mode of the reduced model (a truncated sum misses the residual
         # flexibility and biased the stator moduli by 8 %); the motor uses flexbody.n_modes
         n = n_modes or body.stiffness.shape[1] - 6
-        e = part_moduli(self.cfg, body.materials, self.moduli(body, e0, values))
+        effects = self.effects_at(values)
+        e = part_moduli(effects, body.materials, self.moduli(body, e0, values))
         mb = body.modal_body(e, rho, jnp.full(n, zeta), n_modes=n,
                              suspension_hz=self.fe.suspension_hz,
                              suspension_zeta=self.fe.suspension_zeta)
-        return mb if response_node is None else on_structure(mb, self.cfg, response_node)
+        return mb if response_node is None else on_structure(mb, effects, response_node)
 
     def motor_at(self, values: dict) -> MotorModel:
         """The motor with the given parameters replaced (the others as configured)."""
         m = self.motor
-        if any(k in values for k in (*MATERIALS, "damping_ratio")):
+        if any(k in values for k in (*MATERIALS, "damping_ratio")) or \
+                any(effect_of(k) in STRUCTURAL for k in values):
             sensor = self.cfg.effects.get("sensor_mass")
             node = sensor.node if sensor is not None else "accelerometer"
             m = eqx.tree_at(lambda x: x.housing, m, self.part_body(
@@ -102,4 +128,9 @@ class FitModel:
             c = jnp.asarray(values["clearance_m"], dtype=jnp.float64)
             m = eqx.tree_at(lambda x: (x.bearings[0].clearance, x.bearings[1].clearance), m,
                             (c, c))
+        effects = self.effects_at(values)
+        ctx = EffectContext(self.cfg, self.fe, self.fe.positions)
+        for name in NAMES:
+            if name in effects and name not in STRUCTURAL:
+                m = effect_module(name).apply(m, effects[name], ctx)
         return m

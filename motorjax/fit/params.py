@@ -9,12 +9,17 @@ with σ the logistic function, so every iterate stays inside the bounds and a fi
 runs into one shows |u| growing (reported as "at bound"). An optional Gaussian prior
 (mean, std in p's units) adds the residual (p − mean)/std.
 
-:data:`PARAMETERS` lists what the model class can update; ``target`` says where the
-value lives (see :func:`motorjax.fit.model.apply_parameters`).
+:data:`PARAMETERS` lists what the model class can update (see
+:class:`motorjax.fit.model.FitModel`): the model's own parameters, and every numeric
+field of every effect as ``"EFFECT.FIELD"`` (e.g. ``"joint_compliance.kt_compliance_m3_per_n"``),
+free only when the config switches that effect on. An effect field whose admissible
+range starts at its null value 0 is a positive quantity: log transform over
+[10⁻⁶·hi, hi]; other fields are linear over their range.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -74,3 +79,39 @@ PARAMETERS = {p.name: p for p in (
     Parameter("radial_16x_n", "N", 1e-3, 1e3, doc="16X radial force"),
     Parameter("clearance_m", "m", 0.0, 5e-5, "linear", doc="radial clearance of both bearings"),
 )}
+
+
+_UNIT_SUFFIXES = (("_m3_per_n", "m³/N"), ("_n_per_m", "N/m"), ("_kg", "kg"), ("_rad", "rad"),
+                  ("_m", "m"), ("_n", "N"))
+
+
+def _unit(field_name: str) -> str:
+    return next((u for suffix, u in _UNIT_SUFFIXES if field_name.endswith(suffix)), "-")
+
+
+def effect_parameters() -> dict:
+    """{"EFFECT.FIELD": Parameter} for every float field of every effect (module docstring)."""
+    from motorjax.effects import NAMES, effect_module
+
+    out = {}
+    for effect in NAMES:
+        for f in dataclasses.fields(effect_module(effect).Params):
+            if f.type not in (float, "float"):
+                continue
+            lo, hi = f.metadata["lo"], f.metadata["hi"]
+            name = f"{effect}.{f.name}"
+            if lo == 0.0:
+                out[name] = Parameter(name, _unit(f.name), 1e-6 * hi, hi, "log",
+                                      doc=f"effect {effect}: {f.name}")
+            else:
+                out[name] = Parameter(name, _unit(f.name), lo, hi, "linear",
+                                      doc=f"effect {effect}: {f.name}")
+    return out
+
+
+PARAMETERS.update(effect_parameters())
+
+
+def effect_of(name: str) -> str | None:
+    """The effect an updating parameter belongs to ("EFFECT.FIELD"), None for the model's own."""
+    return name.split(".", 1)[0] if "." in name else None

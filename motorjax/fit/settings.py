@@ -4,6 +4,7 @@
     data_dir = "../data/atlas_rig"          # measurement set (relative to this file)
     free = ["armature_modulus_pa", "damping_ratio", "unbalance_kg_m", ...]
     max_iterations = 25                     # per stage
+    frf_averages = 10                       # averages behind each measured FRF (weights)
     [fit.initial]                           # start values in the parameter's unit
     armature_modulus_pa = 8.3e9             # (default: the config's own value)
 
@@ -29,12 +30,13 @@ class FitSettings:
     initial: dict = field(default_factory=dict)
     max_iterations: int = 25
     tolerance: float = 1e-6          # stop when the relative cost decrease is below this
+    frf_averages: int = 10           # hammer averages behind the FRFs: their H1 random error
 
 
 def fit_settings_from_table(table, file: str) -> FitSettings:
     if not isinstance(table, dict):
         raise ConfigError(f"{file}: key 'fit' must be a table")
-    known = {"data_dir", "free", "initial", "max_iterations", "tolerance"}
+    known = {"data_dir", "free", "initial", "max_iterations", "tolerance", "frf_averages"}
     for key in table:
         if key not in known:
             raise ConfigError(f"{file}: unknown key 'fit.{key}'; expected one of {sorted(known)}")
@@ -63,5 +65,9 @@ def fit_settings_from_table(table, file: str) -> FitSettings:
     tol = table.get("tolerance", 1e-6)
     if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not 0 < tol < 1:
         raise ConfigError(f"{file}: key 'fit.tolerance': expected a number in (0, 1)")
+    n_avg = table.get("frf_averages", 10)
+    if isinstance(n_avg, bool) or not isinstance(n_avg, int) or n_avg < 1:
+        raise ConfigError(f"{file}: key 'fit.frf_averages': expected an integer >= 1 (the "
+                          f"number of hammer averages behind each FRF), got {n_avg!r}")
     return FitSettings(str(table.get("data_dir", "")), tuple(free),
-                       {k: float(v) for k, v in initial.items()}, n_it, float(tol))
+                       {k: float(v) for k, v in initial.items()}, n_it, float(tol), n_avg)

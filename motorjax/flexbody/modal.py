@@ -37,6 +37,11 @@ class ModalBody(eqx.Module):
     shapes: (n_nodes, 3, n_modes) mass-normalised translations [m/√kg · ...];
     participation: (n_modes, 3) modal participation factors Φᵀ M r [√kg].
     The first ``n_rigid`` modes are the rigid-body modes on the suspension.
+    residual_flexibility: (n_nodes, 3, n_nodes, 3) [m/N], the static compliance of the
+    modes the body leaves out, R = Σ_{i>n} φ_i φ_iᵀ / ω_i² (None: nothing truncated).
+    Responses add it quasi-statically (the mode-acceleration / residual-flexibility
+    correction; Craig & Kurdila, Fundamentals of Structural Dynamics, 2006, Sec. 14.6):
+    x = Φ q + R F, so the receptance gains R_ab and an acceleration gains R F̈.
     """
 
     omega: jax.Array
@@ -46,6 +51,7 @@ class ModalBody(eqx.Module):
     node_names: tuple[str, ...] = eqx.field(static=True)
     mode_names: tuple[str, ...] = eqx.field(static=True)
     n_rigid: int = eqx.field(static=True, default=6)
+    residual_flexibility: jax.Array | None = None
 
     def __check_init__(self):
         n_nodes, three, n_modes = self.shapes.shape
@@ -84,6 +90,9 @@ class ModalBody(eqx.Module):
         w = jnp.asarray(omega)[..., None]
         den = self.omega**2 - w**2 + 2j * self.zeta * self.omega * w
         h = jnp.sum(phi_a * phi_b / den, axis=-1)
+        if self.residual_flexibility is not None:
+            h = h + self.residual_flexibility[self.node_index(node_a), DIRECTIONS[dir_a],
+                                              self.node_index(node_b), DIRECTIONS[dir_b]]
         w = w[..., 0]
         if kind == "receptance":
             return h
@@ -182,7 +191,8 @@ def add_point_mass(body: ModalBody, node: str, mass) -> ModalBody:
     are the diagonal of Xᵀ C̃ X / (2ω). For one isolated mode this is Rayleigh's
     quotient ω̃² = ω² / (1 + m |s_a|²) (Ewins, Modal Testing, 2000, Sec. 4.2: mass
     loading by the transducer). At m = 0 it returns the body to rounding (eigenvector
-    signs may flip, which no response sees).
+    signs may flip, which no response sees). The residual flexibility of the modes
+    left out is kept as it is (a sensor's grams barely move modes above the kept band).
     """
     i = body.node_index(node)
     s_a = body.shapes[i]                                       # (3, n)
@@ -198,4 +208,4 @@ def add_point_mass(body: ModalBody, node: str, mass) -> ModalBody:
     zeta = jnp.diag(c) / (2.0 * omega)
     return ModalBody(omega, zeta, jnp.einsum("kdm,mn->kdn", body.shapes, x),
                      x.T @ (body.participation + mass * s_a.T), body.node_names,
-                     body.mode_names, body.n_rigid)
+                     body.mode_names, body.n_rigid, body.residual_flexibility)

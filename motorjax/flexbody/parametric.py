@@ -102,19 +102,26 @@ class ParametricFlexbody(eqx.Module):
 
     def modal_body(self, modulus, density, zeta, *, n_modes: int,
                    suspension_hz: float = 5.0, suspension_zeta: float = 0.05) -> ModalBody:
-        """A :class:`ModalBody` with the 6 rigid and the first ``n_modes`` elastic modes.
+        """A :class:`ModalBody` with the 6 rigid and the first ``n_modes`` elastic modes,
+        and the residual flexibility Σ φ_i φ_iᵀ/ω_i² of the reduced model's other modes at
+        the nodes (None when every mode is kept).
 
         zeta: (n_modes,) modal damping ratios of the elastic modes.
         """
-        w2, phi = self.modes(modulus, density, suspension_hz)
+        w2, phi_all = self.modes(modulus, density, suspension_hz)
         keep = 6 + n_modes
-        phi = phi[:, :keep]
+        phi = phi_all[:, :keep]
         _, m = self.matrices(modulus, density)
         idx = jnp.asarray(self.node_dofs)                      # (n_nodes, 3)
         shapes = phi[idx]                                      # (n_nodes, 3, keep)
+        residual = None
+        if keep < w2.shape[0]:
+            rest = phi_all[idx][..., keep:]                    # (n_nodes, 3, n_rest)
+            residual = jnp.einsum("adi,bei->adbe", rest / w2[keep:], rest)
         participation = phi.T @ (m @ self.rigid[:, :3])        # (keep, 3)
         omega = jnp.sqrt(jnp.abs(w2[:keep]))
         z = jnp.concatenate([jnp.full(6, suspension_zeta), jnp.asarray(zeta)])
         names = tuple(f"rigid {i}" for i in range(6)) + tuple(f"elastic {i + 1}"
                                                               for i in range(n_modes))
-        return ModalBody(omega, z, shapes, participation, self.node_names, names)
+        return ModalBody(omega, z, shapes, participation, self.node_names, names,
+                         residual_flexibility=residual)

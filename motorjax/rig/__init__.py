@@ -69,12 +69,12 @@ def part_body(cfg, part: str, response_node: str):
     config's effects that act on a lone structure (joint compliance in the assembly,
     lamination damping where there are armatures, the sensor mass at the response)."""
     reduced, body, e, rho = load_part(cfg, part)
-    e = part_moduli(cfg, body.materials, e)
+    e = part_moduli(cfg.effects, body.materials, e)
     n = body.stiffness.shape[1] - 6          # every mode of the reduced model: no truncation
     mb = body.modal_body(e, rho, jnp.full(n, cfg.flexbody.damping_ratio), n_modes=n,
                          suspension_hz=cfg.housing.suspension_hz,
                          suspension_zeta=cfg.housing.suspension_damping_ratio)
-    return on_structure(mb, cfg, response_node)
+    return on_structure(mb, cfg.effects, response_node)
 
 
 def _assembly_positions(cfg) -> np.ndarray:
