@@ -9,7 +9,7 @@ Run:  python bench/fit.py
    evaluations (a Jacobian counted as one evaluation, and also as n_params) to reach
    the LM's final cost within 1 %, and wall time.
 2. The whole job end to end is timed by running the CLI (``python -m motorjax.fit
-   configs/atlas.toml``); its seconds are in fit.json.
+   configs/atlas_fit.toml``, the README main job); its seconds are in fit.json.
 """
 
 import time

@@ -47,11 +47,11 @@ class EMForcing(eqx.Module):
         """Forces (n_armatures, 3) [N] at the armature centres."""
         return jnp.einsum("ok,okd->kd", self.magnitudes(t, omega), self.directions())
 
-    def forces_second_derivative(self, t, omega):
-        """d²F/dt² (n_armatures, 3) [N/s²] at constant speed: each order's force × −(kω)²."""
+    def forces_derivative(self, t, omega, n: int):
+        """dⁿF/dtⁿ (n_armatures, 3) at constant speed, n even: each order's force × (−(kω)²)^(n/2)."""
         orders = jnp.asarray(self.orders, dtype=jnp.float64)[:, None]
-        return jnp.einsum("ok,okd->kd", -((orders * omega) ** 2) * self.magnitudes(t, omega),
-                          self.directions())
+        factor = (-((orders * omega) ** 2)) ** (n // 2)
+        return jnp.einsum("ok,okd->kd", factor * self.magnitudes(t, omega), self.directions())
 
     def modal_force(self, t, omega, armature_shapes):
         """Generalised force Φᵀ F (n_modes,) for shapes (n_armatures, 3, n_modes)."""

@@ -151,19 +151,22 @@ class MotorModel(eqx.Module):
         """Accelerometer acceleration [m/s²] along its sensing direction at state y.
 
         With a truncated housing (``housing.residual_flexibility``) the EM forces' share of
-        the modes left out is added quasi-statically, a_res = d·R_acc,arm·s F̈_em (the
-        mode-acceleration correction, see :class:`~motorjax.flexbody.modal.ModalBody`):
-        the EM forces act at the stiff, locally flexible teeth, where 20 modes missed up
-        to 18 dB of an order line near an antiresonance. The bearing forces get no such
-        term (they depend on the state; their lines converge with the kept modes).
+        the modes left out is added, a_res = s · d·Σ_p (−1)^p R_p,acc,arm d^(2p+2)F/dt^(2p+2)
+        (the mode-acceleration correction with its dynamic terms, see
+        :class:`~motorjax.flexbody.modal.ModalBody`): the EM forces act at the locally
+        flexible teeth, where 20 bare modes missed an order line near an antiresonance
+        by 18 dB. The bearing forces get no such term (they depend on the state; their
+        lines converge with the kept modes).
         """
         a_h = self.vector_field(t, y, args)[N_ROTOR + self.n_modes + N_ROTOR:]
         acc = self.housing.shapes[self.accelerometer_node] @ a_h
         r = self.housing.residual_flexibility
         if r is not None:
-            r_arm = r[self.accelerometer_node][:, jnp.asarray(self.armature_nodes)]  # (3, k, 3)
-            f2 = self.ramp(t) * self.excitation.forces_second_derivative(t, args["omega"])
-            acc = acc + jnp.einsum("dkj,kj->d", r_arm, f2)
+            r_arm = r[:, self.accelerometer_node][:, :, jnp.asarray(self.armature_nodes)]
+            acc = acc + self.ramp(t) * sum(
+                (-1) ** p * jnp.einsum("dkj,kj->d", r_arm[p],
+                                       self.excitation.forces_derivative(t, args["omega"], 2 * p + 2))
+                for p in range(r.shape[0]))
         return self.accelerometer_direction @ acc
 
 

@@ -38,6 +38,15 @@ def fm(cfg):
     return FitModel.from_config(cfg)
 
 
+@pytest.fixture(scope="module")
+def frf_data(data):
+    """The rig set without its running records: fits of the FRF stages, whose before/after
+    metrics then need no simulation."""
+    from motorjax.io import MeasurementSet
+    return MeasurementSet("frf_only", tuple(r for r in data.records
+                                            if r.kind in ("frf", "coherence")), data.nodes)
+
+
 def test_transforms_round_trip_and_keep_inside_bounds():
     for p in PARAMETERS.values():
         mid = math.sqrt(p.lo * p.hi) if p.transform == "log" and p.lo > 0 else 0.5 * (p.lo + p.hi)
@@ -71,7 +80,29 @@ def test_frf_loss_gradient_matches_finite_differences(fm, data):
     _fd_check(res, u0)
 
 
-def test_running_loss_gradient_matches_finite_differences_and_is_finite_at_zero_clearance(fm, data):
+def test_frf_loss_gradient_wrt_effect_parameters_matches_finite_differences(data):
+    """Effect fields are updating parameters: the assembly stage of configs/atlas_fit.toml."""
+    fm_fx = FitModel.from_config(load_config(ROOT / "configs" / "atlas_fit.toml"))
+    names = ["damping_ratio", "lamination_damping.loss_factor",
+             "joint_compliance.kt_compliance_m3_per_n"]
+    values = fm_fx.initial_values()
+    fixed = {k: jnp.asarray(v) for k, v in values.items() if k not in names}
+    res = frf_stage_residual(fm_fx, _frf_pairs(data, ("assembly",), "fit"), names, fixed, 10)
+    u0 = np.asarray([PARAMETERS[n].to_internal(values[n]) for n in names])
+    # the loss ½‖r‖² (what the fit descends): at a near-degenerate assembly mode pair a few
+    # single lines (3 of 4944) follow the broadened eigen-derivative, not the exact one
+    loss = lambda u: 0.5 * jnp.sum(res(u) ** 2)  # noqa: E731
+    g_ad = np.asarray(jax.grad(loss)(jnp.asarray(u0)))
+    h = 1e-5
+    g_fd = np.array([(float(loss(jnp.asarray(u0 + h * e))) - float(loss(jnp.asarray(u0 - h * e))))
+                     / (2 * h) for e in np.eye(len(u0))])
+    assert np.all(np.isfinite(g_ad))
+    np.testing.assert_allclose(g_ad, g_fd, rtol=0.02)
+
+
+def test_running_loss_gradient_matches_finite_differences_and_is_finite_at_zero_clearance(cfg, data):
+    # a non-structural effect's field too (re-applied to the motor at each evaluation)
+    fm = FitModel.from_config(cfg.with_effect("misalignment", force_2x_n=0.5))
     values = fm.initial_values()
     target = RunningTarget.from_record(_spectrum(data, RUNNING_RPM, "fit"))
 
@@ -79,7 +110,7 @@ def test_running_loss_gradient_matches_finite_differences_and_is_finite_at_zero_
         fixed = {k: jnp.asarray(v) for k, v in values.items() if k not in names}
         return running_residual(fm, target, names, fixed)
 
-    names = ["unbalance_kg_m", "tangential_6x_n", "radial_8x_n"]
+    names = ["unbalance_kg_m", "tangential_6x_n", "radial_8x_n", "misalignment.force_2x_n"]
     u0 = np.asarray([PARAMETERS[n].to_internal(values[n] * 1.2) for n in names])
     _fd_check(residual_for(names), u0)
     # the clearance bound 0 is reached only as u → −∞; there the Jacobian stays finite
@@ -95,7 +126,8 @@ def _components_only(cfg, max_iterations=6):
                        max_iterations=max_iterations)
 
 
-def test_an_interrupted_job_resumes_to_the_same_parameters(cfg, data, tmp_path):
+def test_an_interrupted_job_resumes_to_the_same_parameters(cfg, frf_data, tmp_path):
+    data = frf_data
     settings = _components_only(cfg)
     full = fit(cfg, data, settings=settings, out_dir=tmp_path / "full", progress=lambda *_: None)
 
@@ -140,9 +172,24 @@ def test_bad_inputs_give_clear_errors_and_no_outputs(cfg, tmp_path):
     assert not (out / "fit.json").exists()
 
 
-def test_a_fit_stopped_by_the_iteration_cap_says_so(cfg, data):
+def test_a_fit_stopped_by_the_iteration_cap_says_so(cfg, frf_data):
     settings = _components_only(cfg, max_iterations=1)
-    res = fit(cfg, data, settings=settings, progress=lambda *_: None)
+    res = fit(cfg, frf_data, settings=settings, progress=lambda *_: None)
     assert res.converged is False
     assert any("did not converge" in m and "iteration cap" in m for m in res.messages)
     assert res.to_json()["converged"] is False
+
+
+def test_a_gaussian_prior_pulls_a_parameter_by_its_weight(cfg, frf_data, tmp_path):
+    """A tight prior (0.01 % std) at 8 GPa outweighs the stator FRFs, which alone give
+    6.415 GPa (the truth); the prior's residual is (E − mean)/std."""
+    base = _components_only(cfg)
+    settings = FitSettings(free=base.free, initial=base.initial, max_iterations=6,
+                           prior={"armature_modulus_pa": (8.0e9, 8.0e5)})
+    res = fit(cfg, frf_data, settings=settings, progress=lambda *_: None)
+    e = res.parameters["armature_modulus_pa"]["value"]
+    assert e == pytest.approx(8.0e9, rel=0.01) and abs(e / 6.415005e9 - 1) > 0.2
+    bad = tmp_path / "prior.toml"
+    bad.write_text(f'base = "{CONFIG}"\n[fit.prior]\nradial_16x_n = [1.0, 0.0]\n')
+    with pytest.raises(ConfigError, match="fit.prior.radial_16x_n"):
+        load_config(bad)

@@ -23,7 +23,9 @@ def test_json_frequencies_of_the_stator(config_path):
     r = _cli(str(config_path), "--part", "stator", "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
-    assert out["part"] == "stator" and len(out["frequencies_hz"]) == 20
+    from motorjax.config import load_config
+    n_modes = load_config(config_path).flexbody.n_modes          # the config's elastic modes
+    assert out["part"] == "stator" and len(out["frequencies_hz"]) == n_modes
     assert all(a <= b for a, b in zip(out["frequencies_hz"], out["frequencies_hz"][1:]))
 
 

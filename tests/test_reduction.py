@@ -9,7 +9,7 @@ import scipy.sparse.linalg as sla
 
 from motorjax.flexbody.fe import DEFAULT_MATERIALS, Material, HousingGeometry, assemble
 from motorjax.flexbody.calibrate import calibrate, pair_by_frequency
-from motorjax.flexbody.parametric import ParametricFlexbody
+from motorjax.flexbody.parametric import RESIDUAL_TERMS, ParametricFlexbody
 from motorjax.flexbody.reduce import (ReducedModelError, check_parameters, craig_bampton,
                                       interface_nodes, load_reduced, save_reduced,
                                       natural_frequencies_full, vertex_dofs)
@@ -81,10 +81,11 @@ def test_single_mode_frf_is_the_sdof_expression(stator):
     h = body.frf(w, "accelerometer", "y", "accelerometer", "y", kind="receptance")
     a = body.shapes[body.node_index("accelerometer"), 1]
     i = body.node_index("accelerometer")
-    residual = float(body.residual_flexibility[i, 1, i, 1])        # the modes left out, statically
+    r = np.asarray(body.residual_flexibility[:, i, 1, i, 1])       # the modes left out
     expected = np.sum(np.asarray(a**2)[None, :] / (np.asarray(body.omega**2)[None, :] - w[:, None]**2
                       + 2j * np.asarray(body.zeta * body.omega)[None, :] * w[:, None]), axis=1)
-    np.testing.assert_allclose(np.asarray(h), expected + residual, rtol=1e-12)
+    expected = expected + sum(w ** (2 * p) * r[p] for p in range(r.shape[0]))
+    np.testing.assert_allclose(np.asarray(h), expected, rtol=1e-12)
     def frf_mag(z):
         b = pf.modal_body(ev, rv, z, n_modes=4)
         return jnp.abs(b.frf(2 * np.pi * 1088.0, "accelerometer", "y", "armature 3", "x"))
@@ -97,9 +98,10 @@ def test_single_mode_frf_is_the_sdof_expression(stator):
 
 
 def test_residual_flexibility_restores_a_truncated_frf_below_the_cut(stator):
-    """Mode-acceleration correction (Craig & Kurdila 2006, Sec. 14.6): keeping 4 modes plus
-    the static compliance of the others reproduces the all-mode cross FRF away from the
-    left-out modes to O((ω/ω_cut)²), where the bare 4-mode sum misses by more."""
+    """Mode-acceleration correction (Craig & Kurdila 2006, Sec. 14.6) with its dynamic
+    terms: keeping 4 modes plus Σ_p ω^(2p) R_p of the others reproduces the all-mode cross
+    FRF below the left-out modes to O((ω/ω_cut)^(2P)), where the bare 4-mode sum misses
+    by more."""
     _, red, e, rho = stator
     pf = ParametricFlexbody.from_reduced(red)
     ev = jnp.array([e[m] for m in pf.materials])
@@ -116,8 +118,9 @@ def test_residual_flexibility_restores_a_truncated_frf_below_the_cut(stator):
     h_bare = np.asarray(eqx.tree_at(lambda b: b.residual_flexibility, cut, None,
                                     is_leaf=lambda x: x is None).frf(w, *args, kind="receptance"))
     err = lambda h: np.linalg.norm(h - h_full) / np.linalg.norm(h_full)  # noqa: E731
-    # bound: the first left-out mode's dynamic amplification at 0.3 ω_cut, (0.3)² ≈ 9 %
-    assert err(h_cut) < 0.09 and err(h_bare) > 2 * err(h_cut), (err(h_cut), err(h_bare))
+    # bound: the first left-out mode's neglected term at 0.3 ω_cut, 0.3^(2P)
+    bound = 0.3 ** (2 * RESIDUAL_TERMS)
+    assert err(h_cut) < bound and err(h_bare) > 2 * err(h_cut), (err(h_cut), err(h_bare))
 
 
 def test_reduced_model_round_trip_and_validation(stator, tmp_path):

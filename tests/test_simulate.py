@@ -1,5 +1,7 @@
 """Simulation: equilibrium, solver agreement, vmap = loop, gradients, failures, linearisation."""
 
+import dataclasses
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -8,6 +10,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import motorjax as mj
+from motorjax.config import ConfigError
 from motorjax.signal import order_amplitudes, to_db
 from motorjax.simulate import integrate_fixed, record_lengths, sample_times, sweep
 
@@ -82,15 +85,20 @@ def test_fast_path_agrees_with_scipy_dop853(model, y0):
 
 
 def test_adaptive_diffrax_path_agrees_with_fast_path(model, y0):
+    """Dopri8 (rtol 1e-9) against the fixed-step RK4 path by issue 2's criterion: shaft
+    orders within 0.1 dB. (In the time domain they differ by 2.6e-3 of the signal scale,
+    at the EM lines: RK4's error in the forced response of the stiffest kept modes,
+    ω Δt up to 2.4; with 40 modes, ω Δt ≤ 1.0, it is 3.2e-4. README, Housing.)"""
     settle, record = 0.05, 0.05
     a = mj.steady_state(model, RPM, y0=y0, settle_s=settle, record_s=record)
     b = mj.steady_state(model, RPM, y0=y0, settle_s=settle, record_s=record, method="adaptive",
                         rtol=1e-9, atol=1e-12)
     assert bool(b.ok)
-    # RK4 at 15 µs vs Dopri8 at 1e-9: phase error of the ~2 kHz content ~ (ωh)^4/120
-    scale = float(jnp.max(jnp.abs(b.acceleration)))
-    np.testing.assert_allclose(np.asarray(a.acceleration), np.asarray(b.acceleration),
-                               atol=1e-3 * scale)
+    db_a, db_b = _order_db(model, a.acceleration), _order_db(model, b.acceleration)
+    floor = np.median(np.asarray(to_db(mj.signal.amplitude_spectrum(b.acceleration,
+                                                                    model.settings.sample_hz)[1])))
+    assert np.sum(db_b > floor + 20) >= 10, "the orders must stand above the numerical floor"
+    np.testing.assert_allclose(db_a, db_b, atol=0.1)
 
 
 def test_vmapped_sweep_equals_python_loop(model):
@@ -104,10 +112,14 @@ def test_vmapped_sweep_equals_python_loop(model):
                                    np.asarray(single.acceleration), rtol=1e-9, atol=1e-12)
 
 
-def test_sweep_reports_a_failed_speed_instead_of_inf():
-    """An RK4 step far beyond its stability limit blows up: reported per RPM."""
-    model = mj.atlas_example(simulation={"step_hz": 4000.0, "output_decimation": 1})
-    sw = sweep(model, [3000.0], settle_s=0.0, record_s=0.05)
+def test_sweep_reports_a_failed_speed_instead_of_inf(model):
+    """An RK4 step far beyond its stability limit blows up: reported per RPM. (A config
+    asking for such a step is refused up front; a model changed in Python is not.)"""
+    with pytest.raises(ConfigError, match="unstable"):
+        mj.atlas_example(simulation={"step_hz": 4000.0, "output_decimation": 1})
+    coarse = dataclasses.replace(model, settings=dataclasses.replace(
+        model.settings, step_hz=4000.0, output_decimation=1))
+    sw = sweep(coarse, [3000.0], settle_s=0.0, record_s=0.05)
     assert sw.failures() == [3000.0]
 
 

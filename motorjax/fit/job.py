@@ -199,6 +199,19 @@ def running_residual(fm: FitModel, target: RunningTarget, names, fixed: dict):
     return residual
 
 
+def with_prior(residual, names, prior: dict):
+    """u ↦ [residual(u), (p_i − mean_i)/std_i] for the names with a Gaussian prior
+    (:mod:`motorjax.fit.params`); the residual itself when none has one."""
+    terms = [(i, PARAMETERS[n], *prior[n]) for i, n in enumerate(names) if n in prior]
+    if not terms:
+        return residual
+
+    def total(u):
+        extra = jnp.stack([(p.to_physical(u[i]) - mean) / std for i, p, mean, std in terms])
+        return jnp.concatenate([residual(u), extra])
+    return total
+
+
 # -------------------------------------------------------------------------- metrics
 
 def metrics(fm: FitModel, values: dict, data) -> dict:
@@ -295,6 +308,7 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
         else:
             residual = frf_stage_residual(fm, _frf_pairs(data, parts, "fit"), free, fixed,
                                           settings.frf_averages)
+        residual = with_prior(residual, free, settings.prior)
         u0 = np.asarray([PARAMETERS[n].to_internal(values[n]) for n in free])
         lm = LMState.from_json(state["lm"]) if state["lm"] is not None else None
         stage_t0 = time.perf_counter()

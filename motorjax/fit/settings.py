@@ -7,6 +7,8 @@
     frf_averages = 10                       # averages behind each measured FRF (weights)
     [fit.initial]                           # start values in the parameter's unit
     armature_modulus_pa = 8.3e9             # (default: the config's own value)
+    [fit.prior]                             # optional Gaussian priors: [mean, std]
+    damping_ratio = [0.02, 0.01]            # in the parameter's unit
 
 Errors name the config file and the key.
 """
@@ -31,12 +33,14 @@ class FitSettings:
     max_iterations: int = 25
     tolerance: float = 1e-6          # stop when the relative cost decrease is below this
     frf_averages: int = 10           # hammer averages behind the FRFs: their H1 random error
+    prior: dict = field(default_factory=dict)   # name → (mean, std), free parameters only
 
 
 def fit_settings_from_table(table, file: str) -> FitSettings:
     if not isinstance(table, dict):
         raise ConfigError(f"{file}: key 'fit' must be a table")
-    known = {"data_dir", "free", "initial", "max_iterations", "tolerance", "frf_averages"}
+    known = {"data_dir", "free", "initial", "max_iterations", "tolerance", "frf_averages",
+             "prior"}
     for key in table:
         if key not in known:
             raise ConfigError(f"{file}: unknown key 'fit.{key}'; expected one of {sorted(known)}")
@@ -47,13 +51,9 @@ def fit_settings_from_table(table, file: str) -> FitSettings:
         if name not in PARAMETERS:
             raise ConfigError(f"{file}: key 'fit.free': unknown parameter {name!r}; expected "
                               f"one of {sorted(PARAMETERS)}")
-    initial = table.get("initial", {})
-    if not isinstance(initial, dict):
-        raise ConfigError(f"{file}: key 'fit.initial' must be a table")
+    initial = _parameter_table(table, "initial", file, PARAMETERS,
+                               f"unknown parameter; expected one of {sorted(PARAMETERS)}")
     for name, value in initial.items():
-        if name not in PARAMETERS:
-            raise ConfigError(f"{file}: key 'fit.initial.{name}': unknown parameter; expected "
-                              f"one of {sorted(PARAMETERS)}")
         p = PARAMETERS[name]
         if isinstance(value, bool) or not isinstance(value, (int, float)) or \
                 not p.lo < value < p.hi:
@@ -69,5 +69,25 @@ def fit_settings_from_table(table, file: str) -> FitSettings:
     if isinstance(n_avg, bool) or not isinstance(n_avg, int) or n_avg < 1:
         raise ConfigError(f"{file}: key 'fit.frf_averages': expected an integer >= 1 (the "
                           f"number of hammer averages behind each FRF), got {n_avg!r}")
+    prior = _parameter_table(table, "prior", file, free,
+                             "a prior needs a free parameter; this one is not in fit.free")
+    for name, ms in prior.items():
+        if not (isinstance(ms, list) and len(ms) == 2 and all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) for x in ms)
+                and ms[1] > 0):
+            raise ConfigError(f"{file}: key 'fit.prior.{name}': expected [mean, std] with "
+                              f"std > 0 in {PARAMETERS[name].unit}, got {ms!r}")
     return FitSettings(str(table.get("data_dir", "")), tuple(free),
-                       {k: float(v) for k, v in initial.items()}, n_it, float(tol), n_avg)
+                       {k: float(v) for k, v in initial.items()}, n_it, float(tol), n_avg,
+                       {k: (float(v[0]), float(v[1])) for k, v in prior.items()})
+
+
+def _parameter_table(table: dict, key: str, file: str, known, unknown: str) -> dict:
+    """``table[key]`` (default empty), a table whose keys must all be in ``known``."""
+    sub = table.get(key, {})
+    if not isinstance(sub, dict):
+        raise ConfigError(f"{file}: key 'fit.{key}' must be a table of parameter = value")
+    for name in sub:
+        if name not in known:
+            raise ConfigError(f"{file}: key 'fit.{key}.{name}': {unknown}")
+    return sub

@@ -31,7 +31,7 @@ from motorjax.fit.optimise import levenberg_marquardt
 from motorjax.fit.params import PARAMETERS
 from motorjax.simulate import static_equilibrium, steady_state
 
-THESIS_ERRORS = {"KT": 1.51, "KTA": 1.51, "stator": 1.51, "assembly": 4.71}  # max |%|, Ch. 4
+THESIS_ERRORS = {"KT": 0.84, "KTA": 0.95, "stator": 1.51, "assembly": 4.71}  # max |%|, Tables 4.2-4.5
 
 
 def reference_path(config_source) -> Path:

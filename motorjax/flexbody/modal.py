@@ -37,11 +37,14 @@ class ModalBody(eqx.Module):
     shapes: (n_nodes, 3, n_modes) mass-normalised translations [m/√kg · ...];
     participation: (n_modes, 3) modal participation factors Φᵀ M r [√kg].
     The first ``n_rigid`` modes are the rigid-body modes on the suspension.
-    residual_flexibility: (n_nodes, 3, n_nodes, 3) [m/N], the static compliance of the
-    modes the body leaves out, R = Σ_{i>n} φ_i φ_iᵀ / ω_i² (None: nothing truncated).
-    Responses add it quasi-statically (the mode-acceleration / residual-flexibility
-    correction; Craig & Kurdila, Fundamentals of Structural Dynamics, 2006, Sec. 14.6):
-    x = Φ q + R F, so the receptance gains R_ab and an acceleration gains R F̈.
+    residual_flexibility: (P, n_nodes, 3, n_nodes, 3), the modes the body leaves out
+    (None: nothing truncated): R_p = Σ_{i>n} φ_i φ_iᵀ / ω_i^(2p+2) [m/N·s^(2p)], so that
+    their receptance Σ φ_i φ_iᵀ / (ω_i² − ω²) ≈ Σ_p ω^(2p) R_p, to order (ω/ω_i)^(2P)
+    (damping neglected far below them). Responses add it quasi-statically: the
+    mode-acceleration / residual-flexibility correction (Craig & Kurdila, Fundamentals
+    of Structural Dynamics, 2006, Sec. 14.6) with its dynamic terms,
+    x = Φ q + Σ_p (−1)^p R_p d^(2p)F/dt^(2p), so an acceleration gains
+    Σ_p (−1)^p R_p d^(2p+2)F/dt^(2p+2).
     """
 
     omega: jax.Array
@@ -90,10 +93,11 @@ class ModalBody(eqx.Module):
         w = jnp.asarray(omega)[..., None]
         den = self.omega**2 - w**2 + 2j * self.zeta * self.omega * w
         h = jnp.sum(phi_a * phi_b / den, axis=-1)
-        if self.residual_flexibility is not None:
-            h = h + self.residual_flexibility[self.node_index(node_a), DIRECTIONS[dir_a],
-                                              self.node_index(node_b), DIRECTIONS[dir_b]]
         w = w[..., 0]
+        if self.residual_flexibility is not None:
+            r = self.residual_flexibility[:, self.node_index(node_a), DIRECTIONS[dir_a],
+                                          self.node_index(node_b), DIRECTIONS[dir_b]]
+            h = h + sum(w ** (2 * p) * r[p] for p in range(r.shape[0]))
         if kind == "receptance":
             return h
         if kind == "mobility":

@@ -54,6 +54,11 @@ def _eigh_jvp(primals, tangents):
     return (w, v), (dw, dv)
 
 
+RESIDUAL_TERMS = 2
+"""Terms of 1/(ω_i² − ω²) = Σ_p ω^(2p)/ω_i^(2p+2) kept for the left-out modes (see
+:class:`~motorjax.flexbody.modal.ModalBody`): the error is (ω/ω_i)^(2·RESIDUAL_TERMS)."""
+
+
 class ParametricFlexbody(eqx.Module):
     """Reduced housing: unit-material matrices, rigid vectors and the node map."""
 
@@ -103,8 +108,8 @@ class ParametricFlexbody(eqx.Module):
     def modal_body(self, modulus, density, zeta, *, n_modes: int,
                    suspension_hz: float = 5.0, suspension_zeta: float = 0.05) -> ModalBody:
         """A :class:`ModalBody` with the 6 rigid and the first ``n_modes`` elastic modes,
-        and the residual flexibility Σ φ_i φ_iᵀ/ω_i² of the reduced model's other modes at
-        the nodes (None when every mode is kept).
+        and the residual flexibility R_p = Σ φ_i φ_iᵀ/ω_i^(2p+2), p < RESIDUAL_TERMS, of the
+        reduced model's other modes at the nodes (None when every mode is kept).
 
         zeta: (n_modes,) modal damping ratios of the elastic modes.
         """
@@ -117,7 +122,8 @@ class ParametricFlexbody(eqx.Module):
         residual = None
         if keep < w2.shape[0]:
             rest = phi_all[idx][..., keep:]                    # (n_nodes, 3, n_rest)
-            residual = jnp.einsum("adi,bei->adbe", rest / w2[keep:], rest)
+            residual = jnp.stack([jnp.einsum("adi,bei->adbe", rest / w2[keep:] ** (p + 1), rest)
+                                  for p in range(RESIDUAL_TERMS)])
         participation = phi.T @ (m @ self.rigid[:, :3])        # (keep, 3)
         omega = jnp.sqrt(jnp.abs(w2[:keep]))
         z = jnp.concatenate([jnp.full(6, suspension_zeta), jnp.asarray(zeta)])
