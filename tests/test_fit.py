@@ -58,6 +58,23 @@ def test_transforms_round_trip_and_keep_inside_bounds():
             p.to_internal(p.hi * 2 if p.hi > 0 else 1.0)
 
 
+def test_half_power_modes_of_a_two_mode_frf():
+    """Peak picking + half-power bandwidth on an analytic inertance (two modes 1.6 octaves
+    apart): the method's bias is O(ζ²) plus the neighbour's slope (Ewins 2000, Sec. 4.3),
+    so f_n within 0.1 % and ζ within 5 %; the report applies it alike to model and data."""
+    from motorjax.fit.features import half_power_modes, nearest_modes
+
+    f = np.arange(100.0, 3200.0, 0.25)
+    w = 2 * np.pi * f
+    fn, zeta = np.array([500.0, 1500.0]), np.array([0.02, 0.01])
+    wn = 2 * np.pi * fn
+    h = -w**2 * np.sum(1.0 / (wn**2 - w[:, None]**2 + 2j * zeta * wn * w[:, None]), axis=1)
+    f_est, z_est = half_power_modes(f, h)
+    np.testing.assert_allclose(f_est, fn, rtol=1e-3)
+    np.testing.assert_allclose(z_est, zeta, rtol=0.05)
+    assert nearest_modes(f_est, [1490.0, 510.0]) == [1, 0]
+
+
 def _fd_check(residual, u0, rel=0.02):
     jac = np.asarray(jax.jacfwd(residual)(jnp.asarray(u0)))
     h = 1e-5
@@ -164,6 +181,10 @@ def test_bad_inputs_give_clear_errors_and_no_outputs(cfg, tmp_path):
     write_set(tmp_path / "frf_only", MeasurementSet("frf_only", frfs, full.nodes))
     with pytest.raises(FitError, match="no spectrum at 10000 RPM"):
         fit(cfg, read_set(tmp_path / "frf_only"), settings=FitSettings(), progress=lambda *_: None)
+    # a free field of an effect the config does not switch on
+    with pytest.raises(FitError, match=r"does not switch the effect on: add an \[effects.joint_compliance\]"):
+        fit(cfg, full, settings=FitSettings(free=("joint_compliance.kt_compliance_m3_per_n",)),
+            progress=lambda *_: None)
     # the CLI: one-line error, exit 2, no fit.json
     from motorjax.cli import run
     out = tmp_path / "out"

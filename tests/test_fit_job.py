@@ -74,3 +74,16 @@ def test_fit_and_held_out_records_improve(job):
     for key in ("fit 10000 RPM", "heldout 7000 RPM", "heldout 8500 RPM"):
         v = m[f"{key}: order level rms error dB"]
         assert v["after"] < v["before"], key
+
+
+def test_report_pairs_the_measured_resonances_with_the_fitted_model(job):
+    """The thesis-style table: half-power f_n of each component FRF's peaks, measured vs
+    fitted model, within issue 3's 2 % (the moduli are recovered within 3 %, f ∝ √E)."""
+    text = (job[0] / "report.md").read_text()
+    assert "## Natural frequencies and damping" in text
+    rows = [line.split("|") for line in text.splitlines()
+            if line.startswith("| frf/") and line.count("|") == 9]
+    component = [r for r in rows if r[1].strip().split("/")[1] in ("KT", "KTA", "stator")]
+    assert {r[1].strip().split("/")[1] for r in component} == {"KT", "KTA", "stator"}
+    for r in component:
+        assert abs(float(r[7])) < 2.0, r

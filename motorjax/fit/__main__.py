@@ -87,8 +87,9 @@ def write_outputs(out: Path, result, cfg, data, log) -> None:
     fm = FitModel.from_config(cfg)
     before = {k: jnp.asarray(v["initial"]) for k, v in result.parameters.items()}
     after = {k: jnp.asarray(v["value"]) for k, v in result.parameters.items()}
-    curves = []
-    for rec, _ in _frf_pairs(data, ("KT", "KTA", "stator", "assembly"), "fit"):
+    curves, coherence = [], {}
+    for rec, coh in _frf_pairs(data, ("KT", "KTA", "stator", "assembly"), "fit"):
+        coherence[rec.id] = coh.data
         hs = [np.asarray(fm.part_body(rec.part, v, rec.response[0]).frf(
             2 * np.pi * jnp.asarray(rec.x), rec.response[0], rec.response[1], rec.reference[0],
             rec.reference[1])) for v in (before, after)]
@@ -102,7 +103,7 @@ def write_outputs(out: Path, result, cfg, data, log) -> None:
         atomic_write_bytes(out / "spectrum_overlay.png",
                            report.spectrum_overlay_png(s1.x, s1.data, *spectra, s1.rpm))
     atomic_write_bytes(out / "report.md",
-                       report.markdown(result, data.name, cfg.source).encode())
+                       report.markdown(result, data.name, cfg.source, curves, coherence).encode())
     atomic_write_bytes(out / "fit.json", json.dumps(result.to_json(), indent=1).encode())
 
 

@@ -15,7 +15,32 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def markdown(result, data_name: str, config_source: str) -> str:
+def modal_table(curves, coherence: dict) -> list[str]:
+    """Thesis-style table of the fit FRFs' resonances: half-power f_n and ζ of the measured
+    and the model FRF (before/after), the same estimator on both sides, nearest pairing;
+    measured peaks only where the record's coherence (``coherence[id]``) is ≥ 0.9."""
+    from motorjax.fit.features import half_power_modes, nearest_modes
+
+    lines = ["## Natural frequencies and damping (half-power peaks of the fit FRFs)", "",
+             "| record | mode | measured (Hz) | ζ measured | model before (Hz) | model after (Hz) | "
+             "error after (%) | ζ model after |", "|---|---|---|---|---|---|---|---|"]
+    for title, f, meas, before, after in curves:
+        f_m, z_m = half_power_modes(f, meas, coherence=coherence[title])
+        f_b, _ = half_power_modes(f, before)
+        f_a, z_a = half_power_modes(f, after)
+        if not (len(f_m) and len(f_b) and len(f_a)):
+            continue
+        pb, pa = nearest_modes(f_b, f_m), nearest_modes(f_a, f_m)
+        for k, (fm, zm) in enumerate(zip(f_m, z_m)):
+            lines.append(f"| {title} | {k + 1} | {fm:.0f} | {zm:.4f} | {f_b[pb[k]]:.0f} | "
+                         f"{f_a[pa[k]]:.0f} | {100 * (f_a[pa[k]] / fm - 1):+.2f} | "
+                         f"{z_a[pa[k]]:.4f} |")
+    return lines + [""]
+
+
+def markdown(result, data_name: str, config_source: str, curves=(), coherence=None) -> str:
+    """curves: [(record id, freq, measured, model before, model after)] of the fit FRFs;
+    coherence: record id → its coherence (for the resonance table)."""
     r = result
     lines = [f"# Model updating report: {config_source} on {data_name}", "",
              f"Converged: **{r.converged}**, {r.iterations} iterations, {r.seconds:.0f} s.", ""]
@@ -43,9 +68,13 @@ def markdown(result, data_name: str, config_source: str) -> str:
         else:
             lines += [f"- {s['stage']}: all free parameters separable (max |ρ| = "
                       f"{np.nanmax(np.abs(corr - np.eye(len(corr)))) if len(corr) > 1 else 0:.2f})"]
-    lines += ["", "## Metrics (model vs measured)", "", "| metric | before | after |", "|---|---|---|"]
+    lines += [""] + (modal_table(curves, coherence) if curves else [])
+    lines += ["## Metrics (model vs measured)", "", "| metric | before | after |", "|---|---|---|"]
     for k, v in r.metrics.items():
         lines.append(f"| {k} | {_fmt(v['before'])} | {_fmt(v['after'])} |")
+    if not any("sideband spacing" in k for k in r.metrics):
+        lines += ["", "Sideband spacing at 2X: not fitted; the measured pair does not stand "
+                  "10 dB above the noise floor, so its estimate would pick noise."]
     lines += ["", "Plots: `frf_overlay.png` (fit FRFs), `spectrum_overlay.png` (10000 RPM).", ""]
     return "\n".join(lines)
 
