@@ -7,6 +7,11 @@ equations in a Numba fixed-step RK4 loop; a 71-point vmapped/sharded sweep
 (6500–10000 step 50) against 71 Numba points shared over the cores; scipy solve_ivp at
 matched spectral accuracy; and the gradient of a spectrum loss w.r.t. 12 parameters
 against the forward time, with the peak resident memory.
+
+The model is the default motor with its housing's residual-flexibility output term
+removed (``residual_flexibility = None``): the Numba loop implements the equations of
+motion and the modal accelerometer only, and a baseline must run the same equations.
+The term touches the output, not the dynamics (see ``MotorModel.accelerometer``).
 """
 
 import os
@@ -48,7 +53,8 @@ def order_db(sig, fs):
 
 
 def main():
-    model = mj.atlas_example()
+    model = eqx.tree_at(lambda m: m.housing.residual_flexibility, mj.atlas_example(), None,
+                        is_leaf=lambda x: x is None)
     s = model.settings
     y0 = mj.static_equilibrium(model)
     n_settle, n_samples = record_lengths(model)
