@@ -47,11 +47,13 @@ class EMForcing(eqx.Module):
         """Forces (n_armatures, 3) [N] at the armature centres."""
         return jnp.einsum("ok,okd->kd", self.magnitudes(t, omega), self.directions())
 
-    def forces_derivative(self, t, omega, n: int):
-        """dⁿF/dtⁿ (n_armatures, 3) at constant speed, n even: each order's force × (−(kω)²)^(n/2)."""
+    def forces_derivatives(self, t, omega, ns: tuple[int, ...]):
+        """dⁿF/dtⁿ for each even n in ``ns``, (len(ns), n_armatures, 3), at constant speed:
+        each order's force × (−(kω)²)^(n/2); one evaluation of the magnitudes."""
         orders = jnp.asarray(self.orders, dtype=jnp.float64)[:, None]
-        factor = (-((orders * omega) ** 2)) ** (n // 2)
-        return jnp.einsum("ok,okd->kd", factor * self.magnitudes(t, omega), self.directions())
+        mag, dirs = self.magnitudes(t, omega), self.directions()
+        return jnp.stack([jnp.einsum("ok,okd->kd", (-((orders * omega) ** 2)) ** (n // 2) * mag,
+                                     dirs) for n in ns])
 
     def modal_force(self, t, omega, armature_shapes):
         """Generalised force Φᵀ F (n_modes,) for shapes (n_armatures, 3, n_modes)."""

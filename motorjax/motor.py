@@ -163,10 +163,10 @@ class MotorModel(eqx.Module):
         r = self.housing.residual_flexibility
         if r is not None:
             r_arm = r[:, self.accelerometer_node][:, :, jnp.asarray(self.armature_nodes)]
-            acc = acc + self.ramp(t) * sum(
-                (-1) ** p * jnp.einsum("dkj,kj->d", r_arm[p],
-                                       self.excitation.forces_derivative(t, args["omega"], 2 * p + 2))
-                for p in range(r.shape[0]))
+            ps = range(r.shape[0])
+            dF = self.excitation.forces_derivatives(t, args["omega"], tuple(2 * p + 2 for p in ps))
+            acc = acc + self.ramp(t) * sum((-1) ** p * jnp.einsum("dkj,kj->d", r_arm[p], dF[p])
+                                           for p in ps)
         return self.accelerometer_direction @ acc
 
 

@@ -14,6 +14,7 @@ the bearing and force effects, so that later effects see the final housing.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 from dataclasses import dataclass
 
@@ -77,6 +78,12 @@ def on_structure(body, effects: dict, response_node: str):
     if "sensor_mass" in effects and not is_null(effects["sensor_mass"].mass_kg):
         body = add_point_mass(body, response_node, effects["sensor_mass"].mass_kg)
     return body
+
+
+def numeric_fields(params) -> tuple[str, ...]:
+    """Names of the float fields of an effect's ``Params`` (class or instance): the
+    ones a fit may free (:mod:`motorjax.fit.params`)."""
+    return tuple(f.name for f in dataclasses.fields(params) if f.type in (float, "float"))
 
 
 def is_null(*values) -> bool:

@@ -87,32 +87,33 @@ def spectrum_features(freq_hz, amplitude, shaft_hz: float, spacing_hz: float | N
     return out
 
 
-def frf_residuals(h_model, h_measured, coherence, freq_hz, band=(100.0, 3200.0)):
-    """√γ² · (ln|H_model| − ln|H_measured|) over the band (one per line)."""
+def _band_log_error(h_model, h_measured, coherence, freq_hz, band):
+    """(γ² of the lines in the band, ln|H_model| − ln|H_measured| there)."""
     f = np.asarray(freq_hz)
     keep = (f >= band[0]) & (f <= band[1])
-    w = np.sqrt(np.clip(np.asarray(coherence)[keep], 0.0, 1.0))
-    return w * (jnp.log(jnp.abs(jnp.asarray(h_model)[keep]))
-                - np.log(np.abs(np.asarray(h_measured)[keep])))
+    return np.asarray(coherence)[keep], (jnp.log(jnp.abs(jnp.asarray(h_model)[keep]))
+                                         - np.log(np.abs(np.asarray(h_measured)[keep])))
+
+
+def frf_residuals(h_model, h_measured, coherence, freq_hz, band=(100.0, 3200.0)):
+    """√γ² · (ln|H_model| − ln|H_measured|) over the band (one per line)."""
+    g2, err = _band_log_error(h_model, h_measured, coherence, freq_hz, band)
+    return np.sqrt(np.clip(g2, 0.0, 1.0)) * err
 
 
 def frf_standardised_residuals(h_model, h_measured, coherence, freq_hz, averages: int,
                                 sigma_model: float, band=(100.0, 3200.0)):
     """(ln|H_model| − ln|H_measured|) / σ_i over the band (module docstring)."""
-    f = np.asarray(freq_hz)
-    keep = (f >= band[0]) & (f <= band[1])
-    g2 = np.clip(np.asarray(coherence)[keep], 1e-6, 1.0)
-    sigma = np.sqrt(sigma_model**2 + (1.0 - g2) / (2.0 * averages * g2))
-    return (jnp.log(jnp.abs(jnp.asarray(h_model)[keep]))
-            - np.log(np.abs(np.asarray(h_measured)[keep]))) / sigma
+    g2, err = _band_log_error(h_model, h_measured, coherence, freq_hz, band)
+    g2 = np.clip(g2, 1e-6, 1.0)
+    return err / np.sqrt(sigma_model**2 + (1.0 - g2) / (2.0 * averages * g2))
 
 
 def frf_rms_db(h_model, h_measured, coherence, freq_hz, band=(100.0, 3200.0)) -> float:
     """Coherence-weighted RMS of 20 log10|H_model/H_measured| over the band [dB]."""
-    r = np.asarray(frf_residuals(h_model, h_measured, coherence, freq_hz, band))
-    w = np.sqrt(np.clip(np.asarray(coherence), 0, 1))
-    f = np.asarray(freq_hz)
-    w = w[(f >= band[0]) & (f <= band[1])]
+    g2, err = _band_log_error(h_model, h_measured, coherence, freq_hz, band)
+    w = np.sqrt(np.clip(g2, 0.0, 1.0))
+    r = np.asarray(w * err)
     return float(20 / np.log(10) * np.sqrt(np.sum(r**2) / np.sum(w**2)))
 
 

@@ -20,8 +20,8 @@ from dataclasses import dataclass
 import equinox as eqx
 import jax.numpy as jnp
 
-from motorjax.effects import NAMES, STRUCTURAL, EffectContext, effect_module, on_structure, \
-    part_moduli
+from motorjax.effects import NAMES, STRUCTURAL, EffectContext, effect_module, numeric_fields, \
+    on_structure, part_moduli
 from motorjax.excitation import AMPLITUDE_KEYS
 from motorjax.fit.params import effect_of
 from motorjax.flexbody.housing import FEHousing, fe_housing, load_part
@@ -62,9 +62,8 @@ class FitModel:
             values[key] = getattr(c.excitation, key)
         values["clearance_m"] = c.bearing.clearance_m
         for effect, params in c.effects.items():
-            for f in dataclasses.fields(params):
-                if f.type in (float, "float"):
-                    values[f"{effect}.{f.name}"] = getattr(params, f.name)
+            for name in numeric_fields(params):
+                values[f"{effect}.{name}"] = getattr(params, name)
         return values
 
     def effects_at(self, values: dict) -> dict:

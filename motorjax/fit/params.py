@@ -91,21 +91,18 @@ def _unit(field_name: str) -> str:
 
 def effect_parameters() -> dict:
     """{"EFFECT.FIELD": Parameter} for every float field of every effect (module docstring)."""
-    from motorjax.effects import NAMES, effect_module
+    from motorjax.effects import NAMES, effect_module, numeric_fields
 
     out = {}
     for effect in NAMES:
-        for f in dataclasses.fields(effect_module(effect).Params):
-            if f.type not in (float, "float"):
-                continue
-            lo, hi = f.metadata["lo"], f.metadata["hi"]
-            name = f"{effect}.{f.name}"
-            if lo == 0.0:
-                out[name] = Parameter(name, _unit(f.name), 1e-6 * hi, hi, "log",
-                                      doc=f"effect {effect}: {f.name}")
-            else:
-                out[name] = Parameter(name, _unit(f.name), lo, hi, "linear",
-                                      doc=f"effect {effect}: {f.name}")
+        params = effect_module(effect).Params
+        spec = {f.name: f.metadata for f in dataclasses.fields(params)}
+        for field_name in numeric_fields(params):
+            lo, hi = spec[field_name]["lo"], spec[field_name]["hi"]
+            name = f"{effect}.{field_name}"
+            out[name] = Parameter(name, _unit(field_name), 1e-6 * hi if lo == 0.0 else lo, hi,
+                                  "log" if lo == 0.0 else "linear",
+                                  doc=f"effect {effect}: {field_name}")
     return out
 
 

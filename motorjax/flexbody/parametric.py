@@ -117,11 +117,11 @@ class ParametricFlexbody(eqx.Module):
         keep = 6 + n_modes
         phi = phi_all[:, :keep]
         _, m = self.matrices(modulus, density)
-        idx = jnp.asarray(self.node_dofs)                      # (n_nodes, 3)
-        shapes = phi[idx]                                      # (n_nodes, 3, keep)
+        at_nodes = phi_all[jnp.asarray(self.node_dofs)]       # (n_nodes, 3, all modes)
+        shapes = at_nodes[..., :keep]                          # (n_nodes, 3, keep)
         residual = None
         if keep < w2.shape[0]:
-            rest = phi_all[idx][..., keep:]                    # (n_nodes, 3, n_rest)
+            rest = at_nodes[..., keep:]                        # (n_nodes, 3, n_rest)
             residual = jnp.stack([jnp.einsum("adi,bei->adbe", rest / w2[keep:] ** (p + 1), rest)
                                   for p in range(RESIDUAL_TERMS)])
         participation = phi.T @ (m @ self.rigid[:, :3])        # (keep, 3)
