@@ -4,6 +4,7 @@ import json
 import subprocess
 import sys
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -38,6 +39,39 @@ def test_frf_plot_and_unknown_node(config_path, tmp_path):
     bad = _cli(str(config_path), "--part", "stator", "--frf", "nowhere:y", "armature 3:x",
                "--out", str(png))
     assert bad.returncode == 2 and "unknown node 'nowhere'" in bad.stderr
+
+
+def test_energy_shares_are_the_stator_modes_modulus_sensitivities(config_path, capsys):
+    """``--energy``: each mode's strain energy share of a material equals 2 ∂ln f/∂ln E_m
+    (Rayleigh quotient; here against the eigen-derivative, an independent route; exact,
+    1e-8 allows the eigen-solver's rounding, 1e-11 measured). In-plane motion does not
+    strain the stack's transverse shear (ε_xz = ε_yz = 0); the out-of-plane mode is the one
+    that G_t moved from 1956 to 1657 Hz (README), ½ s ln(43.2/76.2) = ln(1657/1956) needs
+    a share s of about 0.6."""
+    from motorjax.flexbody.__main__ import main
+
+    assert main([str(config_path), "--part", "stator", "--energy", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    strain = np.array(out["strain_energy_share"])
+    kinetic = np.array(out["kinetic_energy_share"])
+    np.testing.assert_allclose(strain.sum(axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(kinetic.sum(axis=1), 1.0, atol=1e-12)
+    shear = out["materials"].index("lamination shear")
+    assert np.all(kinetic[:, shear] == 0.0)                 # a stiffness without mass
+    _, body, e, rho = load_part(load_config(config_path), "stator")
+    n = 6
+    log_f = lambda log_e: jnp.log(body.natural_frequencies_hz(jnp.exp(log_e), rho, n))  # noqa: E731
+    sensitivity = np.asarray(jax.jacfwd(log_f)(jnp.log(e)))
+    np.testing.assert_allclose(strain[:n], 2 * sensitivity, atol=1e-8)
+    f = np.array(out["frequencies_hz"])
+    in_plane = [int(np.argmin(abs(f - x))) for x in (986.0, 1516.0, 3133.0)]
+    out_of_plane = int(np.argmin(abs(f - 1657.0)))
+    assert np.all(strain[in_plane, shear] < 0.02)
+    assert 0.4 < strain[out_of_plane, shear] < 0.8
+    assert main([str(config_path), "--part", "stator", "--energy"]) == 0
+    table = capsys.readouterr().out.splitlines()
+    assert table[0] == "stator: strain energy share [%] by material"
+    assert len(table) == 2 * (2 + f.size) and "lamination shear" in table[1]
 
 
 def test_modulus_outside_the_declared_range_is_an_error(config_path, tmp_path):

@@ -4,7 +4,11 @@ Prints the elastic natural frequencies [Hz] of a part's free-free reduced FE mod
 (KT, KTA, stator or the welded assembly) at the config's material moduli; ``--json``
 prints ``{"part": ..., "frequencies_hz": [...]}``. ``--frf NODE_A:DIR NODE_B:DIR --out
 FILE.png`` plots the inertance [m/s²/N] at NODE_A along DIR for a force at NODE_B
-(0–3200 Hz). Node names are listed by ``--nodes``.
+(0–3200 Hz). Node names are listed by ``--nodes``. ``--energy`` adds each mode's strain
+and kinetic energy shares [%] by material (``ParametricFlexbody.energy_shares``): where a
+mode stores its strain energy is what its frequency is sensitive to, where it moves is
+where its mass sits; with ``--json`` they are ``"materials"``,
+``"strain_energy_share"`` and ``"kinetic_energy_share"`` (per mode, fractions).
 """
 
 from __future__ import annotations
@@ -50,6 +54,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--part", required=True, choices=PARTS)
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--nodes", action="store_true", help="list the interface nodes")
+    parser.add_argument("--energy", action="store_true",
+                        help="each mode's strain and kinetic energy shares by material")
     parser.add_argument("--frf", nargs=2, metavar=("NODE_A:DIR", "NODE_B:DIR"))
     parser.add_argument("--out", help="PNG file for --frf")
     args = parser.parse_args(argv)
@@ -75,13 +81,32 @@ def main(argv: list[str] | None = None) -> int:
         atomic_write_bytes(Path(args.out), frf_png(
             f, h, f"{args.part}: inertance {a[0]}:{a[1]} / {b[0]}:{b[1]}"))
         print(f"wrote {args.out}")
+    out = {"part": args.part, "frequencies_hz": freqs}
+    if args.energy:
+        strain, kinetic = (np.asarray(a) for a in body.energy_shares(e, rho, n))
+        out.update(materials=list(body.materials), strain_energy_share=strain.tolist(),
+                   kinetic_energy_share=kinetic.tolist())
     if args.json:
-        print(json.dumps({"part": args.part, "frequencies_hz": freqs}))
+        print(json.dumps(out))
+    elif args.energy:
+        print(_energy_table(args.part, freqs, body.materials, strain, kinetic))
     elif not args.frf:
         print(f"{args.part}: free-free elastic natural frequencies [Hz]")
         for k, f in enumerate(freqs, 1):
             print(f"  {k:3d}  {f:9.1f}")
     return 0
+
+
+def _energy_table(part, freqs, materials, strain, kinetic) -> str:
+    """Two text tables, modes by materials, of the energy shares in percent."""
+    head = "  mode  freq [Hz]" + "".join(f"  {m:>{max(len(m), 5)}}" for m in materials)
+    lines = []
+    for title, share in (("strain", strain), ("kinetic", kinetic)):
+        lines += [f"{part}: {title} energy share [%] by material", head]
+        lines += [f"  {k:4d}  {f:9.1f}" + "".join(
+            f"  {100 * x:>{max(len(m), 5)}.1f}" for m, x in zip(materials, row))
+            for k, (f, row) in enumerate(zip(freqs, share), 1)]
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

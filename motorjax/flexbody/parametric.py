@@ -105,6 +105,26 @@ class ParametricFlexbody(eqx.Module):
         w2, _ = self.modes(modulus, density)
         return jnp.sqrt(jnp.abs(w2[6:6 + n_modes])) / (2 * jnp.pi)
 
+    def energy_shares(self, modulus, density, n_modes: int):
+        """Strain and kinetic energy shares of each material in the first ``n_modes``
+        elastic modes: two (n_modes, n_materials) arrays whose rows sum to one.
+
+        With K = Σ_m E_m K_m and M = Σ_m ρ_m M_m, mode φ_i stores the strain energy
+        ½ Σ_m E_m φ_iᵀ K_m φ_i and the kinetic energy ½ ω_i² Σ_m ρ_m φ_iᵀ M_m φ_i, so
+
+            s_im = E_m φ_iᵀ K_m φ_i / φ_iᵀ K φ_i,   t_im = ρ_m φ_iᵀ M_m φ_i / φ_iᵀ M φ_i,
+
+        the modal strain energy distribution that FE codes print per element group. By
+        the Rayleigh quotient, s_im = 2 ∂ln f_i / ∂ln E_m: the share is also the mode's
+        sensitivity to that modulus. A stiffness-only material (the lamination shear)
+        has t_im = 0.
+        """
+        _, phi = self.modes(modulus, density)
+        phi = phi[:, 6:6 + n_modes]
+        strain = modulus[:, None] * jnp.einsum("ik,mij,jk->mk", phi, self.stiffness, phi)
+        kinetic = density[:, None] * jnp.einsum("ik,mij,jk->mk", phi, self.mass, phi)
+        return (strain / strain.sum(0)).T, (kinetic / kinetic.sum(0)).T
+
     def modal_body(self, modulus, density, zeta, *, n_modes: int,
                    suspension_hz: float = 5.0, suspension_zeta: float = 0.05) -> ModalBody:
         """A :class:`ModalBody` with the 6 rigid and the first ``n_modes`` elastic modes,
