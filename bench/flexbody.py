@@ -68,7 +68,9 @@ def main():
 
     ns, nr = record_lengths(mj.atlas_example())
     for name, m in (("config-modal housing (14 modes)", mj.atlas_example(housing={"model": "modes"})),
-                    (f"FE housing ({6 + n} modes + residual, the default)", mj.atlas_example())):
+                    (f"FE housing ({6 + n} modes + residual, the default)", mj.atlas_example()),
+                    ("FE housing with the seat compliance",
+                     mj.atlas_example(flexbody={"seat_compliance": True}))):
         y0 = mj.static_equilibrium(m)
         run = eqx.filter_jit(lambda mm, y: integrate_fixed(mm, y, 10000.0, ns, nr)[0])
         jax.block_until_ready(run(m, y0))

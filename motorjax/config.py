@@ -183,6 +183,9 @@ class FlexbodyConfig:
     screw_modulus_pa: float = _positive()
     damping_ratio: float = field(metadata=_spec(0.0, 1.0, lo_open=True, hi_open=True))
     n_modes: int = field(metadata=_spec(1, 200))
+    # the left-out modes' static compliance at the bearing seats, in series with the
+    # contacts (MotorModel.bearing_forces); off: the seats move with the kept modes only
+    seat_compliance: bool = field(default=False, metadata=_spec())
 
     def moduli(self) -> dict[str, float]:
         """{material: E [Pa]} in the reduced models' material names."""
@@ -299,6 +302,9 @@ def _check_value(value: Any, hint: Any, meta: dict, key: str, file: str) -> Any:
     elif hint is str:
         if not isinstance(value, str):
             raise ConfigError(f"{where}: expected a string, got {value!r}")
+    elif hint is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where}: expected true or false, got {value!r}")
     if meta.get("choices") is not None and value not in meta["choices"]:
         raise ConfigError(f"{where}: expected one of {list(meta['choices'])}, got {value!r}")
     lo, hi = meta.get("lo"), meta.get("hi")

@@ -71,6 +71,7 @@ class MotorModel(eqx.Module):
     accelerometer_node: int = eqx.field(static=True)
     settings: SimSettings = eqx.field(static=True)
     couplings: tuple = ()         # extra rotor–housing force elements (effects)
+    seat_compliance: bool = eqx.field(static=True, default=False)  # see bearing_forces
 
     @property
     def n_modes(self) -> int:
@@ -93,14 +94,33 @@ class MotorModel(eqx.Module):
         return 0.5 * (1.0 - jnp.cos(jnp.pi * x))
 
     def bearing_forces(self, t, y, omega):
-        """Forces (2, 2) [N] on the inner rings (KTA, KT) at state y.
+        """Forces f (2, 2) [N] on the inner rings (KTA, KT) at state y.
 
+        The contact deflection is the shaft station's motion less the seat's, δ = x_r − Φ_s q.
+        With ``seat_compliance`` the seats also yield through the housing's left-out modes:
+        the force −f on the housing moves them by −R₀,ss f (R₀ the residual flexibility of
+        :class:`~motorjax.flexbody.modal.ModalBody`), so δ = x_r − Φ_s q + R₀,ss f(δ), the
+        seats' static compliance in series with the contacts (Craig & Kurdila 2006,
+        Sec. 14.6, applied at the seats). One fixed-point pass,
+        f ≈ f(δ_kept + R₀,ss f(δ_kept)), leaves an error of order (k R₀)² in the support
+        stiffness; for the Atlas seats k R₀ = 0.04–0.08 (44 N/µm bearings at rest,
+        0.96–1.74 nm/N), i.e. under 1 %. The rate keeps the kept modes' part only.
         Both bearings are evaluated as one vmapped batch when they share a type.
         """
         q_r, q_h, v_r, v_h = self.split(y)
-        seats = self.housing.shapes[jnp.asarray(self.seat_nodes), :2]          # (2, 2, n)
+        idx = jnp.asarray(self.seat_nodes)
+        seats = self.housing.shapes[idx, :2]                                 # (2, 2, n)
         delta = jax.vmap(self.rotor.motion_at, (None, 0))(q_r, self.bearing_z) - seats @ q_h
         rate = jax.vmap(self.rotor.motion_at, (None, 0))(v_r, self.bearing_z) - seats @ v_h
+        force = self._contact_forces(t, delta, rate, omega)
+        if self.seat_compliance:
+            r_ss = self.housing.residual_flexibility[0][idx][:, :2][:, :, idx][:, :, :, :2]
+            force = self._contact_forces(t, delta + jnp.einsum("sitj,tj->si", r_ss, force),
+                                         rate, omega)
+        return force
+
+    def _contact_forces(self, t, delta, rate, omega):
+        """Both bearings' forces (2, 2) [N] for deflections and rates (2, 2)."""
         a, b = self.bearings
         if jax.tree_util.tree_structure(a) == jax.tree_util.tree_structure(b):
             stacked = jax.tree_util.tree_map(lambda u, v: jnp.stack([u, v]), a, b)
@@ -228,7 +248,12 @@ def motor_from_config(cfg: MotorConfig | str | Path) -> MotorModel:
         accelerometer_node=names.index("accelerometer"),
         settings=SimSettings(sim.step_hz, sim.output_decimation, sim.settle_s, sim.ramp_s,
                              sim.record_s, sim.band_hz),
+        seat_compliance=cfg.flexbody.seat_compliance,
     )
+    if model.seat_compliance and housing.residual_flexibility is None:
+        raise ConfigError(f"{cfg.source}: flexbody.seat_compliance = true needs the FE housing "
+                          f"with modes left out (housing.model = \"fe\"), which has the "
+                          f"residual flexibility; this housing has none")
     if cfg.bearing.model == "bushing":
         from motorjax.simulate import with_bushing_bearings
         model = with_bushing_bearings(model)

@@ -73,3 +73,9 @@ def test_base_config_is_merged(config_path, tmp_path):
 def test_invalid_toml(tmp_path):
     with pytest.raises(ConfigError, match="not valid TOML"):
         load_config(_write(tmp_path, "[bearing\n"))
+
+
+def test_a_switch_must_be_true_or_false(config_path, tmp_path):
+    p = _with(config_path, tmp_path, "seat_compliance = false", 'seat_compliance = "yes"')
+    with pytest.raises(ConfigError, match="flexbody.seat_compliance.*expected true or false"):
+        load_config(p)

@@ -231,3 +231,32 @@ def test_em_modal_force_is_the_projection_of_the_armature_forces(model):
     direct = jnp.einsum("kdm,kd->m", arm, model.excitation.forces(t, omega))
     np.testing.assert_allclose(np.asarray(model.excitation.modal_force(t, omega, arm)),
                                np.asarray(direct), rtol=1e-12, atol=1e-12)
+
+
+def test_seat_compliance_restores_the_bearing_modes_of_the_full_housing():
+    """60 kept modes against all 150 below 55 kHz (linearised at 10000 RPM): the left-out
+    modes soften the bearing seats, so without their compliance the rotor-on-bearing
+    modes come out high; with it in series with the contacts they agree to the one
+    fixed-point pass's error, (k R₀)²/2 ≤ 0.3 % in frequency (k R₀ ≤ 0.077, the
+    MotorModel.bearing_forces docstring)."""
+    cfg = mj.load_config(mj.default_config_path())
+
+    def natural_hz(n_modes, seat_compliance):
+        c = dataclasses.replace(cfg, flexbody=dataclasses.replace(
+            cfg.flexbody, n_modes=n_modes, seat_compliance=seat_compliance),
+            simulation=dataclasses.replace(cfg.simulation, step_hz=131072.0))
+        f = np.asarray(mj.linearize(mj.motor_from_config(c), RPM).natural_hz)
+        return f[(f > 20.0) & (f < 3500.0)]
+
+    full = natural_hz(150, False)
+    bare, seated = natural_hz(60, False), natural_hz(60, True)
+    assert bare.size == seated.size == full.size
+    assert np.max(bare / full - 1) > 0.015            # the bearing modes, 1.7-2.7 % high
+    np.testing.assert_allclose(seated, full, rtol=0.003)
+
+
+def test_seat_compliance_needs_the_fe_housing():
+    cfg = mj.load_config(mj.default_config_path())
+    cfg = cfg.replace("housing", model="modes").replace("flexbody", seat_compliance=True)
+    with pytest.raises(ConfigError, match="seat_compliance = true needs the FE housing"):
+        mj.motor_from_config(cfg)
