@@ -2,7 +2,8 @@
 
 Run:  python bench/flexbody.py   (after python -m motorjax.flexbody.build --config configs/atlas.toml --out data/housing)
 
-Reports: FE assembly + Craig–Bampton time per part (fresh, in this process); a 3200-line
+Reports: the housing's full-FE factorisation, threshold against diagonal pivoting, side
+by side; FE assembly + Craig–Bampton time per part (fresh, in this process); a 3200-line
 inertance FRF of the welded assembly and its gradient w.r.t. all material moduli and
 modal dampings (target: FRF + gradient < 50 ms after compilation); the steady-state
 time of the core simulator with the FE assembly as housing against the config-modal one.
@@ -22,7 +23,8 @@ import numpy as np  # noqa: E402
 import motorjax as mj  # noqa: E402
 from motorjax.flexbody.housing import load_part  # noqa: E402
 from motorjax.flexbody.build import build_part, nominal_properties  # noqa: E402
-from motorjax.flexbody.fe import HousingGeometry  # noqa: E402
+from motorjax.flexbody.fe import DEFAULT_MATERIALS, HousingGeometry, Material, assemble  # noqa: E402
+from motorjax.flexbody.reduce import constrained_matrices, interface_nodes, spd_factor  # noqa: E402
 from motorjax.simulate import integrate_fixed, record_lengths  # noqa: E402
 
 
@@ -35,9 +37,35 @@ def best_of(fn, n=5):
     return best
 
 
+def factorisations(g: HousingGeometry, modulus: dict, density: dict) -> None:
+    """The motor housing's full K − σM (σ = −(2π·10 Hz)²) factorised side by side: SuperLU
+    with threshold pivoting (the previous version) and with diagonal pivots
+    (``reduce.spd_factor``), same ordering; time, fill and residual of one solve."""
+    import scipy.sparse.linalg as sla
+
+    fe = assemble(g, "housing")
+    mats = {m: Material(modulus[m], DEFAULT_MATERIALS[m].poisson_ratio, density[m])
+            for m in fe.stiffness}
+    k, m = constrained_matrices(fe, g, interface_nodes(g, "housing"), mats)
+    a = (k + (2 * np.pi * 10.0) ** 2 * m).tocsc()
+    rhs = np.ones(a.shape[0])
+    times = {}
+    for name, factor in (("threshold pivoting", lambda: sla.splu(a, permc_spec="MMD_AT_PLUS_A")),
+                         ("diagonal pivots (spd_factor)", lambda: spd_factor(a))):
+        t0 = time.perf_counter()
+        lu = factor()
+        times[name] = time.perf_counter() - t0
+        res = np.linalg.norm(a @ lu.solve(rhs) - rhs) / np.linalg.norm(rhs)
+        print(f"LU of the housing's K - sigma M ({a.shape[0]} DOFs), {name}: "
+              f"{times[name]:.1f} s, fill {lu.L.nnz + lu.U.nnz:.3g}, residual {res:.1e}")
+    t_old, t_new = times.values()
+    print(f"  ratio threshold / diagonal: {t_old / t_new:.1f}")
+
+
 def main():
     g = HousingGeometry()
     modulus, density = nominal_properties(g)
+    factorisations(g, modulus, density)
     for part in ("KT", "stator"):
         t0 = time.perf_counter()
         red = build_part(part, g, modulus, density)

@@ -151,12 +151,24 @@ def vertex_dofs(basis, mesh, node: InterfaceNode) -> np.ndarray:
     return basis.nodal_dofs[:, v]
 
 
+def spd_factor(a):
+    """Sparse LU (SuperLU) of a symmetric positive definite matrix: K_ii, or K − σM with
+    σ < 0. A symmetric fill-reducing ordering (minimum degree on Aᵀ + A; scipy's default
+    COLAMD fills 7x more on these meshes) and diagonal pivots (SymmetricMode, pivot
+    threshold 0): an SPD matrix needs no off-diagonal pivoting, and keeping the diagonal
+    keeps the ordering's fill. On the housing's K − σM (97 788 DOFs) that is 10x faster
+    and 3.5x less fill than threshold pivoting (bench/flexbody.py, bench/RESULTS.md).
+    Eigenvalues do not depend on that rounding; the reduction's basis can (craig_bampton).
+    """
+    return sla.splu(a.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                    options={"SymmetricMode": True})
+
+
 def natural_frequencies_full(k, m, n_modes: int, shift_hz: float = 10.0) -> np.ndarray:
     """The n_modes lowest natural frequencies [Hz] of a full FE model (K, M), by scipy
-    eigsh in shift-invert mode about −(2π·shift)² with a symmetric-ordering LU (the
-    default COLAMD ordering fills 7x more on these meshes)."""
+    eigsh in shift-invert mode about −(2π·shift)² (:func:`spd_factor`)."""
     sigma = -(2 * np.pi * shift_hz) ** 2
-    lu = sla.splu((k - sigma * m).tocsc(), permc_spec="MMD_AT_PLUS_A")
+    lu = spd_factor(k - sigma * m)
     op = sla.LinearOperator(k.shape, matvec=lu.solve, dtype=float)
     w = sla.eigsh(k, k=n_modes, M=m, sigma=sigma, OPinv=op, which="LM",
                   return_eigenvectors=False)
@@ -256,7 +268,11 @@ def craig_bampton(fe: FEModel, geometry: HousingGeometry, nodes: list[InterfaceN
     psi0, blocks = None, []
     for p_i, th in enumerate(points_theta):
         k_ii, k_ib, m_ii = split(th)
-        lu = sla.splu(k_ii, permc_spec="MMD_AT_PLUS_A")   # symmetric ordering: 27x faster than COLAMD here
+        # threshold pivoting, not spd_factor: it reproduces the shipped spectra to 1e-12.
+        # spd_factor's rounding moves KT's reduced modes by up to 1.8e-4 below 3.5 kHz (the
+        # stator's by 3e-12); likely cause: KT's 12 enrichment modes at one range end stop
+        # between two modes 0.16 % apart (8023 / 8035 Hz). Noticed, not fixed
+        lu = sla.splu(k_ii, permc_spec="MMD_AT_PLUS_A")
         psi = -lu.solve(k_ib.toarray())
         op = sla.LinearOperator(k_ii.shape, matvec=lu.solve, dtype=float)
         _, phi = sla.eigsh(k_ii, k=n_modes if p_i == 0 else n_enrich, M=m_ii, sigma=0.0,
