@@ -152,11 +152,11 @@ def vertex_dofs(basis, mesh, node: InterfaceNode) -> np.ndarray:
 
 
 def spd_factor(a):
-    """Sparse LU (SuperLU) of a symmetric positive definite matrix: K_ii, or K − σM with
+    """Sparse LU (SuperLU) of a symmetric positive definite matrix, such as K − σM with
     σ < 0. A symmetric fill-reducing ordering (minimum degree on Aᵀ + A; scipy's default
     COLAMD fills 7x more on these meshes) and diagonal pivots (SymmetricMode, pivot
     threshold 0): an SPD matrix needs no off-diagonal pivoting, and keeping the diagonal
-    keeps the ordering's fill. On the housing's K − σM (97 788 DOFs) that is 10x faster
+    keeps the ordering's fill. On the housing's K − σM (97 788 DOFs) that is 11x faster
     and 3.5x less fill than threshold pivoting (bench/flexbody.py, bench/RESULTS.md).
     Eigenvalues do not depend on that rounding; the reduction's basis can (craig_bampton).
     """
