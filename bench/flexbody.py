@@ -23,7 +23,7 @@ import numpy as np  # noqa: E402
 import motorjax as mj  # noqa: E402
 from motorjax.flexbody.housing import load_part  # noqa: E402
 from motorjax.flexbody.build import build_part, nominal_properties  # noqa: E402
-from motorjax.flexbody.fe import DEFAULT_MATERIALS, HousingGeometry, Material, assemble  # noqa: E402
+from motorjax.flexbody.fe import HousingGeometry, assemble, material_table  # noqa: E402
 from motorjax.flexbody.reduce import constrained_matrices, interface_nodes, spd_factor  # noqa: E402
 from motorjax.simulate import integrate_fixed, record_lengths  # noqa: E402
 
@@ -44,8 +44,7 @@ def factorisations(g: HousingGeometry, modulus: dict, density: dict) -> None:
     import scipy.sparse.linalg as sla
 
     fe = assemble(g, "housing")
-    mats = {m: Material(modulus[m], DEFAULT_MATERIALS[m].poisson_ratio, density[m])
-            for m in fe.stiffness}
+    mats = material_table({m: modulus[m] for m in fe.stiffness}, density)
     k, m = constrained_matrices(fe, g, interface_nodes(g, "housing"), mats)
     a = (k + (2 * np.pi * 10.0) ** 2 * m).tocsc()
     rhs = np.ones(a.shape[0])

@@ -11,7 +11,7 @@ import pytest
 
 from motorjax.config import load_config
 from motorjax.flexbody.housing import load_part
-from motorjax.flexbody.fe import DEFAULT_MATERIALS, HousingGeometry, Material, assemble
+from motorjax.flexbody.fe import HousingGeometry, assemble, material_table
 from motorjax.flexbody.reduce import constrained_matrices, interface_nodes, natural_frequencies_full
 
 
@@ -94,8 +94,7 @@ def test_shipped_reduced_part_matches_full_fe(config_path, part):
     cfg = load_config(config_path)
     reduced, body, e, rho = load_part(cfg, part)
     fe = assemble(HousingGeometry(), part)
-    mats = {m: Material(float(e[body.materials.index(m)]), DEFAULT_MATERIALS[m].poisson_ratio,
-                        float(rho[body.materials.index(m)])) for m in body.materials}
+    mats = material_table(dict(zip(body.materials, e)), dict(zip(body.materials, rho)))
     k, m = constrained_matrices(fe, HousingGeometry(), interface_nodes(HousingGeometry(), part), mats)
     full = natural_frequencies_full(k, m, 26)[6:]
     red = np.asarray(body.natural_frequencies_hz(e, rho, full.size))

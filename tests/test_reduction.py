@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import scipy.sparse.linalg as sla
 
-from motorjax.flexbody.fe import DEFAULT_MATERIALS, Material, HousingGeometry, assemble
+from motorjax.flexbody.fe import DEFAULT_MATERIALS, Material, HousingGeometry, assemble, material_table
 from motorjax.flexbody.calibrate import calibrate, distinct_modes, pair_first_modes
 from motorjax.flexbody.parametric import RESIDUAL_TERMS, ParametricFlexbody
 from motorjax.flexbody.reduce import (ReducedModelError, check_parameters, craig_bampton,
@@ -218,8 +218,7 @@ def test_reduced_frf_matches_a_direct_full_fe_harmonic_solve(stator):
     """Receptance (K − ω²M)⁻¹ of the full FE vs the reduced model, away from resonances."""
     fe, red, e, rho = stator
     nodes = {nd.name: nd for nd in interface_nodes(HousingGeometry(), "stator")}
-    mats = {m: Material(e[m], DEFAULT_MATERIALS[m].poisson_ratio, rho[m]) for m in e}
-    k, m = fe.matrices(mats)
+    k, m = fe.matrices(material_table(e, rho))
     a_dof = vertex_dofs(fe.basis, fe.basis.mesh, nodes["accelerometer"])[1]
     b_dof = vertex_dofs(fe.basis, fe.basis.mesh, nodes["armature 3"])[0]
     full_hz = _full_hz(fe, e["armature"])

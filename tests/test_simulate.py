@@ -242,9 +242,8 @@ def test_seat_compliance_restores_the_bearing_modes_of_the_full_housing():
     cfg = mj.load_config(mj.default_config_path())
 
     def natural_hz(n_modes, seat_compliance):
-        c = dataclasses.replace(cfg, flexbody=dataclasses.replace(
-            cfg.flexbody, n_modes=n_modes, seat_compliance=seat_compliance),
-            simulation=dataclasses.replace(cfg.simulation, step_hz=131072.0))
+        c = cfg.replace("flexbody", n_modes=n_modes, seat_compliance=seat_compliance
+                        ).replace("simulation", step_hz=131072.0)
         f = np.asarray(mj.linearize(mj.motor_from_config(c), RPM).natural_hz)
         return f[(f > 20.0) & (f < 3500.0)]
 

@@ -117,6 +117,13 @@ DEFAULT_MATERIALS = {
 LAMINATED = {"steel": "lamination shear"}   # material → its transverse shear parameter
 
 
+def material_table(modulus: dict, density: dict) -> dict:
+    """{material: Material} for E [Pa] and ρ [kg/m³] per material (the keys of
+    ``modulus``), each with its default Poisson ratio (:data:`DEFAULT_MATERIALS`)."""
+    return {m: Material(float(modulus[m]), DEFAULT_MATERIALS[m].poisson_ratio, float(density[m]))
+            for m in modulus}
+
+
 def _lines(points, cells):
     """Lattice coordinates: each interval between ``points`` split into ``cells``."""
     out = [points[0]]
