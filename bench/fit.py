@@ -20,10 +20,10 @@ import numpy as np
 from scipy.optimize import minimize
 
 import motorjax as mj
-from motorjax.fit.job import _frf_pairs, frf_stage_residual
+from motorjax.fit.job import frf_pairs, frf_stage_residual
 from motorjax.fit.model import FitModel
 from motorjax.fit.optimise import levenberg_marquardt
-from motorjax.fit.params import PARAMETERS
+from motorjax.parameters import PARAMETERS
 from motorjax.io import read_set
 
 
@@ -35,7 +35,7 @@ def main():
     values = fm.initial_values()
     values.update(cfg.fit.initial)
     fixed = {k: jnp.asarray(v) for k, v in values.items() if k not in names}
-    residual = frf_stage_residual(fm, _frf_pairs(data, ("KT", "KTA", "stator"), "fit"), names,
+    residual = frf_stage_residual(fm, frf_pairs(data, ("KT", "KTA", "stator"), "fit"), names,
                                   fixed, cfg.fit.frf_averages)
     u0 = np.asarray([PARAMETERS[n].to_internal(values[n]) for n in names])
     t0 = time.perf_counter()

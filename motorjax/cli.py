@@ -8,11 +8,21 @@ import tempfile
 from pathlib import Path
 from typing import Callable
 
-from motorjax.config import ConfigError
+from motorjax.schema import ConfigError
 
 
 class UsageError(ValueError):
     """A bad command-line value; the message says which and what was expected."""
+
+
+def use_all_cpu_cores() -> None:
+    """One XLA CPU device per core (``XLA_FLAGS``), so that sharded batches use every
+    core. JAX reads the flag when it first creates its CPU backend, so only entry
+    points call this, first thing; a library import never changes the environment."""
+    flags = os.environ.get("XLA_FLAGS", "")
+    if "xla_force_host_platform_device_count" not in flags:
+        os.environ["XLA_FLAGS"] = (flags +
+                                   f" --xla_force_host_platform_device_count={os.cpu_count() or 1}")
 
 
 def run(main: Callable[[list[str] | None], int], argv: list[str] | None = None) -> int:

@@ -11,8 +11,11 @@ centres, gravity on the housing and the constant pre-tension of the suspension. 
 s(t) = (1 − cos(π t/T_r))/2 over the first T_r seconds, which lets the steady state
 settle quickly from the static equilibrium.
 
+Models are built from a config by :func:`motorjax.assemble.motor_from_config`.
+
 Example:
     >>> import jax.numpy as jnp
+    >>> from motorjax.load import atlas_example
     >>> model = atlas_example()
     >>> y0 = jnp.zeros(model.state_size)
     >>> model.vector_field(0.0, y0, {"omega": 1047.2}).shape == y0.shape
@@ -22,20 +25,16 @@ Example:
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
-import numpy as np
 
-from motorjax.bearing.bushing import BushingBearing
-from motorjax.bearing.contact import HertzBearing, hertz_bearing_from_config
-from motorjax.config import ConfigError, MotorConfig, default_config_path, load_config
-from motorjax.excitation import EMForcing, em_forcing_from_config
-from motorjax.flexbody.housing import fe_housing
-from motorjax.flexbody.modal import ModalBody, housing_from_config, housing_node_positions
-from motorjax.rotor import RigidRotor, rotor_from_config
+from motorjax.bearing.base import AbstractBearing
+from motorjax.coupling import AbstractCoupling
+from motorjax.excitation import EMForcing
+from motorjax.flexbody.modal import ModalBody
+from motorjax.rotor import RigidRotor
 
 N_ROTOR = 4
 
@@ -61,7 +60,7 @@ class MotorModel(eqx.Module):
 
     rotor: RigidRotor
     housing: ModalBody
-    bearings: tuple[HertzBearing | BushingBearing, HertzBearing | BushingBearing]
+    bearings: tuple[AbstractBearing, AbstractBearing]
     bearing_z: jax.Array          # (2,) shaft stations [m]: KTA, KT
     excitation: EMForcing
     accelerometer_direction: jax.Array  # (3,) unit vector
@@ -70,7 +69,7 @@ class MotorModel(eqx.Module):
     armature_nodes: tuple[int, ...] = eqx.field(static=True)
     accelerometer_node: int = eqx.field(static=True)
     settings: SimSettings = eqx.field(static=True)
-    couplings: tuple = ()         # extra rotor–housing force elements (effects)
+    couplings: tuple[AbstractCoupling, ...] = ()  # extra rotor–housing force elements (effects)
     seat_compliance: bool = eqx.field(static=True, default=False)  # see bearing_forces
 
     @property
@@ -188,104 +187,3 @@ class MotorModel(eqx.Module):
             acc = acc + self.ramp(t) * sum((-1) ** p * jnp.einsum("dkj,kj->d", r_arm[p], dF[p])
                                            for p in ps)
         return self.accelerometer_direction @ acc
-
-
-def _direction(cfg) -> jnp.ndarray:
-    th = cfg.accelerometer_angle_rad
-    vectors = {"radial": [jnp.cos(th), jnp.sin(th), 0.0],
-               "tangential": [-jnp.sin(th), jnp.cos(th), 0.0],
-               "x": [1.0, 0.0, 0.0], "y": [0.0, 1.0, 0.0], "z": [0.0, 0.0, 1.0]}
-    return jnp.asarray(vectors[cfg.accelerometer_direction], dtype=jnp.float64)
-
-
-def _check_fe_layout(cfg: MotorConfig, names, positions) -> None:
-    """The FE nodes must sit where the config's shaft and accelerometer say."""
-    for key, node in (("bearing_kta_z_m", "KTA seat"), ("bearing_kt_z_m", "KT seat")):
-        z = positions[names.index(node)][2]
-        if abs(getattr(cfg.shaft, key) - z) > 1e-9:
-            raise ConfigError(f"{cfg.source}: shaft.{key} = {getattr(cfg.shaft, key)} m but "
-                              f"the FE housing's {node} is at z = {z:.6g} m")
-    acc = positions[names.index("accelerometer")]
-    angle = np.arctan2(acc[1], acc[0])
-    if abs(np.angle(np.exp(1j * (cfg.housing.accelerometer_angle_rad - angle)))) > 1e-9:
-        raise ConfigError(f"{cfg.source}: housing.accelerometer_angle_rad = "
-                          f"{cfg.housing.accelerometer_angle_rad} but the FE accelerometer "
-                          f"node is at {angle:.6g} rad")
-    n_fe = sum(n.startswith("armature ") for n in names)
-    if n_fe != cfg.housing.n_armatures:
-        raise ConfigError(f"{cfg.source}: housing.n_armatures = {cfg.housing.n_armatures} "
-                          f"but the FE housing has {n_fe} armature nodes")
-
-
-def motor_from_config(cfg: MotorConfig | str | Path) -> MotorModel:
-    """Assemble the :class:`MotorModel` described by a config (path or loaded)."""
-    if not isinstance(cfg, MotorConfig):
-        cfg = load_config(cfg)
-    rotor = rotor_from_config(cfg.rotor, cfg.flywheel, cfg.unbalance)
-    n_arm = cfg.housing.n_armatures
-    fe = None
-    if cfg.housing.model == "fe":
-        fe = fe_housing(cfg)
-        housing, positions = fe.modal_body(), fe.positions
-        _check_fe_layout(cfg, housing.node_names, positions)
-    else:
-        housing = housing_from_config(cfg.housing, cfg.shaft)
-        positions = housing_node_positions(cfg.housing, cfg.shaft)[1]
-    bearing = hertz_bearing_from_config(cfg.bearing)
-    names = housing.node_names
-    arm = positions[[names.index(f"armature {k}") for k in range(n_arm)]]
-    sim = cfg.simulation
-    model = MotorModel(
-        rotor=rotor,
-        housing=housing,
-        bearings=(bearing, bearing),
-        bearing_z=jnp.asarray([cfg.shaft.bearing_kta_z_m, cfg.shaft.bearing_kt_z_m]),
-        excitation=em_forcing_from_config(cfg.excitation, np.arctan2(arm[:, 1], arm[:, 0])),
-        accelerometer_direction=_direction(cfg.housing),
-        gravity=jnp.asarray(sim.gravity_m_s2, dtype=jnp.float64),
-        seat_nodes=(names.index("KTA seat"), names.index("KT seat")),
-        armature_nodes=tuple(names.index(f"armature {k}") for k in range(n_arm)),
-        accelerometer_node=names.index("accelerometer"),
-        settings=SimSettings(sim.step_hz, sim.output_decimation, sim.settle_s, sim.ramp_s,
-                             sim.record_s, sim.band_hz),
-        seat_compliance=cfg.flexbody.seat_compliance,
-    )
-    if model.seat_compliance and housing.residual_flexibility is None:
-        raise ConfigError(f"{cfg.source}: flexbody.seat_compliance = true needs the FE housing "
-                          f"with modes left out (housing.model = \"fe\"), which has the "
-                          f"residual flexibility; this housing has none")
-    if cfg.bearing.model == "bushing":
-        from motorjax.simulate import with_bushing_bearings
-        model = with_bushing_bearings(model)
-    if cfg.effects:
-        from motorjax.effects import EffectContext, apply_effects
-        model = apply_effects(model, cfg, EffectContext(cfg, fe, positions))
-    _check_rk4_stability(cfg, model)
-    return model
-
-
-RK4_STABILITY_LIMIT = 2.0 * np.sqrt(2.0)
-"""|ω Δt| below which classical RK4 is stable for an undamped oscillator (its
-stability region meets the imaginary axis at ±2√2; Hairer & Wanner, Solving ODEs II)."""
-
-
-def _check_rk4_stability(cfg, model) -> None:
-    """The fixed-step path must resolve the stiffest housing mode (clear error otherwise)."""
-    w_max = float(np.max(np.asarray(model.housing.omega)))
-    z = w_max / cfg.simulation.step_hz
-    if z > RK4_STABILITY_LIMIT:
-        raise ConfigError(
-            f"{cfg.source}: the highest kept housing mode ({w_max / (2 * np.pi):.0f} Hz) makes "
-            f"RK4 at simulation.step_hz = {cfg.simulation.step_hz:g} unstable (omega dt = "
-            f"{z:.2f} > {RK4_STABILITY_LIMIT:.2f}): lower flexbody.n_modes or raise step_hz")
-
-
-def atlas_example(**section_changes) -> MotorModel:
-    """The default Atlas motor; keyword ``section={field: value}`` overrides config fields.
-
-    Example: ``atlas_example(bearing={"geometry": "nominal"})``.
-    """
-    cfg = load_config(default_config_path())
-    for section, changes in section_changes.items():
-        cfg = cfg.replace(section, **changes)
-    return motor_from_config(cfg)

@@ -46,10 +46,10 @@ def campbell_png(rpm, freq_hz, amplitude_db, *, title="Campbell diagram",
     ax.set_ylabel("shaft speed [RPM]")
     ax.set_title(title, pad=18)
     fig.colorbar(mesh, ax=ax, label="acceleration [dB re 1 m/s², peak]")
-    return _png(fig)
+    return png_bytes(fig)
 
 
-def _png(fig) -> bytes:
+def png_bytes(fig) -> bytes:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     plt.close(fig)

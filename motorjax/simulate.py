@@ -22,7 +22,6 @@ import numpy as np
 import optimistix as optx
 from jax.sharding import NamedSharding, PartitionSpec
 
-from motorjax.bearing.bushing import linearise_bearing
 from motorjax.bearing.contact import HertzBearing
 from motorjax.motor import N_ROTOR, MotorModel
 from motorjax.signal import amplitude_spectrum, to_db
@@ -92,18 +91,6 @@ def _max_clearance(model: MotorModel):
             alpha, gap = b.effective_angle_and_clearance()
             out = jnp.maximum(out, gap / jnp.cos(alpha))
     return out
-
-
-def with_bushing_bearings(model: MotorModel) -> MotorModel:
-    """Model M2: each Hertz bearing replaced by its linearisation at the static load."""
-    y0 = static_equilibrium(model)
-    q_r, q_h, _, _ = model.split(y0)
-    bushings = []
-    for b, bearing in enumerate(model.bearings):
-        seat = model.housing.shapes[model.seat_nodes[b], :2]
-        delta0 = model.rotor.motion_at(q_r, model.bearing_z[b]) - seat @ q_h
-        bushings.append(linearise_bearing(bearing, delta0))
-    return eqx.tree_at(lambda m: m.bearings, model, tuple(bushings))
 
 
 # --------------------------------------------------------------------------- integration

@@ -9,22 +9,15 @@ Progress is printed after each chunk of speeds.
 
 from __future__ import annotations
 
-import os
+import argparse
+import io
+import sys
+import time
+from pathlib import Path
 
-if "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
-    # one XLA CPU device per core, so that the sharded sweep uses both cores
-    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") +
-                               f" --xla_force_host_platform_device_count={os.cpu_count() or 1}")
+import numpy as np
 
-import argparse  # noqa: E402
-import io  # noqa: E402
-import sys  # noqa: E402
-import time  # noqa: E402
-from pathlib import Path  # noqa: E402
-
-import numpy as np  # noqa: E402
-
-from motorjax.cli import UsageError, atomic_write_bytes, run  # noqa: E402
+from motorjax.cli import UsageError, atomic_write_bytes, run, use_all_cpu_cores
 
 
 def parse_rpm_range(text: str) -> np.ndarray:
@@ -73,8 +66,8 @@ def main(argv: list[str] | None = None) -> int:
 
     import jax
 
-    from motorjax.config import load_config
-    from motorjax.motor import motor_from_config
+    from motorjax.assemble import motor_from_config
+    from motorjax.load import load_config
     from motorjax.plots import campbell_png
     from motorjax.simulate import campbell, sweep
 
@@ -106,4 +99,5 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
+    use_all_cpu_cores()
     sys.exit(run(main))

@@ -10,7 +10,7 @@ from jax.test_util import check_grads
 from motorjax.bearing import (bearing_frequencies, ball_contact_force, contact_circles,
                               contact_stiffness, linearise_bearing, smooth_positive)
 from motorjax.bearing.contact import hertz_bearing_from_config
-from motorjax.config import load_config
+from motorjax import load_config
 
 N_PER_MM15 = 1e3**1.5
 

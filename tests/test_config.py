@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from motorjax.config import ConfigError, load_config
+from motorjax import ConfigError, load_config
 
 
 def _write(tmp_path, text, name="c.toml"):

@@ -8,8 +8,8 @@ import pytest
 
 import motorjax as mj
 import motorjax.signal
-from motorjax.config import ConfigError
-from motorjax.effects import NAMES, EffectContext, effect_module
+from motorjax import ConfigError
+from motorjax.effects import EFFECTS, NAMES, EffectContext
 from motorjax.flexbody.housing import fe_housing, load_part
 from motorjax.flexbody.modal import add_point_mass
 from motorjax.signal import order_amplitudes, to_db
@@ -29,9 +29,9 @@ def base(cfg):
 
 
 def _traced_null(name):
-    """The effect's Params with every numeric null value as a JAX array, so that the
-    effect takes its full path (no shortcut for concrete zeros)."""
-    p = effect_module(name).Params()
+    """The effect at its null value with every numeric field as a JAX array, so that
+    it takes its full path (no shortcut for concrete zeros)."""
+    p = EFFECTS[name]()
     return dataclasses.replace(p, **{f.name: jnp.asarray(getattr(p, f.name))
                                      for f in dataclasses.fields(p)
                                      if isinstance(getattr(p, f.name), float)})
@@ -40,7 +40,7 @@ def _traced_null(name):
 def test_switching_an_effect_on_at_its_null_value_is_the_base_model_bit_for_bit(cfg, base):
     model, signal = base
     for name in NAMES:
-        m = mj.motor_from_config(cfg.with_effect(name))
+        m = mj.motor_from_config(mj.with_effect(cfg, name))
         out = np.asarray(mj.steady_state(m, 10000.0, **SHORT).acceleration)
         assert np.array_equal(out, signal), name
 
@@ -50,16 +50,16 @@ def test_the_full_path_at_the_null_value_reproduces_the_base_model(cfg, base, na
     model, signal = base
     fe = fe_housing(cfg)
     ctx = EffectContext(cfg, fe, fe.positions)
-    m = effect_module(name).apply(model, _traced_null(name), ctx)
+    m = _traced_null(name).apply(model, ctx)
     out = np.asarray(mj.steady_state(m, 10000.0, **SHORT).acceleration)
     np.testing.assert_allclose(out, signal, rtol=0, atol=1e-12 * np.abs(signal).max())
 
 
 def test_unknown_effect_and_bad_parameter_are_config_errors(cfg):
     with pytest.raises(ConfigError, match="unknown effect 'bearing_rust'"):
-        cfg.with_effect("bearing_rust")
+        mj.with_effect(cfg, "bearing_rust")
     with pytest.raises(ConfigError, match="effects.outer_race_defect.depth_m"):
-        cfg.with_effect("outer_race_defect", depth_m=-1e-6)
+        mj.with_effect(cfg, "outer_race_defect", depth_m=-1e-6)
 
 
 def _kt_bpfo(model, rpm):
@@ -71,7 +71,7 @@ def _kt_bpfo(model, rpm):
 def test_outer_race_defect_line_sits_at_bpfo_and_grows_with_depth(cfg):
     levels = []
     for depth in (0.0, 1e-6, 2e-6):
-        model = mj.motor_from_config(cfg.with_effect("outer_race_defect", depth_m=depth))
+        model = mj.motor_from_config(mj.with_effect(cfg, "outer_race_defect", depth_m=depth))
         res = mj.steady_state(model, 10000.0)
         bpfo = _kt_bpfo(model, 10000.0)
         f, a = np.asarray(res.freq_hz), np.asarray(res.amplitude_db)
@@ -98,10 +98,12 @@ def test_sensor_mass_lowers_the_modes_as_rayleighs_quotient_predicts(cfg):
 
 def test_stiff_joints_tend_to_the_welded_assembly_and_soft_ones_lower_the_modes(cfg):
     welded = np.asarray(mj.motor_from_config(cfg).housing.omega[6:12])
-    stiff = mj.motor_from_config(cfg.with_effect("joint_compliance", kt_compliance_m3_per_n=1e-19,
-                                                 kta_compliance_m3_per_n=1e-19))
-    soft = mj.motor_from_config(cfg.with_effect("joint_compliance", kt_compliance_m3_per_n=1e-12,
-                                                kta_compliance_m3_per_n=1e-12))
+    stiff = mj.motor_from_config(mj.with_effect(cfg, "joint_compliance",
+                                                kt_compliance_m3_per_n=1e-19,
+                                                kta_compliance_m3_per_n=1e-19))
+    soft = mj.motor_from_config(mj.with_effect(cfg, "joint_compliance",
+                                               kt_compliance_m3_per_n=1e-12,
+                                               kta_compliance_m3_per_n=1e-12))
     np.testing.assert_allclose(np.asarray(stiff.housing.omega[6:12]), welded, rtol=1e-5)
     assert np.all(np.asarray(soft.housing.omega[6:12]) < welded)
 
@@ -109,7 +111,7 @@ def test_stiff_joints_tend_to_the_welded_assembly_and_soft_ones_lower_the_modes(
 def test_lamination_damping_damps_the_axial_modes_more_than_the_in_plane_ones(cfg):
     from motorjax.effects.lamination_damping import axial_share
     base = mj.motor_from_config(cfg)
-    damped = mj.motor_from_config(cfg.with_effect("lamination_damping", loss_factor=0.05))
+    damped = mj.motor_from_config(mj.with_effect(cfg, "lamination_damping", loss_factor=0.05))
     a = np.asarray(axial_share(base.housing, base.armature_nodes))[6:]
     dz = np.asarray(damped.housing.zeta - base.housing.zeta)[6:]
     # exact but for the rounding of ζ_base + extra − ζ_base (a few ulp of ζ = 0.02)
@@ -122,7 +124,7 @@ def test_lamination_damping_damps_the_axial_modes_more_than_the_in_plane_ones(cf
 
 def test_misalignment_raises_2x(cfg, base):
     model, signal = base
-    mis = mj.motor_from_config(cfg.with_effect("misalignment", force_2x_n=2.0))
+    mis = mj.motor_from_config(mj.with_effect(cfg, "misalignment", force_2x_n=2.0))
     sig = mj.steady_state(mis, 10000.0, **SHORT).acceleration
     fs = model.settings.sample_hz
     a0 = to_db(order_amplitudes(jnp.asarray(signal), fs, 10000 / 60, [2]))[0]
@@ -132,7 +134,7 @@ def test_misalignment_raises_2x(cfg, base):
 
 def test_contact_angle_shift_moves_the_cage_speed_as_the_contact_circles_say(cfg):
     from motorjax.bearing.geometry import contact_circles
-    model = mj.motor_from_config(cfg.with_effect("contact_angle", delta_angle_rad=-0.1,
+    model = mj.motor_from_config(mj.with_effect(cfg, "contact_angle", delta_angle_rad=-0.1,
                                                  delta_clearance_m=2e-6))
     b, c = cfg.bearing, model.bearings[1]
     expected = contact_circles(b.inner_groove_radius_m, b.inner_groove_curvature_radius_m,
@@ -150,14 +152,14 @@ def test_inner_race_waviness_with_n_balls_waves_excites_bpfi(cfg):
         return float(to_db(mj.signal.amplitude_at(res.acceleration, res.sample_hz,
                                                   jnp.array([bpfi])))[0])
     base = mj.motor_from_config(cfg)
-    wavy = mj.motor_from_config(cfg.with_effect("race_waviness", amplitude_m=0.5e-6,
+    wavy = mj.motor_from_config(mj.with_effect(cfg, "race_waviness", amplitude_m=0.5e-6,
                                                 waves=8, race="inner", bearing="KT"))
     assert bpfi_level(wavy) > bpfi_level(base) + 20.0
 
 
 def test_rotor_em_forces_are_an_action_reaction_pair(cfg, base):
     model, _ = base
-    m = mj.motor_from_config(cfg.with_effect("rotor_em_forces", reaction_share=1.0,
+    m = mj.motor_from_config(mj.with_effect(cfg, "rotor_em_forces", reaction_share=1.0,
                                              pull_stiffness_n_per_m=1e6, eccentricity_m=5e-5))
     coupling = m.couplings[-1]
     y = mj.static_equilibrium(m)

@@ -67,13 +67,13 @@ def test_laminated_stack_at_the_isotropic_shear_modulus_is_the_solid():
     """K_steel(E) + K_shear(G_t = E/(2(1+ν))) is the isotropic steel's stiffness."""
     from skfem import Basis, ElementHex2, ElementVector
 
-    from motorjax.flexbody.fe import INTORDER, _forms
+    from motorjax.flexbody.fe import INTORDER, element_forms
 
     lat = build_lattice(HousingGeometry())
     mesh, cell_mat = part_mesh(lat, "stator")
     sub = Basis(mesh, ElementVector(ElementHex2()), elements=np.flatnonzero(cell_mat == "steel"),
                 intorder=INTORDER)
-    solid = _forms()[0](0.30, False).assemble(sub)
+    solid = element_forms()[0](0.30, False).assemble(sub)
     fe = assemble(HousingGeometry(), "stator")
     e = 200e9
     k = e * fe.stiffness["steel"] + e / 2.6 * fe.stiffness[LAMINATED["steel"]]

@@ -10,10 +10,12 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from motorjax.config import ConfigError, load_config
+import motorjax as mj
+from motorjax import ConfigError, load_config
 from motorjax.fit import PARAMETERS, FitError, FitSettings, fit
 from motorjax.fit.__main__ import main as fit_main
-from motorjax.fit.job import (RUNNING_RPM, RunningTarget, _frf_pairs, _spectrum,
+from motorjax.fit.job import (RUNNING_RPM, RunningTarget, frf_pairs, model_features,
+                              spectrum_record,
                               frf_stage_residual, running_residual)
 from motorjax.fit.model import FitModel
 from motorjax.io import read_set
@@ -92,7 +94,7 @@ def test_frf_loss_gradient_matches_finite_differences(fm, data):
     names = ["armature_modulus_pa", "steel_modulus_pa", "damping_ratio"]
     values = fm.initial_values()
     fixed = {k: jnp.asarray(v) for k, v in values.items() if k not in names}
-    res = frf_stage_residual(fm, _frf_pairs(data, ("stator",), "fit"), names, fixed, 10)
+    res = frf_stage_residual(fm, frf_pairs(data, ("stator",), "fit"), names, fixed, 10)
     u0 = np.asarray([PARAMETERS[n].to_internal(values[n] * 1.1) for n in names])
     _fd_check(res, u0)
 
@@ -104,7 +106,7 @@ def test_frf_loss_gradient_wrt_effect_parameters_matches_finite_differences(data
              "joint_compliance.kt_compliance_m3_per_n"]
     values = fm_fx.initial_values()
     fixed = {k: jnp.asarray(v) for k, v in values.items() if k not in names}
-    res = frf_stage_residual(fm_fx, _frf_pairs(data, ("assembly",), "fit"), names, fixed, 10)
+    res = frf_stage_residual(fm_fx, frf_pairs(data, ("assembly",), "fit"), names, fixed, 10)
     u0 = np.asarray([PARAMETERS[n].to_internal(values[n]) for n in names])
     # the loss ½‖r‖² (what the fit descends): at a near-degenerate assembly mode pair a few
     # single lines (3 of 4944) follow the broadened eigen-derivative, not the exact one
@@ -119,9 +121,9 @@ def test_frf_loss_gradient_wrt_effect_parameters_matches_finite_differences(data
 
 def test_running_loss_gradient_matches_finite_differences_and_is_finite_at_zero_clearance(cfg, data):
     # a non-structural effect's field too (re-applied to the motor at each evaluation)
-    fm = FitModel.from_config(cfg.with_effect("misalignment", force_2x_n=0.5))
+    fm = FitModel.from_config(mj.with_effect(cfg, "misalignment", force_2x_n=0.5))
     values = fm.initial_values()
-    target = RunningTarget.from_record(_spectrum(data, RUNNING_RPM, "fit"))
+    target = RunningTarget.from_record(spectrum_record(data, RUNNING_RPM, "fit"))
 
     def residual_for(names):
         fixed = {k: jnp.asarray(v) for k, v in values.items() if k not in names}
@@ -214,3 +216,36 @@ def test_a_gaussian_prior_pulls_a_parameter_by_its_weight(cfg, frf_data, tmp_pat
     bad.write_text(f'base = "{CONFIG}"\n[fit.prior]\nradial_16x_n = [1.0, 0.0]\n')
     with pytest.raises(ConfigError, match="fit.prior.radial_16x_n"):
         load_config(bad)
+
+
+def test_a_parameter_the_data_cannot_see_gets_null_std_and_correlations(cfg, frf_data):
+    """The screws exist only in the assemblies: the components' FRFs have zero
+    sensitivity to their modulus. Its std and correlations are null (undefined), not 0,
+    and the job says the data do not determine it."""
+    settings = FitSettings(free=("armature_modulus_pa", "screw_modulus_pa"),
+                           initial={"armature_modulus_pa": 7.0e9}, max_iterations=2)
+    res = fit(cfg, frf_data, settings=settings, progress=lambda *_: None)
+    stage = res.stages[0]
+    assert stage["unseen"] == ["screw_modulus_pa"]
+    assert res.parameters["screw_modulus_pa"]["std"] is None
+    assert res.parameters["armature_modulus_pa"]["std"] > 0
+    corr = stage["correlation"]
+    assert corr[0][1] is None and corr[1][0] is None and corr[0][0] == pytest.approx(1.0)
+    assert any("do not determine ['screw_modulus_pa']" in m for m in res.messages)
+    json.dumps(res.to_json(), allow_nan=False)                 # valid JSON: null, not NaN
+
+
+def test_a_spectrum_on_another_frequency_grid_is_an_error_not_a_cut(fm, data):
+    """The features sum the same bins on both sides; a 0.5 Hz measured grid against the
+    model's 1 Hz one is refused before any simulation, naming the record."""
+    import dataclasses
+
+    rec = spectrum_record(data, RUNNING_RPM, "fit")
+    half = dataclasses.replace(rec, x=0.5 * rec.x, id="half-grid")
+    target = RunningTarget.from_record(half)
+    with pytest.raises(FitError, match=r"record 'half-grid': measured on a 0.5 Hz grid .* "
+                                       r"the model's spectrum has a 1 Hz grid"):
+        model_features(fm, fm.initial_values(), target)
+    uneven = dataclasses.replace(rec, x=rec.x ** 1.01, id="uneven")
+    with pytest.raises(FitError, match="uniform grid"):
+        RunningTarget.from_record(uneven)

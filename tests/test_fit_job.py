@@ -3,15 +3,27 @@
 The rig's truth is the default motor plus compliant joints, lamination damping and a
 5 g sensor (data/README.md), simulated with a finer step. The main job's
 model class (configs/atlas_fit.toml) has those effects, with the sensor mass known and
-the other two free, so every fitted parameter exists in the truth; the tolerances are
-the issue's (moduli 3 %, unbalance 5 %, EM amplitudes 10 %, damping 20 %, 1X 0.3 dB)."""
+the other two free, so every fitted parameter exists in the truth. Tolerances: moduli
+3 % (a natural frequency ∝ √E, so 3 % in E is 1.5 % in f, inside the 2 % a component
+mode may miss, data/atlas_reference.toml); unbalance 5 % and EM amplitudes 10 % (0.4 and
+0.8 dB in the order lines they set, within the 1 dB level weight of the running
+residual, motorjax.fit.job.LEVEL_SIGMA_DB); damping 20 % (the project's requirement for
+modal damping, the least repeatable modal parameter; not derived); 1X 0.3 dB (the
+thesis' own model reached 0.31 dB).
+The effect parameters get tolerances derived from those: see the tests."""
 
+import contextlib
+import io
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+
+from motorjax.cli import run
+from motorjax.effects.joint_compliance import joint_modulus, layer_thickness
+from motorjax.fit.__main__ import main as fit_main
+
+pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parent.parent
 TRUTH = {"armature_modulus_pa": 6.420942e9, "steel_modulus_pa": 1.982036e11,
@@ -27,11 +39,13 @@ TOLERANCE = {**{k: 0.03 for k in TRUTH if k.endswith("modulus_pa")}, "unbalance_
 
 @pytest.fixture(scope="module")
 def job(tmp_path_factory):
+    """The main job, run in-process through its command line (exit status 0: converged)."""
     out = tmp_path_factory.mktemp("fit")
-    r = subprocess.run([sys.executable, "-m", "motorjax.fit", str(ROOT / "configs" / "atlas_fit.toml"),
-                        "--out", str(out)], capture_output=True, text=True, cwd=ROOT)
-    assert r.returncode in (0, 1), r.stderr
-    return out, json.loads((out / "fit.json").read_text()), r
+    stdout, stderr = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+        code = run(fit_main, [str(ROOT / "configs" / "atlas_fit.toml"), "--out", str(out)])
+    assert code == 0, stderr.getvalue()
+    return out, json.loads((out / "fit.json").read_text()), stdout.getvalue()
 
 
 def test_outputs_follow_the_contract(job):
@@ -44,7 +58,36 @@ def test_outputs_follow_the_contract(job):
     for name in ("report.md", "frf_overlay.png", "spectrum_overlay.png"):
         assert (out / name).stat().st_size > 0
     assert not (out / ".checkpoint.json").exists()
-    assert "iteration" in r.stdout
+    assert "iteration" in r
+    assert res["converged"] is True and all(s["converged"] for s in res["stages"])
+    assert not any(s["at_bound"] for s in res["stages"])
+
+
+JOINT_TRUTH = 2e-13                       # m³/N, configs/atlas_truth.toml, both covers
+LOSS_FACTOR_TRUTH = 0.05                  # configs/atlas_truth.toml
+
+
+@pytest.mark.parametrize("cover", ["kt", "kta"])
+def test_joint_compliances_are_recovered_within_what_the_moduli_tolerance_implies(job, cover):
+    """The data see a joint only through its layer's modulus E_j = E_s/(1 + E_s c/h)
+    (motorjax.effects.joint_compliance). Holding E_j to the moduli's 3 % allows
+    δc/c = 3 % · (1 + h/(E_s c)): 22 % on KT's soft skirt, 7 % on KTA's."""
+    name = f"joint_compliance.{cover}_compliance_m3_per_n"
+    p = job[1]["parameters"][name]
+    e_s, h = TRUTH[f"{cover}_skirt_modulus_pa"], layer_thickness()
+    tol = 0.03 * (1 + h / (e_s * JOINT_TRUTH))
+    assert abs(p["initial"] / JOINT_TRUTH - 1) > 0.25            # started 30 % away
+    assert p["value"] == pytest.approx(JOINT_TRUTH, rel=tol)
+    e_j = joint_modulus(e_s, p["value"], h) / joint_modulus(e_s, JOINT_TRUTH, h)
+    assert abs(e_j - 1) < 0.03
+
+
+def test_lamination_loss_factor_is_recovered_within_the_damping_tolerance(job):
+    """The loss factor adds ζ_i = (η/2)·a_i (motorjax.effects.lamination_damping): a
+    damping ratio, so the damping's 20 %."""
+    p = job[1]["parameters"]["lamination_damping.loss_factor"]
+    assert abs(p["initial"] / LOSS_FACTOR_TRUTH - 1) > 0.25
+    assert p["value"] == pytest.approx(LOSS_FACTOR_TRUTH, rel=0.20)
 
 
 @pytest.mark.parametrize("name", sorted(TRUTH))
@@ -78,7 +121,8 @@ def test_fit_and_held_out_records_improve(job):
 
 def test_report_pairs_the_measured_resonances_with_the_fitted_model(job):
     """The thesis-style table: half-power f_n of each component FRF's peaks, measured vs
-    fitted model, within issue 3's 2 % (the moduli are recovered within 3 %, f ∝ √E)."""
+    fitted model, within 2 % (data/atlas_reference.toml's component tolerance; the moduli
+    are recovered within 3 %, f ∝ √E)."""
     text = (job[0] / "report.md").read_text()
     assert "## Natural frequencies and damping" in text
     rows = [line.split("|") for line in text.splitlines()

@@ -3,9 +3,10 @@
 What it must do: report, beside the thesis' own errors, how close the model gets to the
 measured natural frequencies of Tables 4.2–4.5 and to the two 10000 RPM facts (1X =
 8.92 dB, assumed re 1 m/s²; sideband spacing 14.5 Hz at 2X). The running part is a fit
-(unbalance, clearance) and is held to the issue's tolerances: 1X within 0.3 dB (the
+(unbalance, clearance) and is held to the thesis' own results: 1X within 0.3 dB (the
 thesis stopped at 0.31 dB) and the spacing within the thesis' ≈3 %. The frequency tables
-are reported, not asserted: the components' limits are issue 3's (README).
+are reported here, and asserted against the thesis' tolerances in test_thesis_tables.py
+(KT and the welded assembly as strict expected failures, docs/flexbody.md).
 """
 
 import json

@@ -9,7 +9,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from motorjax.config import load_config
+from motorjax import load_config
 from motorjax.flexbody.housing import load_part
 from motorjax.flexbody.fe import HousingGeometry, assemble, material_table
 from motorjax.flexbody.reduce import constrained_matrices, interface_nodes, natural_frequencies_full
@@ -24,7 +24,7 @@ def test_json_frequencies_of_the_stator(config_path):
     r = _cli(str(config_path), "--part", "stator", "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
-    from motorjax.config import load_config
+    from motorjax import load_config
     n_modes = load_config(config_path).flexbody.n_modes          # the config's elastic modes
     assert out["part"] == "stator" and len(out["frequencies_hz"]) == n_modes
     assert all(a <= b for a, b in zip(out["frequencies_hz"], out["frequencies_hz"][1:]))
@@ -46,7 +46,7 @@ def test_energy_shares_are_the_stator_modes_modulus_sensitivities(config_path, c
     (Rayleigh quotient; here against the eigen-derivative, an independent route; exact,
     1e-8 allows the eigen-solver's rounding, 1e-11 measured). In-plane motion does not
     strain the stack's transverse shear (ε_xz = ε_yz = 0); the out-of-plane mode is the one
-    that G_t moved from 1956 to 1657 Hz (README), ½ s ln(43.2/76.2) = ln(1657/1956) needs
+    that G_t moved from 1956 to 1657 Hz (docs/flexbody.md), ½ s ln(43.2/76.2) = ln(1657/1956) needs
     a share s of about 0.6."""
     from motorjax.flexbody.__main__ import main
 
@@ -108,7 +108,7 @@ def test_stator_calibration_reproduces_table_4_4(config_path, reference):
     modes alone, the stack's transverse shear modulus from the out-of-plane mode (the
     thesis' FE value, 1657 Hz: not measurable), starting from the reduction's nominal
     100 GPa / 200 GPa / isotropic 76.9 GPa."""
-    from motorjax.flexbody.calibrate import calibrate_part
+    from motorjax.flexbody.calibration import calibrate_part
 
     cfg = load_config(config_path)
     reduced, body, e, rho = load_part(cfg, "stator")
@@ -121,7 +121,7 @@ def test_stator_calibration_reproduces_table_4_4(config_path, reference):
     measured = np.asarray(cal.sources) == "measured"
     assert measured.sum() == 3
     assert np.all(np.abs(cal.error_percent[measured]) <= tol), cal.table()
-    # the issue: the out-of-plane stator mode present near 1.6-1.7 kHz
+    # the out-of-plane stator mode near 1.6-1.7 kHz (Table 4.4's FE value, 1657 Hz)
     assert 1600.0 <= cal.model_hz_after[~measured][0] <= 1700.0, cal.table()
     for m in ("armature", "lamination shear"):
         lo, hi = reduced.modulus_range[m]

@@ -163,3 +163,15 @@ def test_check_command_fails_with_one_line(written, capsys):
     assert run(io_main, ["check", str(written)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("error: ") and "role" in err and "\n" not in err
+
+
+def test_a_coherence_outside_0_1_is_an_error_not_clipped(tmp_path):
+    """γ² is a ratio of spectra in [0, 1]; a value of 1.2 means a broken estimator or a
+    mislabelled record. It is refused, naming the record and field (never clipped)."""
+    mset = _set()
+    recs = list(mset.records)
+    coh = recs[1]
+    recs[1] = Record(coh.id, coh.kind, coh.part, coh.response, coh.reference, coh.rpm,
+                     coh.role, coh.x, np.where(coh.x == 100.0, 1.2, coh.data))
+    write_set(tmp_path, MeasurementSet(mset.name, tuple(recs), mset.nodes, True, "bad"))
+    _expect(tmp_path, r"coherence\.uff", r"KT/coh", r"field data", r"within \[0, 1\]", r"1\.2")

@@ -8,7 +8,7 @@ import pytest
 import scipy.sparse.linalg as sla
 
 from motorjax.flexbody.fe import DEFAULT_MATERIALS, Material, HousingGeometry, assemble, material_table
-from motorjax.flexbody.calibrate import calibrate, distinct_modes, pair_first_modes
+from motorjax.flexbody.calibration import calibrate, distinct_modes, pair_first_modes
 from motorjax.flexbody.parametric import RESIDUAL_TERMS, ParametricFlexbody
 from motorjax.flexbody.reduce import (ReducedModelError, check_parameters, craig_bampton,
                                       interface_nodes, load_reduced, save_reduced,

@@ -8,7 +8,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from motorjax.config import load_config
+from motorjax import load_config
 from motorjax.io import read_set, write_set
 from motorjax.rig import RigSettings, measure, part_body
 from motorjax.rig.acquisition import HammerSettings, hammer_test

@@ -10,7 +10,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import motorjax as mj
-from motorjax.config import ConfigError
+from motorjax import ConfigError
 from motorjax.signal import order_amplitudes, to_db
 from motorjax.simulate import integrate_fixed, record_lengths, sample_times, sweep
 
@@ -85,10 +85,10 @@ def test_fast_path_agrees_with_scipy_dop853(model, y0):
 
 
 def test_adaptive_diffrax_path_agrees_with_fast_path(model, y0):
-    """Dopri8 (rtol 1e-9) against the fixed-step RK4 path by issue 2's criterion: shaft
-    orders within 0.1 dB. (In the time domain they differ by 2.0e-4 of the signal scale:
-    RK4's error in the forced response of the stiffest kept modes, ω Δt up to 0.89.
-    README, Housing.)"""
+    """Dopri8 (rtol 1e-9) against the fixed-step RK4 path: shaft orders within 0.1 dB
+    (a tenth of the 1 dB level weight of the running fit, motorjax.fit.job.LEVEL_SIGMA_DB).
+    (In the time domain they differ by 2.0e-4 of the signal scale: RK4's error in the forced response of the stiffest kept modes, ω Δt up to 0.89.
+    docs/model.md, Housing.)"""
     settle, record = 0.05, 0.05
     a = mj.steady_state(model, RPM, y0=y0, settle_s=settle, record_s=record)
     b = mj.steady_state(model, RPM, y0=y0, settle_s=settle, record_s=record, method="adaptive",
@@ -195,14 +195,33 @@ def test_linearisation_matches_the_vector_field_and_keeps_uncoupled_modes(modal_
         assert np.min(np.abs(np.asarray(lin.natural_hz) - f_ring * np.sqrt(1 - 0.02**2))) < 0.5
 
 
-def test_linear_frf_of_housing_alone_matches_modal_superposition(modal_model):
-    """A force on an armature, response at the accelerometer: the linearised motor's FRF
-    tends to the housing ModalBody's FRF where the rotor does not take part (ring modes)."""
+def test_linear_frf_matches_an_independent_modal_superposition(modal_model):
+    """Armature 3:y → accelerometer. (1) The FRF by direct solve of (iωI − A) x = B equals
+    the state-space modal superposition C V diag(1/(iω − λ)) V⁻¹ B + D from the
+    eigenvectors of A, to rounding (1e-9, against 4e-13 measured). (2) The stator ring
+    pair's poles, uncoupled from the rotor, are the housing's closed-form ones."""
     model = modal_model
     lin = mj.linearize(model, 1.0)
-    f = jnp.array([1997.0 * np.sqrt(1 - 0.02**2)])
-    h_motor = mj.simulate.linear_frf(model, lin, f, "armature 3", "y")
-    assert np.isfinite(np.asarray(h_motor)).all() and float(jnp.abs(h_motor[0])) > 1.0
+    hb = model.housing
+    f = np.linspace(200.0, 3000.0, 15)
+    h_motor = np.asarray(mj.simulate.linear_frf(model, lin, jnp.asarray(f), "armature 3", "y"))
+    a = np.asarray(lin.a)
+    lam, v = np.linalg.eig(a)
+    n = 4 + model.n_modes
+    b = np.zeros(2 * n)
+    b[n + 4:] = np.asarray(hb.shapes[hb.node_index("armature 3"), 1])
+    c_row = np.asarray(model.accelerometer_direction @ hb.shapes[model.accelerometer_node])
+    c, d = c_row @ a[n + 4:], c_row @ b[n + 4:]
+    modal_b = np.linalg.solve(v, b)
+    h_ss = np.array([(c @ v) @ (modal_b / (1j * w - lam)) + d for w in 2 * np.pi * f])
+    np.testing.assert_allclose(h_ss, h_motor, rtol=1e-9)
+
+    # the ring pair leaves the seats still, so the rotor cannot touch it: its poles are
+    # the housing's own, −ζω_r ± iω_r√(1 − ζ²), exactly (to the eigensolver's rounding)
+    ring = [i for i, m in enumerate(hb.mode_names) if m.startswith("stator ring n=2")]
+    for r in ring:
+        pole = -hb.zeta[r] * hb.omega[r] + 1j * hb.omega[r] * np.sqrt(1 - hb.zeta[r] ** 2)
+        assert np.min(np.abs(lam - complex(pole))) < 1e-9 * float(hb.omega[r])
 
 
 def test_gyroscopic_whirl_split_grows_with_speed(modal_model):

@@ -17,7 +17,7 @@ from motorjax.bearing.frequencies import bearing_frequencies
 from motorjax.bearing.geometry import contact_circles, nominal_circles
 from motorjax.bearing.hertz import ball_stiffness, contact_stiffness
 from motorjax.cli import UsageError, run
-from motorjax.config import load_config
+from motorjax.load import load_config
 
 N_PER_MM15 = 1e3**1.5  # 1 N/mm^1.5 in N/m^1.5
 

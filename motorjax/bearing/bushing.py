@@ -12,16 +12,16 @@ The damping keeps the M3 stiffness-proportional form with the same τ_d.
 
 from __future__ import annotations
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 
+from motorjax.bearing.base import AbstractBearing
 from motorjax.bearing.contact import HertzBearing
 
 _PITCH_SAMPLES = 16
 
 
-class BushingBearing(eqx.Module):
+class BushingBearing(AbstractBearing):
     """A linear 2×2 spring–damper carrying the static load F0 at Δ0."""
 
     stiffness: jax.Array      # (2, 2) N/m

@@ -43,6 +43,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
+from motorjax.bearing.base import AbstractBearing
 from motorjax.bearing.geometry import ContactCircles, contact_circles, nominal_circles
 from motorjax.bearing.hertz import ball_stiffness, contact_stiffness
 
@@ -109,7 +110,7 @@ def round_races(outer_waves: int = 1, inner_waves: int = 1) -> RaceProfile:
                        inner_waves)
 
 
-class HertzBearing(eqx.Module):
+class HertzBearing(AbstractBearing):
     """One ball bearing, outer ring in the housing, inner ring on the shaft (model M3).
 
     Fields are SI arrays (differentiable); ``n_balls``, ``width`` and ``nominal`` are

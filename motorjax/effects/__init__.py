@@ -1,11 +1,26 @@
 """Candidate effects: physics the base model leaves out, each off at its null value.
 
-Each effect is a module with a ``Params`` dataclass (SI fields, units in the names,
-defaults = the null value at which the effect vanishes exactly) and
-``apply(model, params, ctx) -> MotorModel``. A config switches one on with a table::
+Each effect is an :class:`~motorjax.effects.base.AbstractEffect` in a module of its
+own; its fields are its parameters (SI, units in the names, defaults = the null value
+at which the effect vanishes exactly). A config switches one on with a table::
 
     [effects.outer_race_defect]
     depth_m = 2e-6
+
+================================  ===================================================
+module                            role
+================================  ===================================================
+``base``                          the contract (AbstractEffect), EffectContext, helpers
+``joint_compliance``              cover–stator interface compliance (structural)
+``sensor_mass``                   accelerometer mass on the measured part (structural)
+``lamination_damping``            friction damping of the stator's axial modes (structural)
+``contact_angle``                 contact angle and clearance of the contact circles
+``outer_race_defect``             localized bump on an outer race
+``race_waviness``                 distributed waviness of a race
+``misalignment``                  1X/2X/3X force pair at a bearing
+``rotor_em_forces``               EM reaction on the rotor, unbalanced magnetic pull
+``races``                         race profiles shared by the two race effects
+================================  ===================================================
 
 Effects are applied in the order of :data:`NAMES`: those that rebuild the housing
 (joint compliance from the FE moduli, sensor mass, lamination damping) first, then
@@ -15,53 +30,85 @@ the bearing and force effects, so that later effects see the final housing.
 from __future__ import annotations
 
 import dataclasses
-import importlib
-from dataclasses import dataclass
 
-import numpy as np
+from motorjax.effects.base import AbstractEffect, EffectContext, bearing_index, is_null, \
+    numeric_fields
+from motorjax.effects.contact_angle import ContactAngle
+from motorjax.effects.joint_compliance import JointCompliance, soften_joints
+from motorjax.effects.lamination_damping import LaminationDamping, damp_axial_modes
+from motorjax.effects.misalignment import Misalignment
+from motorjax.effects.outer_race_defect import OuterRaceDefect
+from motorjax.effects.race_waviness import RaceWaviness
+from motorjax.effects.rotor_em_forces import RotorEMForces
+from motorjax.effects.sensor_mass import SensorMass
+from motorjax.flexbody.modal import add_point_mass
+from motorjax.flexbody.nodes import is_armature
+from motorjax.schema import ConfigError, build, validate
 
-NAMES = ("joint_compliance", "sensor_mass", "lamination_damping", "contact_angle",
-         "outer_race_defect", "race_waviness", "misalignment", "rotor_em_forces")
+EFFECTS: dict[str, type[AbstractEffect]] = {cls.name: cls for cls in (
+    JointCompliance, SensorMass, LaminationDamping, ContactAngle, OuterRaceDefect,
+    RaceWaviness, Misalignment, RotorEMForces)}
+"""The registry: effect name → class, in the order effects are applied."""
 
+NAMES = tuple(EFFECTS)
 
-@dataclass(frozen=True)
-class EffectContext:
-    """What effects may need beyond the model: the config, the FE housing (or None
-    for the assumed modal housing) and the housing's node positions (n, 3) [m]."""
+CONTRACT_NAMES = ("contact_angle", "joint_compliance", "lamination_damping",
+                  "outer_race_defect", "race_waviness", "misalignment", "rotor_em_forces",
+                  "sensor_mass")
+"""The effect names fixed by the project's contract (configs, diagnosis.json): each
+must be registered; more may be added."""
 
-    cfg: object
-    fe: object
-    positions: np.ndarray
+if not set(CONTRACT_NAMES) <= set(EFFECTS):
+    raise ImportError(f"effects registry lacks {sorted(set(CONTRACT_NAMES) - set(EFFECTS))}")
 
-
-def effect_module(name: str, where: str = ""):
-    """The module of effect ``name``; an error naming the known effects otherwise."""
-    from motorjax.config import ConfigError
-
-    if name not in NAMES:
-        raise ConfigError(f"{where}: unknown effect '{name}'; expected one of {list(NAMES)}")
-    return importlib.import_module(f"motorjax.effects.{name}")
-
-
-def apply_effects(model, cfg, ctx: EffectContext):
-    """Apply every effect switched on in ``cfg.effects`` (order: :data:`NAMES`)."""
-    for name in NAMES:
-        if name in cfg.effects:
-            model = effect_module(name).apply(model, cfg.effects[name], ctx)
-    return model
-
-
-STRUCTURAL = ("joint_compliance", "sensor_mass", "lamination_damping")
+STRUCTURAL = tuple(n for n, cls in EFFECTS.items() if cls.structural)
 """Effects that change the housing structure (and so the parts' hammer FRFs too)."""
+
+__all__ = ["AbstractEffect", "EffectContext", "EFFECTS", "NAMES", "CONTRACT_NAMES",
+           "STRUCTURAL", "effect_class", "effects_from_table", "with_effect", "apply_effects",
+           "part_moduli", "on_structure", "numeric_fields", "is_null", "bearing_index"]
+
+
+def effect_class(name: str, where: str = "") -> type[AbstractEffect]:
+    """The class of effect ``name``; an error naming the known effects otherwise."""
+    if name not in EFFECTS:
+        raise ConfigError(f"{where}: unknown effect '{name}'; expected one of {list(NAMES)}")
+    return EFFECTS[name]
+
+
+def effects_from_table(table, file: str) -> dict:
+    """[effects.NAME] tables → {name: effect} (unknown names and bad values are errors)."""
+    if not isinstance(table, dict):
+        raise ConfigError(f"{file}: key 'effects' must be a table of [effects.NAME] tables")
+    return {name: build(effect_class(name, file), sub, f"effects.{name}", file)
+            for name, sub in table.items()}
+
+
+def with_effect(cfg, name: str, **params):
+    """A copy of config ``cfg`` with effect ``name`` switched on (null values where not
+    given; an effect already on keeps its other values)."""
+    where = cfg.source or "<with_effect>"
+    base = cfg.effects[name] if name in cfg.effects else effect_class(name, where)()
+    new = dataclasses.replace(base, **params)
+    validate(new, f"effects.{name}", where)
+    return dataclasses.replace(cfg, effects={**cfg.effects, name: new})
+
+
+def apply_effects(model, effects: dict, ctx: EffectContext, names=NAMES):
+    """Apply every effect in ``effects`` (name → effect) whose name is in ``names``,
+    in the registry's order."""
+    for name in names:
+        if name in effects:
+            model = effects[name].apply(model, ctx)
+    return model
 
 
 def part_moduli(effects: dict, materials: tuple, modulus):
     """A lone structure's moduli under ``effects["joint_compliance"]`` if on (assembly only).
 
-    ``effects``: name → Params, as ``cfg.effects`` (fields may be traced values)."""
+    ``effects``: name → effect, as ``cfg.effects`` (fields may be traced values)."""
     if "joint_compliance" not in effects:
         return modulus
-    from motorjax.effects.joint_compliance import soften_joints
     return soften_joints(materials, modulus, effects["joint_compliance"])
 
 
@@ -69,29 +116,9 @@ def on_structure(body, effects: dict, response_node: str):
     """A free-free structure's ModalBody under the structural ``effects``: the
     lamination damping where it has armatures, the sensor mass at the response node
     (a hammer test's accelerometer sits where the response is measured)."""
-    from motorjax.effects.lamination_damping import damp_axial_modes
-    from motorjax.flexbody.modal import add_point_mass
-
-    arm = tuple(i for i, n in enumerate(body.node_names) if n.startswith("armature "))
+    arm = tuple(i for i, n in enumerate(body.node_names) if is_armature(n))
     if "lamination_damping" in effects and arm:
         body = damp_axial_modes(body, arm, effects["lamination_damping"].loss_factor)
     if "sensor_mass" in effects and not is_null(effects["sensor_mass"].mass_kg):
         body = add_point_mass(body, response_node, effects["sensor_mass"].mass_kg)
     return body
-
-
-def numeric_fields(params) -> tuple[str, ...]:
-    """Names of the float fields of an effect's ``Params`` (class or instance): the
-    ones a fit may free (:mod:`motorjax.fit.params`)."""
-    return tuple(f.name for f in dataclasses.fields(params) if f.type in (float, "float"))
-
-
-def is_null(*values) -> bool:
-    """True when every value is a concrete zero (then an effect returns the model
-    untouched, bit for bit); traced values (a fit) always take the full path."""
-    return all(isinstance(v, (int, float)) and v == 0.0 for v in values)
-
-
-def bearing_index(which: str) -> tuple[int, ...]:
-    """Bearings an effect acts on: "KTA" → (0,), "KT" → (1,), "both" → (0, 1)."""
-    return {"KTA": (0,), "KT": (1,), "both": (0, 1)}[which]

@@ -9,31 +9,36 @@ by Δα [rad] and Δc [m] (what an unknown fit or wear would change). Null: Δα
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from typing import ClassVar
 
 import equinox as eqx
 
-from motorjax.config import ConfigError, _spec
-from motorjax.effects import bearing_index, is_null
+from motorjax.bearing.contact import HertzBearing
+from motorjax.effects.base import AbstractEffect, bearing_index
+from motorjax.schema import ConfigError, spec
 
 
-@dataclass(frozen=True)
-class Params:
-    delta_angle_rad: float = field(default=0.0, metadata=_spec(-0.3, 0.4))
-    delta_clearance_m: float = field(default=0.0, metadata=_spec(-1.8e-5, 5e-5))
-    bearing: str = field(default="both", metadata=_spec(choices=("KT", "KTA", "both")))
+class ContactAngle(AbstractEffect):
+    """Shifts Δα [rad] and Δc [m] of the contact circles on ``bearing`` (module docstring)."""
 
+    name: ClassVar[str] = "contact_angle"
+    null_fields: ClassVar[tuple[str, ...]] = ("delta_angle_rad", "delta_clearance_m")
+    structural: ClassVar[bool] = False
+    delta_angle_rad: float = eqx.field(default=0.0, metadata=spec(-0.3, 0.4))
+    delta_clearance_m: float = eqx.field(default=0.0, metadata=spec(-1.8e-5, 5e-5))
+    bearing: str = eqx.field(default="both", static=True,
+                             metadata=spec(choices=("KT", "KTA", "both")))
 
-def apply(model, p: Params, ctx):
-    if is_null(p.delta_angle_rad, p.delta_clearance_m):
-        return model
-    bearings = list(model.bearings)
-    for i in bearing_index(p.bearing):
-        b = bearings[i]
-        if not hasattr(b, "contact_angle"):
-            raise ConfigError(f"{ctx.cfg.source}: effects.contact_angle needs Hertz bearings "
-                              "(bearing.model = \"hertz\")")
-        bearings[i] = eqx.tree_at(lambda x: (x.contact_angle, x.clearance), b,
-                                  (b.contact_angle + p.delta_angle_rad,
-                                   b.clearance + p.delta_clearance_m))
-    return eqx.tree_at(lambda m: m.bearings, model, tuple(bearings))
+    def apply(self, model, ctx):
+        if self.is_null():
+            return model
+        bearings = list(model.bearings)
+        for i in bearing_index(self.bearing):
+            b = bearings[i]
+            if not isinstance(b, HertzBearing):
+                raise ConfigError(f"{ctx.cfg.source}: effects.contact_angle needs Hertz "
+                                  "bearings (bearing.model = \"hertz\")")
+            bearings[i] = eqx.tree_at(lambda x: (x.contact_angle, x.clearance), b,
+                                      (b.contact_angle + self.delta_angle_rad,
+                                       b.clearance + self.delta_clearance_m))
+        return eqx.tree_at(lambda m: m.bearings, model, tuple(bearings))

@@ -15,20 +15,33 @@ Needs the FE housing (``housing.model = "fe"``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from typing import ClassVar
 
 import equinox as eqx
 import jax.numpy as jnp
 
-from motorjax.config import ConfigError, _spec
-from motorjax.effects import is_null
+from motorjax.effects.base import AbstractEffect, is_null
 from motorjax.flexbody.fe import HousingGeometry
+from motorjax.schema import ConfigError, spec
 
 
-@dataclass(frozen=True)
-class Params:
-    kt_compliance_m3_per_n: float = field(default=0.0, metadata=_spec(0.0, 1e-9))
-    kta_compliance_m3_per_n: float = field(default=0.0, metadata=_spec(0.0, 1e-9))
+class JointCompliance(AbstractEffect):
+    """Contact compliance c [m³/N] of each cover's joint with the yoke (module docstring)."""
+
+    name: ClassVar[str] = "joint_compliance"
+    null_fields: ClassVar[tuple[str, ...]] = ("kt_compliance_m3_per_n", "kta_compliance_m3_per_n")
+    structural: ClassVar[bool] = True
+    kt_compliance_m3_per_n: float = eqx.field(default=0.0, metadata=spec(0.0, 1e-9))
+    kta_compliance_m3_per_n: float = eqx.field(default=0.0, metadata=spec(0.0, 1e-9))
+
+    def apply(self, model, ctx):
+        if self.is_null():
+            return model
+        if ctx.fe is None:
+            raise ConfigError(f"{ctx.cfg.source}: effects.joint_compliance needs the FE "
+                              "housing (housing.model = \"fe\")")
+        e = soften_joints(ctx.fe.body.materials, ctx.fe.modulus, self)
+        return eqx.tree_at(lambda m: m.housing, model, ctx.fe.modal_body(e))
 
 
 def layer_thickness(geometry: HousingGeometry = HousingGeometry()) -> float:
@@ -41,7 +54,7 @@ def joint_modulus(skirt_modulus, compliance, thickness):
     return skirt_modulus / (1.0 + skirt_modulus * compliance / thickness)
 
 
-def soften_joints(materials: tuple, modulus, p: Params):
+def soften_joints(materials: tuple, modulus, p: JointCompliance):
     """The moduli vector with each cover's joint layer at E_joint (module docstring)."""
     h = layer_thickness()
     e = modulus
@@ -52,12 +65,3 @@ def soften_joints(materials: tuple, modulus, p: Params):
         e = e.at[i].set(joint_modulus(e[j], jnp.asarray(c), h))
     return e
 
-
-def apply(model, p: Params, ctx):
-    if is_null(p.kt_compliance_m3_per_n, p.kta_compliance_m3_per_n):
-        return model
-    if ctx.fe is None:
-        raise ConfigError(f"{ctx.cfg.source}: effects.joint_compliance needs the FE housing "
-                          "(housing.model = \"fe\")")
-    e = soften_joints(ctx.fe.body.materials, ctx.fe.modulus, p)
-    return eqx.tree_at(lambda m: m.housing, model, ctx.fe.modal_body(e))

@@ -13,18 +13,28 @@ Wang & Lai, J. Sound Vib. 224, 1999). Rigid modes are untouched. Null: η = 0.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from typing import ClassVar
 
 import equinox as eqx
 import jax.numpy as jnp
 
-from motorjax.config import _spec
-from motorjax.effects import is_null
+from motorjax.effects.base import AbstractEffect
+from motorjax.schema import spec
 
 
-@dataclass(frozen=True)
-class Params:
-    loss_factor: float = field(default=0.0, metadata=_spec(0.0, 1.0))
+class LaminationDamping(AbstractEffect):
+    """Loss factor η of the stack in bending on the axial modes (module docstring)."""
+
+    name: ClassVar[str] = "lamination_damping"
+    null_fields: ClassVar[tuple[str, ...]] = ("loss_factor",)
+    structural: ClassVar[bool] = True
+    loss_factor: float = eqx.field(default=0.0, metadata=spec(0.0, 1.0))
+
+    def apply(self, model, ctx):
+        if self.is_null():
+            return model
+        return eqx.tree_at(lambda m: m.housing, model, damp_axial_modes(
+            model.housing, model.armature_nodes, self.loss_factor))
 
 
 def axial_share(housing, nodes) -> jnp.ndarray:
@@ -39,9 +49,3 @@ def damp_axial_modes(body, nodes, loss_factor):
     extra = jnp.where(elastic, 0.5 * loss_factor * axial_share(body, nodes), 0.0)
     return eqx.tree_at(lambda b: b.zeta, body, body.zeta + extra)
 
-
-def apply(model, p: Params, ctx):
-    if is_null(p.loss_factor):
-        return model
-    return eqx.tree_at(lambda m: m.housing, model,
-                       damp_axial_modes(model.housing, model.armature_nodes, p.loss_factor))

@@ -14,27 +14,42 @@ ramped in with the other forcing. Null: F_1 = F_2 = F_3 = 0.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from typing import ClassVar
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from motorjax.config import _spec
-from motorjax.effects import bearing_index, is_null
+from motorjax.coupling import AbstractCoupling
+from motorjax.effects.base import AbstractEffect, bearing_index
+from motorjax.schema import spec
 
 
-@dataclass(frozen=True)
-class Params:
-    force_1x_n: float = field(default=0.0, metadata=_spec(0.0, 1e3))
-    force_2x_n: float = field(default=0.0, metadata=_spec(0.0, 1e3))
-    force_3x_n: float = field(default=0.0, metadata=_spec(0.0, 1e3))
-    direction_rad: float = field(default=0.0, metadata=_spec(-7.0, 7.0))
-    phase_2x_rad: float = field(default=0.0, metadata=_spec(-7.0, 7.0))
-    bearing: str = field(default="KT", metadata=_spec(choices=("KT", "KTA")))
+class Misalignment(AbstractEffect):
+    """The 1X/2X/3X force pair at ``bearing`` (module docstring)."""
+
+    name: ClassVar[str] = "misalignment"
+    null_fields: ClassVar[tuple[str, ...]] = ("force_1x_n", "force_2x_n", "force_3x_n")
+    structural: ClassVar[bool] = False
+    force_1x_n: float = eqx.field(default=0.0, metadata=spec(0.0, 1e3))
+    force_2x_n: float = eqx.field(default=0.0, metadata=spec(0.0, 1e3))
+    force_3x_n: float = eqx.field(default=0.0, metadata=spec(0.0, 1e3))
+    direction_rad: float = eqx.field(default=0.0, metadata=spec(-7.0, 7.0))
+    phase_2x_rad: float = eqx.field(default=0.0, metadata=spec(-7.0, 7.0))
+    bearing: str = eqx.field(default="KT", static=True, metadata=spec(choices=("KT", "KTA")))
+
+    def apply(self, model, ctx):
+        if self.is_null():
+            return model
+        amps = jnp.asarray([self.force_1x_n, self.force_2x_n, self.force_3x_n],
+                           dtype=jnp.float64)
+        phases = jnp.asarray([0.0, self.phase_2x_rad, 0.0], dtype=jnp.float64)
+        direction = jnp.asarray([jnp.cos(self.direction_rad), jnp.sin(self.direction_rad)])
+        element = MisalignmentForce(amps, phases, direction, bearing_index(self.bearing)[0])
+        return eqx.tree_at(lambda m: m.couplings, model, model.couplings + (element,))
 
 
-class MisalignmentForce(eqx.Module):
+class MisalignmentForce(AbstractCoupling):
     """The force pair of the module docstring at bearing ``index``."""
 
     amplitudes: jax.Array        # (3,) [N] at 1X, 2X, 3X
@@ -50,12 +65,3 @@ class MisalignmentForce(eqx.Module):
         seat = model.housing.shapes[model.seat_nodes[self.index], :2]     # (2, n)
         return model.rotor.generalised_force(force, z), -(force @ seat)
 
-
-def apply(model, p: Params, ctx):
-    if is_null(p.force_1x_n, p.force_2x_n, p.force_3x_n):
-        return model
-    amps = jnp.asarray([p.force_1x_n, p.force_2x_n, p.force_3x_n], dtype=jnp.float64)
-    phases = jnp.asarray([0.0, p.phase_2x_rad, 0.0], dtype=jnp.float64)
-    direction = jnp.asarray([jnp.cos(p.direction_rad), jnp.sin(p.direction_rad)])
-    element = MisalignmentForce(amps, phases, direction, bearing_index(p.bearing)[0])
-    return eqx.tree_at(lambda m: m.couplings, model, model.couplings + (element,))

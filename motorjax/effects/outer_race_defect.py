@@ -16,29 +16,33 @@ Null: d = 0.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from typing import ClassVar
 
 import equinox as eqx
 
-from motorjax.config import _spec
-from motorjax.effects import is_null
+from motorjax.effects.base import AbstractEffect
 from motorjax.effects.races import with_races
+from motorjax.schema import spec
 
 
-@dataclass(frozen=True)
-class Params:
-    depth_m: float = field(default=0.0, metadata=_spec(0.0, 2e-5))
-    angle_rad: float = field(default=-math.pi / 2, metadata=_spec(-2 * math.pi, 2 * math.pi))
-    width_rad: float = field(default=0.05, metadata=_spec(1e-3, 1.0))
-    bearing: str = field(default="KT", metadata=_spec(choices=("KT", "KTA", "both")))
+class OuterRaceDefect(AbstractEffect):
+    """A bump of ``depth_m`` on the outer race of ``bearing`` (module docstring)."""
 
+    name: ClassVar[str] = "outer_race_defect"
+    null_fields: ClassVar[tuple[str, ...]] = ("depth_m",)
+    structural: ClassVar[bool] = False
+    depth_m: float = eqx.field(default=0.0, metadata=spec(0.0, 2e-5))
+    angle_rad: float = eqx.field(default=-math.pi / 2, metadata=spec(-2 * math.pi, 2 * math.pi))
+    width_rad: float = eqx.field(default=0.05, metadata=spec(1e-3, 1.0))
+    bearing: str = eqx.field(default="KT", static=True,
+                             metadata=spec(choices=("KT", "KTA", "both")))
 
-def apply(model, p: Params, ctx):
-    if is_null(p.depth_m):
-        return model
+    def apply(self, model, ctx):
+        if self.is_null():
+            return model
 
-    def update(r):
-        return eqx.tree_at(lambda x: (x.defect_depth, x.defect_angle, x.defect_width), r,
-                           (r.defect_depth + p.depth_m, r.defect_angle * 0 + p.angle_rad,
-                            r.defect_width * 0 + p.width_rad))
-    return with_races(model, p.bearing, update, ctx, "outer_race_defect")
+        def update(r):
+            return eqx.tree_at(lambda x: (x.defect_depth, x.defect_angle, x.defect_width), r,
+                               (r.defect_depth + self.depth_m, r.defect_angle * 0 + self.angle_rad,
+                                r.defect_width * 0 + self.width_rad))
+        return with_races(model, self.bearing, update, ctx, self.name)

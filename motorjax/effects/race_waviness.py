@@ -12,33 +12,37 @@ ball's deflection. Typical amplitudes: 0.1–1 µm. Null: a = 0.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from typing import ClassVar
 
 import equinox as eqx
 
-from motorjax.config import _spec
-from motorjax.effects import is_null
+from motorjax.effects.base import AbstractEffect
 from motorjax.effects.races import with_races
+from motorjax.schema import spec
 
 
-@dataclass(frozen=True)
-class Params:
-    amplitude_m: float = field(default=0.0, metadata=_spec(0.0, 1e-5))
-    waves: int = field(default=8, metadata=_spec(1, 64))
-    phase_rad: float = field(default=0.0, metadata=_spec(-2 * math.pi, 2 * math.pi))
-    race: str = field(default="outer", metadata=_spec(choices=("outer", "inner")))
-    bearing: str = field(default="both", metadata=_spec(choices=("KT", "KTA", "both")))
+class RaceWaviness(AbstractEffect):
+    """``waves`` waves of ``amplitude_m`` on the ``race`` of ``bearing`` (module docstring)."""
 
+    name: ClassVar[str] = "race_waviness"
+    null_fields: ClassVar[tuple[str, ...]] = ("amplitude_m",)
+    structural: ClassVar[bool] = False
+    amplitude_m: float = eqx.field(default=0.0, metadata=spec(0.0, 1e-5))
+    waves: int = eqx.field(default=8, static=True, metadata=spec(1, 64))
+    phase_rad: float = eqx.field(default=0.0, metadata=spec(-2 * math.pi, 2 * math.pi))
+    race: str = eqx.field(default="outer", static=True, metadata=spec(choices=("outer", "inner")))
+    bearing: str = eqx.field(default="both", static=True,
+                             metadata=spec(choices=("KT", "KTA", "both")))
 
-def apply(model, p: Params, ctx):
-    if is_null(p.amplitude_m):
-        return model
-    prefix = p.race
+    def apply(self, model, ctx):
+        if self.is_null():
+            return model
+        prefix = self.race
 
-    def update(r):
-        return eqx.tree_at(lambda x: (getattr(x, f"{prefix}_amplitude"),
-                                      getattr(x, f"{prefix}_phase")), r,
-                           (getattr(r, f"{prefix}_amplitude") + p.amplitude_m,
-                            getattr(r, f"{prefix}_phase") * 0 + p.phase_rad))
-    return with_races(model, p.bearing, update, ctx, "race_waviness",
-                      **{f"{prefix}_waves": p.waves})
+        def update(r):
+            return eqx.tree_at(lambda x: (getattr(x, f"{prefix}_amplitude"),
+                                          getattr(x, f"{prefix}_phase")), r,
+                               (getattr(r, f"{prefix}_amplitude") + self.amplitude_m,
+                                getattr(r, f"{prefix}_phase") * 0 + self.phase_rad))
+        return with_races(model, self.bearing, update, ctx, self.name,
+                          **{f"{prefix}_waves": self.waves})

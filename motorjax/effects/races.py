@@ -8,9 +8,9 @@ import dataclasses
 
 import equinox as eqx
 
-from motorjax.bearing.contact import round_races
-from motorjax.config import ConfigError
-from motorjax.effects import bearing_index
+from motorjax.bearing.contact import HertzBearing, round_races
+from motorjax.effects.base import bearing_index
+from motorjax.schema import ConfigError
 
 
 def with_races(model, which: str, update, ctx, effect: str, **waves):
@@ -18,7 +18,7 @@ def with_races(model, which: str, update, ctx, effect: str, **waves):
     ``waves`` (outer_waves / inner_waves) sets the waviness orders on both bearings."""
     bearings = list(model.bearings)
     for i, b in enumerate(bearings):
-        if not hasattr(b, "races"):
+        if not isinstance(b, HertzBearing):
             raise ConfigError(f"{ctx.cfg.source}: effects.{effect} needs Hertz bearings "
                               "(bearing.model = \"hertz\")")
         profile = dataclasses.replace(b.races or round_races(), **waves)

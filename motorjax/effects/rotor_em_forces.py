@@ -18,25 +18,44 @@ Null: s = k_u = e₀ = 0.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from typing import ClassVar
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from motorjax.config import _spec
-from motorjax.effects import is_null
+from motorjax.coupling import AbstractCoupling
+from motorjax.effects.base import AbstractEffect
+from motorjax.flexbody.nodes import armature_node
+from motorjax.schema import spec
 
 
-@dataclass(frozen=True)
-class Params:
-    reaction_share: float = field(default=0.0, metadata=_spec(0.0, 1.0))
-    pull_stiffness_n_per_m: float = field(default=0.0, metadata=_spec(0.0, 1e8))
-    eccentricity_m: float = field(default=0.0, metadata=_spec(0.0, 5e-4))
-    eccentricity_angle_rad: float = field(default=0.0, metadata=_spec(-7.0, 7.0))
+class RotorEMForces(AbstractEffect):
+    """The EM reaction on the rotor and the unbalanced magnetic pull (module docstring)."""
+
+    name: ClassVar[str] = "rotor_em_forces"
+    null_fields: ClassVar[tuple[str, ...]] = ("reaction_share", "pull_stiffness_n_per_m",
+                                              "eccentricity_m")
+    structural: ClassVar[bool] = False
+    reaction_share: float = eqx.field(default=0.0, metadata=spec(0.0, 1.0))
+    pull_stiffness_n_per_m: float = eqx.field(default=0.0, metadata=spec(0.0, 1e8))
+    eccentricity_m: float = eqx.field(default=0.0, metadata=spec(0.0, 5e-4))
+    eccentricity_angle_rad: float = eqx.field(default=0.0, metadata=spec(-7.0, 7.0))
+
+    def apply(self, model, ctx):
+        if self.is_null():
+            return model
+        names = model.housing.node_names
+        z = float(ctx.positions[names.index(armature_node(0))][2])
+        e0 = self.eccentricity_m * jnp.asarray([jnp.cos(self.eccentricity_angle_rad),
+                                                jnp.sin(self.eccentricity_angle_rad)])
+        f = lambda v: jnp.asarray(v, dtype=jnp.float64)  # noqa: E731
+        element = RotorEMForce(f(self.reaction_share), f(self.pull_stiffness_n_per_m), f(e0),
+                               f(z))
+        return eqx.tree_at(lambda m: m.couplings, model, model.couplings + (element,))
 
 
-class RotorEMForce(eqx.Module):
+class RotorEMForce(AbstractCoupling):
     """The rotor–stator force pair of the module docstring."""
 
     share: jax.Array
@@ -58,14 +77,3 @@ class RotorEMForce(eqx.Module):
         return (model.rotor.generalised_force(force, self.stator_z),
                 jnp.einsum("kdm,d->m", shapes, per_armature))
 
-
-def apply(model, p: Params, ctx):
-    if is_null(p.reaction_share, p.pull_stiffness_n_per_m, p.eccentricity_m):
-        return model
-    names = model.housing.node_names
-    z = float(ctx.positions[names.index("armature 0")][2])
-    e0 = p.eccentricity_m * jnp.asarray([jnp.cos(p.eccentricity_angle_rad),
-                                         jnp.sin(p.eccentricity_angle_rad)])
-    f = lambda v: jnp.asarray(v, dtype=jnp.float64)  # noqa: E731
-    element = RotorEMForce(f(p.reaction_share), f(p.pull_stiffness_n_per_m), f(e0), f(z))
-    return eqx.tree_at(lambda m: m.couplings, model, model.couplings + (element,))

@@ -9,23 +9,28 @@ Null: m = 0.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from typing import ClassVar
 
 import equinox as eqx
 
-from motorjax.config import _spec
-from motorjax.effects import is_null
+from motorjax.effects.base import AbstractEffect
 from motorjax.flexbody.modal import add_point_mass
+from motorjax.flexbody.nodes import ACCELEROMETER
+from motorjax.schema import spec
 
 
-@dataclass(frozen=True)
-class Params:
-    mass_kg: float = field(default=0.0, metadata=_spec(0.0, 0.5))
-    node: str = field(default="accelerometer", metadata=_spec())
+class SensorMass(AbstractEffect):
+    """An accelerometer of ``mass_kg`` at housing node ``node`` (module docstring)."""
 
+    name: ClassVar[str] = "sensor_mass"
+    null_fields: ClassVar[tuple[str, ...]] = ("mass_kg",)
+    structural: ClassVar[bool] = True
+    mass_kg: float = eqx.field(default=0.0, metadata=spec(0.0, 0.5))
+    node: str = eqx.field(default=ACCELEROMETER, static=True, metadata=spec())
 
-def apply(model, p: Params, ctx):
-    if is_null(p.mass_kg):
-        return model
-    return eqx.tree_at(lambda m: m.housing, model,
-                       add_point_mass(model.housing, p.node, p.mass_kg))
+    def apply(self, model, ctx):
+        if self.is_null():
+            return model
+        return eqx.tree_at(lambda m: m.housing, model,
+                           add_point_mass(model.housing, self.node, self.mass_kg))
+

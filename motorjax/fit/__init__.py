@@ -1,7 +1,21 @@
-"""Model updating by gradients (``python -m motorjax.fit``); see :mod:`motorjax.fit.job`."""
+"""Model updating by gradients (``python -m motorjax.fit``).
+
+=============  =======================================================================
+module         role
+=============  =======================================================================
+``settings``   the ``[fit]`` table: free parameters, start values, priors, data
+``model``      FitModel: parameter values (:mod:`motorjax.parameters`) → motor and parts
+``features``   spectral and FRF features and residuals, alike for model and data
+``optimise``   Levenberg–Marquardt with JAX Jacobians, checkpoint and resume
+``job``        the staged job: components → assembly → running motor
+``report``     report.md and the overlay plots
+``thesis``     the fit to the thesis' published numbers (``--thesis``)
+``__main__``   the command line
+=============  =======================================================================
+"""
 
 from motorjax.fit.job import FitError, FitResult, fit
-from motorjax.fit.params import PARAMETERS, Parameter
 from motorjax.fit.settings import FitSettings
+from motorjax.parameters import PARAMETERS, Parameter
 
 __all__ = ["FitError", "FitResult", "FitSettings", "PARAMETERS", "Parameter", "fit"]

@@ -36,7 +36,7 @@ def main(argv: list[str] | None = None) -> int:
                              "sideband spacing) instead of a measurement set; writes "
                              "OUT/thesis_fit.md and OUT/thesis_fit.json")
     args = parser.parse_args(argv)
-    from motorjax.config import load_config
+    from motorjax.load import load_config
     from motorjax.fit.settings import FitSettings
     from motorjax.io import read_set
 
@@ -81,14 +81,16 @@ def write_outputs(out: Path, result, cfg, data, log) -> None:
     import numpy as np
 
     from motorjax.fit import report
-    from motorjax.fit.job import RUNNING_RPM, RunningTarget, _frf_pairs, _spectrum, model_features
+    from motorjax.fit.job import RUNNING_RPM, RunningTarget, frf_pairs, model_features, \
+        spectrum_record
+    from motorjax.io import FIT, HAMMER_PARTS
     from motorjax.fit.model import FitModel
 
     fm = FitModel.from_config(cfg)
     before = {k: jnp.asarray(v["initial"]) for k, v in result.parameters.items()}
     after = {k: jnp.asarray(v["value"]) for k, v in result.parameters.items()}
     curves, coherence = [], {}
-    for rec, coh in _frf_pairs(data, ("KT", "KTA", "stator", "assembly"), "fit"):
+    for rec, coh in frf_pairs(data, HAMMER_PARTS, FIT):
         coherence[rec.id] = coh.data
         hs = [np.asarray(fm.part_body(rec.part, v, rec.response[0]).frf(
             2 * np.pi * jnp.asarray(rec.x), rec.response[0], rec.response[1], rec.reference[0],
@@ -96,7 +98,7 @@ def write_outputs(out: Path, result, cfg, data, log) -> None:
         curves.append((rec.id, rec.x, rec.data, *hs))
     if curves:
         atomic_write_bytes(out / "frf_overlay.png", report.frf_overlay_png(curves))
-    s1 = _spectrum(data, RUNNING_RPM, "fit")
+    s1 = spectrum_record(data, RUNNING_RPM, FIT)
     if s1 is not None:
         target = RunningTarget.from_record(s1)
         spectra = [np.asarray(model_features(fm, v, target)[2][1]) for v in (before, after)]

@@ -11,7 +11,7 @@ model's and the measured spectrum (Hann, peak scaling, same 1 Hz grid):
   no weight;
 * sideband spacing at 2X: measured by :func:`motorjax.signal.sideband_pair`, modelled
   exactly as BPFO − round(BPFO/f)·f from the contact circles (the nearest pair around
-  kX, see issue 2);
+  kX);
 * band levels of the resonance regions and the overall level 10–3200 Hz.
 
 Modal features of an FRF: natural frequencies and damping ratios of its resonance

@@ -37,20 +37,34 @@ import numpy as np
 
 from motorjax.cli import atomic_write_bytes
 from motorjax.effects import NAMES, STRUCTURAL
+from motorjax.excitation import AMPLITUDE_KEYS
 from motorjax.fit.features import (frf_rms_db, frf_standardised_residuals, measured_spacing_hz,
                                    model_spacing_hz, noise_floor_power, spectrum_features)
-from motorjax.fit.model import MATERIALS, FitModel
+from motorjax.fit.model import FitModel
 from motorjax.fit.optimise import LMState, levenberg_marquardt
-from motorjax.fit.params import PARAMETERS, effect_of
 from motorjax.fit.settings import FitSettings
-from motorjax.simulate import static_equilibrium, steady_state
+from motorjax.io import COHERENCE, FIT, FRF, HAMMER_PARTS, MOTOR, ROLES, SPECTRUM
+from motorjax.parameters import MODULI, PARAMETERS, effect_of, parameter_table
+from motorjax.simulate import record_lengths, static_equilibrium, steady_state
 
-STAGES = (   # (stage, model parameters, effects whose parameters it fits, parts it sees)
-    ("components", (*MATERIALS, "damping_ratio"), ("sensor_mass",), ("KT", "KTA", "stator")),
-    ("assembly", ("damping_ratio",), ("joint_compliance", "lamination_damping"), ("assembly",)),
-    ("running", ("unbalance_kg_m", "unbalance_phase_rad", "tangential_6x_n", "tangential_12x_n",
-                 "tangential_18x_n", "radial_8x_n", "radial_16x_n", "clearance_m"),
-     tuple(n for n in NAMES if n not in STRUCTURAL), ("motor",)),
+
+@dataclass(frozen=True)
+class Stage:
+    """One stage of the job: the model parameters and the effects whose parameters it
+    may fit, and the parts whose records it sees ("motor": the running spectrum)."""
+
+    name: str
+    parameters: tuple[str, ...]
+    effects: tuple[str, ...]
+    parts: tuple[str, ...]
+
+
+STAGES = (
+    Stage("components", (*MODULI, "damping_ratio"), ("sensor_mass",), ("KT", "KTA", "stator")),
+    Stage("assembly", ("damping_ratio",), ("joint_compliance", "lamination_damping"),
+          ("assembly",)),
+    Stage("running", ("unbalance_kg_m", "unbalance_phase_rad", *AMPLITUDE_KEYS, "clearance_m"),
+          tuple(n for n in NAMES if n not in STRUCTURAL), (MOTOR,)),
 )
 RUNNING_RPM = 10000.0
 LEVEL_SIGMA_DB = 1.0          # weight of a spectral level residual
@@ -80,12 +94,12 @@ class FitResult:
 
 # ----------------------------------------------------------------------------- data
 
-def _frf_pairs(data, parts, role):
+def frf_pairs(data, parts, role):
     """[(frf record, coherence record)] of the parts with the given role."""
     out = []
     for r in data.records:
-        if r.kind == "frf" and r.part in parts and r.role == role:
-            coh = [c for c in data.records if c.kind == "coherence" and c.part == r.part
+        if r.kind == FRF and r.part in parts and r.role == role:
+            coh = [c for c in data.records if c.kind == COHERENCE and c.part == r.part
                    and c.response == r.response and c.reference == r.reference]
             if not coh:
                 raise FitError(f"record {r.id!r}: no coherence record for this FRF")
@@ -93,8 +107,9 @@ def _frf_pairs(data, parts, role):
     return out
 
 
-def _spectrum(data, rpm, role=None):
-    recs = [r for r in data.records if r.kind == "spectrum" and r.rpm == rpm
+def spectrum_record(data, rpm, role=None):
+    """The spectrum record at ``rpm`` (with ``role`` if given), None if there is none."""
+    recs = [r for r in data.records if r.kind == SPECTRUM and r.rpm == rpm
             and (role is None or r.role == role)]
     return recs[0] if recs else None
 
@@ -106,17 +121,17 @@ def stage_free(names, effects, free) -> list:
 
 def check_data(settings: FitSettings, data) -> None:
     """Every free parameter must have data that sees it (clear error otherwise)."""
-    for stage, names, effects, parts in STAGES:
-        free = stage_free(names, effects, settings.free)
+    for stage in STAGES:
+        free = stage_free(stage.parameters, stage.effects, settings.free)
         if not free:
             continue
-        if stage == "running":
-            if _spectrum(data, RUNNING_RPM, "fit") is None:
+        if stage.name == "running":
+            if spectrum_record(data, RUNNING_RPM, FIT) is None:
                 raise FitError(f"fit.free has {free} but the measurement set {data.name!r} has "
                                f"no spectrum at {RUNNING_RPM:.0f} RPM with role fit")
-        elif not _frf_pairs(data, parts, "fit"):
+        elif not frf_pairs(data, stage.parts, FIT):
             raise FitError(f"fit.free has {free} but the measurement set {data.name!r} has "
-                           f"no FRF of {'/'.join(parts)} with role fit")
+                           f"no FRF of {'/'.join(stage.parts)} with role fit")
 
 
 # ------------------------------------------------------------------------ residuals
@@ -149,6 +164,8 @@ class RunningTarget:
     spacing_hz: float | None      # None: the sidebands do not stand 10 dB above the floor
     floor_power: float
     n_freq: int
+    step_hz: float                # the measured grid: 0, step_hz, …, (n_freq − 1)·step_hz
+    record_id: str
 
     @classmethod
     def from_record(cls, rec) -> "RunningTarget":
@@ -164,20 +181,37 @@ class RunningTarget:
         if min(feats[k] for k in sidebands) < floor_db + 10.0:
             spacing = None
             feats = {k: v for k, v in feats.items() if k not in sidebands}
-        return cls(rec.rpm, feats, spacing, floor, rec.x.size)
+        step = float(rec.x[1] - rec.x[0])
+        if abs(rec.x[0]) > 1e-9 * step or not np.allclose(np.diff(rec.x), step, rtol=1e-9,
+                                                             atol=0.0):
+            raise FitError(f"record {rec.id!r}: the spectrum's frequencies must be the uniform "
+                           f"grid 0, df, 2 df, … of an FFT; got {rec.x[0]:g}, {rec.x[1]:g}, …")
+        return cls(rec.rpm, feats, spacing, floor, rec.x.size, step, rec.id)
+
+    def check_grid(self, freq_hz) -> None:
+        """The model's FFT grid must be the measured one over the measured band: the
+        features sum the same bins on both sides (no resampling, no silent cut)."""
+        f = np.asarray(freq_hz)
+        if f.size < self.n_freq or abs((f[1] - f[0]) / self.step_hz - 1.0) > 1e-9:
+            raise FitError(
+                f"record {self.record_id!r}: measured on a {self.step_hz:g} Hz grid up to "
+                f"{(self.n_freq - 1) * self.step_hz:g} Hz, but the model's spectrum has a "
+                f"{f[1] - f[0]:g} Hz grid up to {f[-1]:g} Hz: set simulation.record_s to "
+                f"1/df = {1.0 / self.step_hz:g} s and sample fast enough for the band")
 
 
 def model_features(fm: FitModel, values: dict, target: RunningTarget):
     """(features, spacing, model spectrum) of the model at the target's speed."""
     motor = fm.motor_at(values)
+    freq = np.fft.rfftfreq(record_lengths(motor)[1], 1.0 / motor.settings.sample_hz)
+    target.check_grid(freq)                                  # static: before simulating
+    freq = freq[:target.n_freq]
     # the start state does not carry gradients: after the settling time the spectrum no
     # longer depends on it (and the Newton solve's implicit derivative is reverse-only)
     y0 = jax.lax.stop_gradient(static_equilibrium(motor))
     res = steady_state(motor, target.rpm, y0=y0)
     shaft = target.rpm / 60.0
     spacing = model_spacing_hz(motor.bearings[1], shaft)
-    n = res.acceleration.shape[-1]
-    freq = np.fft.rfftfreq(n, 1.0 / motor.settings.sample_hz)[:target.n_freq]   # static grid
     amp = res.amplitude[:target.n_freq]
     feats = spectrum_features(freq, amp, shaft, target.spacing_hz, target.floor_power)
     return {k: v for k, v in feats.items() if k in target.features}, spacing, (freq, amp)
@@ -201,7 +235,7 @@ def running_residual(fm: FitModel, target: RunningTarget, names, fixed: dict):
 
 def with_prior(residual, names, prior: dict):
     """u ↦ [residual(u), (p_i − mean_i)/std_i] for the names with a Gaussian prior
-    (:mod:`motorjax.fit.params`); the residual itself when none has one."""
+    (:mod:`motorjax.parameters`); the residual itself when none has one."""
     terms = [(i, PARAMETERS[n], *prior[n]) for i, n in enumerate(names) if n in prior]
     if not terms:
         return residual
@@ -217,15 +251,15 @@ def with_prior(residual, names, prior: dict):
 def metrics(fm: FitModel, values: dict, data) -> dict:
     """Scalar measures of model–data agreement (fit and held-out records)."""
     out = {}
-    for role in ("fit", "heldout"):
-        for rec, coh in _frf_pairs(data, ("KT", "KTA", "stator", "assembly"), role):
+    for role in ROLES:
+        for rec, coh in frf_pairs(data, HAMMER_PARTS, role):
             body = fm.part_body(rec.part, values, rec.response[0])
             h = body.frf(2 * jnp.pi * jnp.asarray(rec.x), rec.response[0], rec.response[1],
                          rec.reference[0], rec.reference[1], kind="inertance")
             out[f"{role} FRF rms dB: {rec.id}"] = frf_rms_db(np.asarray(h), rec.data, coh.data,
                                                             rec.x)
     for rec in data.records:
-        if rec.kind != "spectrum" or rec.part != "motor":
+        if rec.kind != SPECTRUM or rec.part != MOTOR:
             continue
         target = RunningTarget.from_record(rec)
         feats, spacing, _ = model_features(fm, values, target)
@@ -235,7 +269,7 @@ def metrics(fm: FitModel, values: dict, data) -> dict:
         tag = f"{rec.role} {rec.rpm:.0f} RPM"
         out[f"{tag}: order level rms error dB"] = float(np.sqrt(np.mean(
             [errors[k] ** 2 for k in above])))
-        if rec.role == "fit":
+        if rec.role == FIT:
             out[f"{tag}: 1X error dB"] = errors["order 1X"]
             if target.spacing_hz is not None:
                 out[f"{tag}: sideband spacing model - measured Hz"] = (float(spacing)
@@ -281,9 +315,10 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
     config_values = fm.initial_values()
     initial = dict(config_values)
     initial.update(settings.initial)
+    table = parameter_table(cfg.effects)
     for name in settings.free:
         effect = effect_of(name)
-        if effect is not None and effect not in cfg.effects:
+        if name not in table:
             raise FitError(f"fit.free has {name!r} but the config does not switch the effect "
                            f"on: add an [effects.{effect}] table (its values are the start)")
         PARAMETERS[name].to_internal(initial[name])        # bounds check, clear error
@@ -296,17 +331,18 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
         progress(f"resuming at stage {state['stage'] + 1}")
     jvals = lambda v: {k: jnp.asarray(x, dtype=jnp.float64) for k, x in v.items()}  # noqa: E731
     before = metrics(fm, jvals(initial), data)
-    for i_stage, (stage, names, effects, parts) in enumerate(STAGES):
-        free = stage_free(names, effects, settings.free)
+    for i_stage, stage_spec in enumerate(STAGES):
+        stage = stage_spec.name
+        free = stage_free(stage_spec.parameters, stage_spec.effects, settings.free)
         if i_stage < state["stage"] or not free:
             continue
         values = {k: float(v) for k, v in state["values"].items()}
         fixed = jvals({k: v for k, v in values.items() if k not in free})
         if stage == "running":
-            target = RunningTarget.from_record(_spectrum(data, RUNNING_RPM, "fit"))
+            target = RunningTarget.from_record(spectrum_record(data, RUNNING_RPM, FIT))
             residual = running_residual(fm, target, free, fixed)
         else:
-            residual = frf_stage_residual(fm, _frf_pairs(data, parts, "fit"), free, fixed,
+            residual = frf_stage_residual(fm, frf_pairs(data, stage_spec.parts, FIT), free, fixed,
                                           settings.frf_averages)
         residual = with_prior(residual, free, settings.prior)
         u0 = np.asarray([PARAMETERS[n].to_internal(values[n]) for n in free])
@@ -335,13 +371,17 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
         state["values"].update(fitted)
         std, corr = _covariance(jac, st.cost, jac.shape[0], free, u)
         at_bound = [n for n in free if PARAMETERS[n].at_bound(fitted[n])]
-        std = [None if n in at_bound else float(v) for n, v in zip(free, std)]
+        unseen = [n for i, n in enumerate(free) if not np.any(np.asarray(jac)[:, i])]
+        std = [None if n in at_bound or n in unseen or not np.isfinite(v) else float(v)
+               for n, v in zip(free, std)]
         state["stages"].append({
             "stage": stage, "free": free, "iterations": st.iteration, "converged": st.converged,
             "reason": st.reason, "cost_before": st.history[0]["cost"], "cost_after": st.cost,
             "evaluations": st.evaluations, "jacobians": st.jacobians,
-            "at_bound": at_bound, "std": dict(zip(free, std)),
-            "correlation": np.nan_to_num(corr, nan=0.0).tolist()})
+            "at_bound": at_bound, "unseen": unseen, "std": dict(zip(free, std)),
+            # undefined correlations (a parameter the data do not see) stay null, not 0
+            "correlation": [[float(c) if np.isfinite(c) else None for c in row]
+                            for row in corr]})
         state["stage"], state["lm"] = i_stage + 1, None
         if ckpt_path is not None:
             atomic_write_bytes(ckpt_path, json.dumps(state).encode())
@@ -358,6 +398,9 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
             msgs.append(f"stage {s['stage']} did not converge: {s['reason']}")
         if s["at_bound"]:
             msgs.append(f"stage {s['stage']}: {s['at_bound']} ended at a bound")
+        if s.get("unseen"):
+            msgs.append(f"stage {s['stage']}: the data do not determine {s['unseen']} (zero "
+                        "sensitivity): their std and correlations are null")
     converged = all(s["converged"] for s in state["stages"]) and not any(
         s["at_bound"] for s in state["stages"])
     return FitResult(params, {k: {"before": before[k], "after": after.get(k)} for k in before},

@@ -2,11 +2,12 @@
 
 :class:`FitModel` holds the config's base motor, its FE assembly and the FE parts,
 and builds, for a dict of parameter values (JAX scalars, SI), a differentiable
-``MotorModel`` (housing re-solved at the new moduli and damping; unbalance, EM
-amplitudes and clearance replaced) and the parts' ``ModalBody`` for the FRFs.
+``MotorModel`` and the parts' ``ModalBody`` for the FRFs. Where each parameter lives
+is declared once, in :mod:`motorjax.parameters`: moduli and modal damping re-solve the
+housing, the others replace a model leaf.
 
 Effects switched on in the config are part of the model class; their parameters
-("EFFECT.FIELD", :mod:`motorjax.fit.params`) may be free. The structural ones
+("EFFECT.FIELD") may be free. The structural ones
 (:data:`motorjax.effects.STRUCTURAL`) act through the housing and the parts; the
 others are re-applied to the motor at every evaluation, after the model's own
 parameters, in the order of :data:`motorjax.effects.NAMES`.
@@ -20,20 +21,14 @@ from dataclasses import dataclass
 import equinox as eqx
 import jax.numpy as jnp
 
-from motorjax.effects import NAMES, STRUCTURAL, EffectContext, effect_module, numeric_fields, \
-    on_structure, part_moduli
-from motorjax.excitation import AMPLITUDE_KEYS
-from motorjax.fit.params import effect_of
+from motorjax.assemble import motor_from_config
+from motorjax.effects import NAMES, STRUCTURAL, EffectContext, apply_effects, on_structure, \
+    part_moduli
 from motorjax.flexbody.housing import FEHousing, fe_housing, load_part
-from motorjax.motor import MotorModel, motor_from_config
-
-# parameter → FE materials it sets (a cover's joint layer follows its skirt: welded)
-MATERIALS = {
-    "armature_modulus_pa": ("armature",), "steel_modulus_pa": ("steel",),
-    "kt_modulus_pa": ("KT",), "kt_skirt_modulus_pa": ("KT skirt", "KT joint"),
-    "kta_modulus_pa": ("KTA",), "kta_skirt_modulus_pa": ("KTA skirt", "KTA joint"),
-    "lamination_shear_modulus_pa": ("lamination shear",),
-}
+from motorjax.flexbody.nodes import ACCELEROMETER
+from motorjax.io import HAMMER_PARTS
+from motorjax.motor import MotorModel
+from motorjax.parameters import PARAMETERS, config_values
 
 
 @dataclass(frozen=True)
@@ -47,42 +42,31 @@ class FitModel:
     def from_config(cls, cfg) -> "FitModel":
         if cfg.housing.model != "fe":
             raise ValueError(f"{cfg.source}: the updating job needs housing.model = \"fe\"")
-        parts = {p: load_part(cfg, p)[1:] for p in ("KT", "KTA", "stator", "assembly")}
+        parts = {p: load_part(cfg, p)[1:] for p in HAMMER_PARTS}
         structural = {k: v for k, v in cfg.effects.items() if k in STRUCTURAL}
         motor = motor_from_config(dataclasses.replace(cfg, effects=structural))
         return cls(cfg, motor, fe_housing(cfg), parts)
 
     def initial_values(self) -> dict:
         """Every parameter's value in the config (SI)."""
-        c = self.cfg
-        values = {name: getattr(c.flexbody, name) for name in MATERIALS}
-        values["damping_ratio"] = c.flexbody.damping_ratio
-        values["unbalance_kg_m"] = c.unbalance.mass_kg * c.unbalance.radius_m
-        values["unbalance_phase_rad"] = c.unbalance.phase_rad
-        for key in AMPLITUDE_KEYS:
-            values[key] = getattr(c.excitation, key)
-        values["clearance_m"] = c.bearing.clearance_m
-        for effect, params in c.effects.items():
-            for name in numeric_fields(params):
-                values[f"{effect}.{name}"] = getattr(params, name)
-        return values
+        return config_values(self.cfg)
 
     def effects_at(self, values: dict) -> dict:
         """The config's effects (name → Params) with the fields in ``values`` replaced."""
         out = dict(self.cfg.effects)
         for name, v in values.items():
-            effect = effect_of(name)
+            effect = PARAMETERS[name].effect
             if effect is not None:
                 out[effect] = dataclasses.replace(out[effect], **{name.split(".", 1)[1]: v})
         return out
 
     def moduli(self, body, e0, values: dict):
+        """The moduli vector of ``body`` with the materials of the parameters in ``values``."""
         e = e0
-        for name, mats in MATERIALS.items():
-            if name in values:
-                for m in mats:
-                    if m in body.materials:
-                        e = e.at[body.materials.index(m)].set(values[name])
+        for name, v in values.items():
+            for m in PARAMETERS[name].materials:
+                if m in body.materials:
+                    e = e.at[body.materials.index(m)].set(v)
         return e
 
     def part_body(self, part: str, values: dict, response_node: str | None = None,
@@ -108,30 +92,14 @@ class FitModel:
     def motor_at(self, values: dict) -> MotorModel:
         """The motor with the given parameters replaced (the others as configured)."""
         m = self.motor
-        if any(k in values for k in (*MATERIALS, "damping_ratio")) or \
-                any(effect_of(k) in STRUCTURAL for k in values):
+        if any(PARAMETERS[k].rebuilds_housing for k in values):
             sensor = self.cfg.effects.get("sensor_mass")
-            node = sensor.node if sensor is not None else "accelerometer"
+            node = sensor.node if sensor is not None else ACCELEROMETER
             m = eqx.tree_at(lambda x: x.housing, m, self.part_body(
                 "housing", values, node, n_modes=self.cfg.flexbody.n_modes))
-        rotor = m.rotor
-        if "unbalance_kg_m" in values:
-            m = eqx.tree_at(lambda x: x.rotor.unbalance_mass, m,
-                            values["unbalance_kg_m"] / rotor.unbalance_radius)
-        if "unbalance_phase_rad" in values:
-            m = eqx.tree_at(lambda x: x.rotor.unbalance_phase, m,
-                            jnp.asarray(values["unbalance_phase_rad"]))
-        if any(k in values for k in AMPLITUDE_KEYS):
-            amps = jnp.stack([jnp.asarray(values.get(k, a), dtype=jnp.float64)
-                              for k, a in zip(AMPLITUDE_KEYS, m.excitation.amplitudes)])
-            m = eqx.tree_at(lambda x: x.excitation.amplitudes, m, amps)
-        if "clearance_m" in values:
-            c = jnp.asarray(values["clearance_m"], dtype=jnp.float64)
-            m = eqx.tree_at(lambda x: (x.bearings[0].clearance, x.bearings[1].clearance), m,
-                            (c, c))
-        effects = self.effects_at(values)
+        for name, v in values.items():
+            if PARAMETERS[name].write is not None:
+                m = PARAMETERS[name].write(m, v)
         ctx = EffectContext(self.cfg, self.fe, self.fe.positions)
-        for name in NAMES:
-            if name in effects and name not in STRUCTURAL:
-                m = effect_module(name).apply(m, effects[name], ctx)
-        return m
+        return apply_effects(m, self.effects_at(values), ctx,
+                             tuple(n for n in NAMES if n not in STRUCTURAL))

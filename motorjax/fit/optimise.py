@@ -1,6 +1,6 @@
 """Levenberg–Marquardt with a checkpoint after every iteration.
 
-Minimises ½‖r(u)‖² over the internal variables u (see :mod:`motorjax.fit.params`):
+Minimises ½‖r(u)‖² over the internal variables u (see :mod:`motorjax.parameters`):
 the Jacobian J = ∂r/∂u comes from JAX (forward mode, one JVP per parameter); the
 step solves (JᵀJ + λ diag(JᵀJ)) δ = −Jᵀr (Marquardt's scaling; Nocedal & Wright,
 Numerical Optimization, 2006, Sec. 10.3). A step that lowers the cost is accepted

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from motorjax.fit.params import PARAMETERS
+from motorjax.parameters import PARAMETERS
 
 
 def _fmt(v) -> str:
@@ -62,10 +62,15 @@ def markdown(result, data_name: str, config_source: str, curves=(), coherence=No
         corr = np.asarray(s["correlation"], dtype=float)
         pairs = [(s["free"][i], s["free"][j], corr[i, j]) for i in range(len(s["free"]))
                  for j in range(i + 1, len(s["free"])) if abs(corr[i, j]) > 0.95]
+        undefined = [s["free"][i] for i in range(len(s["free"]))
+                     if not np.all(np.isfinite(corr[i]))]
+        if undefined:
+            lines += [f"- {s['stage']}: correlation undefined for {', '.join(undefined)} "
+                      "(zero sensitivity or at a bound: the data do not determine them)"]
         if pairs:
             lines += [f"- {s['stage']}: the data cannot separate " + "; ".join(
                 f"{a} and {b} (ρ = {c:+.3f})" for a, b, c in pairs)]
-        else:
+        elif not undefined:
             lines += [f"- {s['stage']}: all free parameters separable (max |ρ| = "
                       f"{np.nanmax(np.abs(corr - np.eye(len(corr)))) if len(corr) > 1 else 0:.2f})"]
     lines += [""] + (modal_table(curves, coherence) if curves else [])
@@ -81,7 +86,7 @@ def markdown(result, data_name: str, config_source: str, curves=(), coherence=No
 
 def frf_overlay_png(curves) -> bytes:
     """curves: [(title, freq, measured, before, after)] inertance magnitudes."""
-    from motorjax.plots import _png, plt
+    from motorjax.plots import plt, png_bytes
 
     n = len(curves)
     fig, axes = plt.subplots(n, 1, figsize=(9, 2.4 * n), sharex=True, constrained_layout=True)
@@ -93,11 +98,11 @@ def frf_overlay_png(curves) -> bytes:
         ax.set_title(title, fontsize=9)
     np.atleast_1d(axes)[0].legend(fontsize=8)
     np.atleast_1d(axes)[-1].set_xlabel("frequency [Hz]")
-    return _png(fig)
+    return png_bytes(fig)
 
 
 def spectrum_overlay_png(f, meas, before, after, rpm) -> bytes:
-    from motorjax.plots import _png, plt
+    from motorjax.plots import plt, png_bytes
 
     fig, ax = plt.subplots(figsize=(10, 4.5), constrained_layout=True)
     db = lambda a: 20 * np.log10(np.maximum(np.abs(a), 1e-12))  # noqa: E731
@@ -111,7 +116,7 @@ def spectrum_overlay_png(f, meas, before, after, rpm) -> bytes:
     ax.set_title(f"Accelerometer spectrum at {rpm:.0f} RPM (grey: shaft orders)")
     ax.set_ylim(bottom=max(-140, float(np.min(db(meas))) - 10))
     ax.legend(fontsize=8)
-    return _png(fig)
+    return png_bytes(fig)
 
 
 def parameter_table(result) -> list[tuple]:

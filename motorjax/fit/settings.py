@@ -17,8 +17,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from motorjax.config import ConfigError
-from motorjax.fit.params import PARAMETERS
+from motorjax.parameters import PARAMETERS
+from motorjax.schema import ConfigError
 
 DEFAULT_FREE = ("armature_modulus_pa", "steel_modulus_pa", "damping_ratio", "unbalance_kg_m",
                 "tangential_6x_n", "tangential_12x_n", "tangential_18x_n", "radial_8x_n",

@@ -25,12 +25,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from motorjax.flexbody.calibrate import FREE_MATERIALS, calibrate_part, pair_first_modes
+from motorjax.flexbody.calibration import FREE_MATERIALS, calibrate_part, pair_first_modes
 from motorjax.flexbody.housing import load_part
 from motorjax.fit.features import line_power, model_spacing_hz
 from motorjax.fit.model import FitModel
 from motorjax.fit.optimise import levenberg_marquardt
-from motorjax.fit.params import PARAMETERS
+from motorjax.parameters import PARAMETERS, config_moduli
 from motorjax.simulate import static_equilibrium, steady_state
 
 THESIS_ERRORS = {"KT": 0.84, "KTA": 0.95, "stator": 1.51, "assembly": 4.71}  # max |%|, Tables 4.2-4.5
@@ -46,7 +46,7 @@ def fit_thesis(cfg, reference=None, progress=print) -> dict:
         ref = tomllib.load(fh)
     modal, ss = ref["modal"], ref["steady_state_10000rpm"]
     out = {"components": {}, "reference": str(ref_path)}
-    moduli = dict(cfg.flexbody.moduli())
+    moduli = config_moduli(cfg)
     for part in ("KT", "KTA", "stator"):
         _, body, e, rho = load_part(cfg, part)
         cal = calibrate_part(body, e, rho, part, modal[f"{part.lower()}_measured_hz"],
@@ -138,6 +138,6 @@ def markdown(result: dict) -> str:
               f"{run['parameters']['clearance_m'] * 1e6:.2f} µm; at a bound: "
               f"{run['at_bound'] or 'none'}; {run['reason']}.", ""]
     if math.isfinite(ox["after"]) and abs(ox["after"] - ox["measured"]) > 0.3:
-        lines += ["The 1X level is not reached within the parameter bounds: see README "
+        lines += ["The 1X level is not reached within the parameter bounds: see docs/updating.md "
                   "(the thesis' dB reference is not stated).", ""]
     return "\n".join(lines)

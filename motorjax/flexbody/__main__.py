@@ -35,7 +35,7 @@ def _node_dir(text: str, names) -> tuple[str, str]:
 
 
 def frf_png(freq_hz, h, title: str) -> bytes:
-    from motorjax.plots import _png, plt
+    from motorjax.plots import plt, png_bytes
 
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True, constrained_layout=True)
     a1.semilogy(freq_hz, np.abs(h))
@@ -44,7 +44,7 @@ def frf_png(freq_hz, h, title: str) -> bytes:
     a2.plot(freq_hz, np.degrees(np.angle(h)))
     a2.set_ylabel("phase [°]")
     a2.set_xlabel("frequency [Hz]")
-    return _png(fig)
+    return png_bytes(fig)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -62,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.frf and not args.out:
         raise UsageError("--frf needs --out FILE.png")
 
-    from motorjax.config import load_config
+    from motorjax.load import load_config
 
     cfg = load_config(args.config)
     reduced, body, e, rho = load_part(cfg, args.part)

@@ -29,16 +29,17 @@ import time
 from pathlib import Path
 
 from motorjax.cli import run
-from motorjax.config import load_config
 from motorjax.flexbody.fe import ASSEMBLED, DEFAULT_MATERIALS, LAMINATED, PARTS, HousingGeometry, \
     assemble
 from motorjax.flexbody.reduce import craig_bampton, interface_nodes, save_reduced
+from motorjax.load import load_config
+from motorjax.parameters import config_moduli
 
 PART_MASS_KG = {"KT": 0.350, "KTA": 0.400, "stator": 1.30}
 SCREW_MASS_KG = 4 * 0.005
 MODULUS_RANGE = {                      # declared calibration ranges [Pa]
     # covers: effective moduli of the solid simplified cups (the real die-cast covers
-    # have windows and thin webs the lattice lacks, see the README), hence the wide range
+    # have windows and thin webs the lattice lacks, see docs/flexbody.md), hence the wide range
     "KT": (2e9, 105e9), "KTA": (2e9, 105e9), "KT skirt": (2e9, 105e9),
     "KTA skirt": (2e9, 105e9),
     "KT joint": (0.5e9, 105e9), "KTA joint": (0.5e9, 105e9),   # joint_compliance effect
@@ -89,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     geometry = HousingGeometry()
     nominal, density = nominal_properties(geometry)
-    calibrated = {**nominal, **load_config(args.config).flexbody.moduli()}
+    calibrated = {**nominal, **config_moduli(load_config(args.config))}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for part in args.parts:

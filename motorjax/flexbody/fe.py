@@ -252,7 +252,7 @@ def part_mesh(lattice: Lattice, part: str):
     return MeshHex(p, t), material
 
 
-def _forms():
+def element_forms():
     """(stiffness(ν, laminated), transverse_shear, mass) bilinear forms for unit moduli."""
     from skfem import BilinearForm
     from skfem.helpers import dot, ddot, sym_grad, eye, trace
@@ -311,7 +311,7 @@ def assemble(geometry: HousingGeometry, part: str, materials: dict | None = None
     mesh, cell_mat = part_mesh(lattice, part)
     element = ElementVector(ElementHex2())
     basis = Basis(mesh, element, intorder=INTORDER)
-    stiffness_form, shear_form, mass_form = _forms()
+    stiffness_form, shear_form, mass_form = element_forms()
     ks, ms, vols = {}, {}, {}
     ux = _translation(basis, 0)
     for mat in sorted(set(cell_mat)):

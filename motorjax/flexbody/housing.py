@@ -20,6 +20,7 @@ import numpy as np
 from motorjax.flexbody.modal import ModalBody
 from motorjax.flexbody.parametric import ParametricFlexbody
 from motorjax.flexbody.reduce import check_parameters, load_reduced
+from motorjax.parameters import config_moduli
 
 
 def load_part(cfg, part: str):
@@ -29,7 +30,7 @@ def load_part(cfg, part: str):
         raise FileNotFoundError(f"{path}: reduced model missing; build it with "
                                 "python -m motorjax.flexbody.build")
     reduced = load_reduced(path)
-    moduli = {m: v for m, v in cfg.flexbody.moduli().items() if m in reduced.materials}
+    moduli = {m: v for m, v in config_moduli(cfg).items() if m in reduced.materials}
     check_parameters(reduced, {m: v for m, v in moduli.items() if m in reduced.modulus_range})
     body = ParametricFlexbody.from_reduced(reduced)
     e = jnp.array([moduli[m] for m in body.materials])

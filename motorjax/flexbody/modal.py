@@ -16,8 +16,9 @@ FRFs between nodes (Eq. 2.24 of the thesis, modal superposition):
 mobility is iω H and inertance −ω² H.
 
 ``housing_from_config`` builds the rigid-body modes from the housing mass and inertia
-and takes assumed elastic modes from the config; the FE flexbody (issue 3) produces the
-same :class:`ModalBody` from a parametric Craig–Bampton model.
+and takes assumed elastic modes from the config; the FE flexbody
+(:mod:`motorjax.flexbody.housing`) produces the same :class:`ModalBody` from a
+parametric Craig–Bampton model.
 """
 
 from __future__ import annotations
@@ -26,6 +27,8 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+
+from motorjax.flexbody.nodes import ACCELEROMETER, SEATS, armature_node
 
 DIRECTIONS = {"x": 0, "y": 1, "z": 2}
 
@@ -112,15 +115,15 @@ class ModalBody(eqx.Module):
 
 def housing_node_positions(cfg, shaft) -> tuple[tuple[str, ...], np.ndarray]:
     """Names and positions [m] (n, 3) of the housing's interface nodes."""
-    names = ["KTA seat", "KT seat"]
+    names = list(SEATS)
     pos = [[0.0, 0.0, shaft.bearing_kta_z_m], [0.0, 0.0, shaft.bearing_kt_z_m]]
     for k in range(cfg.n_armatures):
         th = 2.0 * np.pi * k / cfg.n_armatures
-        names.append(f"armature {k}")
+        names.append(armature_node(k))
         pos.append([cfg.armature_radius_m * np.cos(th), cfg.armature_radius_m * np.sin(th),
                     cfg.stator_z_m])
     th = cfg.accelerometer_angle_rad
-    names.append("accelerometer")
+    names.append(ACCELEROMETER)
     pos.append([cfg.stator_outer_radius_m * np.cos(th), cfg.stator_outer_radius_m * np.sin(th),
                 cfg.stator_z_m])
     return tuple(names), np.asarray(pos)
@@ -140,7 +143,7 @@ def _rigid_body_shapes(pos, mass, inertia_diag, cg):
 
 def _elastic_shape(mode, names, pos):
     shape = np.zeros((len(names), 3))
-    radial_nodes = [i for i, n in enumerate(names) if not n.endswith("seat")]
+    radial_nodes = [i for i, n in enumerate(names) if n not in SEATS]
     if mode.kind == "ring":
         n = mode.order
         for i in radial_nodes:

@@ -34,6 +34,7 @@ import scipy.sparse.linalg as sla
 
 from motorjax.flexbody.fe import ASSEMBLED, PARTS, FEModel, HousingGeometry, build_lattice, \
     dof_components
+from motorjax.flexbody.nodes import ACCELEROMETER, SEATS, armature_node
 
 
 @dataclass(frozen=True)
@@ -70,22 +71,22 @@ def interface_nodes(geometry: HousingGeometry, part: str) -> list[InterfaceNode]
                 for a in (120, 240)] * (not assembled)
 
     if part in ("KTA", *ASSEMBLED):
-        nodes += [InterfaceNode("KTA seat", (0.0, 0.0, zm["kta_seat_z"]), True)] * seats
+        nodes += [InterfaceNode(SEATS[0], (0.0, 0.0, zm["kta_seat_z"]), True)] * seats
         nodes += [InterfaceNode("KTA hammer", (g.r_yoke_in, 0.0, g.z_start))]
         nodes += rim("KTA", g.z_start)
     if part in ("KT", *ASSEMBLED):
         z_end = lat.z[-1]
-        nodes += [InterfaceNode("KT seat", (0.0, 0.0, zm["kt_seat_z"]), True)] * seats
+        nodes += [InterfaceNode(SEATS[1], (0.0, 0.0, zm["kt_seat_z"]), True)] * seats
         nodes += [InterfaceNode("KT hammer", (g.r_yoke_in, 0.0, z_end))]
         nodes += rim("KT", z_end)
     if part in ("stator", *ASSEMBLED):
         pitch = 2 * np.pi / g.n_teeth
         for k in range(g.n_teeth):
             th = (k + 0.5) * pitch
-            nodes.append(InterfaceNode(f"armature {k}", (g.r_tooth_tip * np.cos(th),
+            nodes.append(InterfaceNode(armature_node(k), (g.r_tooth_tip * np.cos(th),
                                                          g.r_tooth_tip * np.sin(th),
                                                          zm["stator_z"])))
-        nodes.append(InterfaceNode("accelerometer", (0.0, g.r_out, zm["stator_z"])))
+        nodes.append(InterfaceNode(ACCELEROMETER, (0.0, g.r_out, zm["stator_z"])))
     return nodes
 
 

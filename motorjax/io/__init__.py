@@ -1,5 +1,17 @@
-"""Measurement sets: validated UFF (datasets 58, 15, 164) plus ``manifest.toml``."""
+"""Measurement sets: validated UFF (datasets 58, 15, 164) plus ``manifest.toml``.
 
-from motorjax.io.manifest import MeasurementError, MeasurementSet, Record, read_set, write_set
+============  ======================================================================
+module        role
+============  ======================================================================
+``uff``       UFF datasets 58/15/164 through pyuff: abscissae, SI ordinates, units
+``manifest``  the manifest: records, their kinds, parts, nodes and roles; read/write
+``__main__``  ``python -m motorjax.io check DIR``
+============  ======================================================================
+"""
 
-__all__ = ["MeasurementError", "MeasurementSet", "Record", "read_set", "write_set"]
+from motorjax.io.manifest import COHERENCE, FIT, FRF, HAMMER_PARTS, HELDOUT, KINDS, MOTOR, \
+    ROLES, RUNUP, SPECTRUM, TIME, MeasurementError, MeasurementSet, Record, read_set, write_set
+
+__all__ = ["COHERENCE", "FIT", "FRF", "HAMMER_PARTS", "HELDOUT", "KINDS", "MOTOR", "ROLES",
+           "RUNUP", "SPECTRUM", "TIME", "MeasurementError", "MeasurementSet", "Record",
+           "read_set", "write_set"]

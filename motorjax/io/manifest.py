@@ -39,13 +39,21 @@ import numpy as np
 
 from motorjax.io import uff
 
-KINDS = ("frf", "coherence", "spectrum", "runup", "time")
-FUNCTION_OF_KIND = {"frf": "frf", "coherence": "coherence", "spectrum": "spectrum",
-                    "runup": "spectrum", "time": "time"}
-PARTS = ("KT", "KTA", "stator", "assembly", "motor")
-ROLES = ("fit", "heldout")
-RUNNING = ("spectrum", "runup", "time")
-WITH_REFERENCE = ("frf", "coherence")
+FRF, COHERENCE, SPECTRUM, RUNUP, TIME = "frf", "coherence", "spectrum", "runup", "time"
+KINDS = (FRF, COHERENCE, SPECTRUM, RUNUP, TIME)
+FUNCTION_OF_KIND = {FRF: "frf", COHERENCE: "coherence", SPECTRUM: "spectrum",
+                    RUNUP: "spectrum", TIME: "time"}
+HAMMER_PARTS = ("KT", "KTA", "stator", "assembly")
+"""The parts hammer-tested free-free, in the thesis' order (Tables 4.2–4.5)."""
+MOTOR = "motor"
+PARTS = (*HAMMER_PARTS, MOTOR)
+FIT, HELDOUT = "fit", "heldout"
+ROLES = (FIT, HELDOUT)
+RUNNING = (SPECTRUM, RUNUP, TIME)
+WITH_REFERENCE = (FRF, COHERENCE)
+COHERENCE_ROUNDING = 1e-6
+"""How far an estimated coherence may stray outside [0, 1] by rounding in the file
+(UFF ASCII keeps 12 digits); anything further is an error, never clipped."""
 
 
 class MeasurementError(ValueError):
@@ -174,8 +182,13 @@ def _record_from(entry: dict, k: int, folder: Path, numbers: dict, cache: dict) 
     if not np.all(np.isfinite(data)):
         bad = int(np.flatnonzero(~np.isfinite(data))[0])
         raise MeasurementError(f"{at}: field data has NaN/inf (first at abscissa {x[bad]:g})")
-    if kind == "frf" and not np.iscomplexobj(data):
+    if kind == FRF and not np.iscomplexobj(data):
         raise MeasurementError(f"{at}: field ord_data_type: an FRF must be complex")
+    if kind == COHERENCE and (np.iscomplexobj(data) or np.min(data) < -COHERENCE_ROUNDING
+                              or np.max(data) > 1.0 + COHERENCE_ROUNDING):
+        raise MeasurementError(f"{at}: field data: a coherence must be real and within "
+                               f"[0, 1], got values in [{np.min(np.real(data)):g}, "
+                               f"{np.max(np.real(data)):g}]")
     return Record(entry["id"], kind, part, response, reference,
                   None if rpm is None else float(rpm), role, x, data, entry["file"], idx)
 

@@ -22,11 +22,11 @@ from dataclasses import dataclass
 import jax.numpy as jnp
 import numpy as np
 
-from motorjax.config import load_config
 from motorjax.effects import on_structure, part_moduli
+from motorjax.assemble import motor_from_config
 from motorjax.flexbody.housing import load_part
 from motorjax.io.manifest import MeasurementSet, Record
-from motorjax.motor import motor_from_config
+from motorjax.load import load_config
 from motorjax.rig.acquisition import (HammerSettings, RunningSettings, hammer_test,
                                       exponential_window_damping, running_spectrum)
 from motorjax.simulate import sweep

@@ -1,0 +1,46 @@
+"""The one loader: a TOML file → a validated :class:`~motorjax.config.MotorConfig`,
+with its effects (:mod:`motorjax.effects`) and its updating settings
+(:mod:`motorjax.fit.settings`); and the embedded default motor.
+
+It sits at the top of the package (it imports the config, the effect library and the
+fit), so that each of those layers stays free of the others.
+
+Example:
+    >>> cfg = load_config(default_config_path())
+    >>> cfg.bearing.n_balls, sorted(cfg.effects)
+    (8, [])
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from motorjax.assemble import motor_from_config
+from motorjax.config import MotorConfig, default_config_path, motor_config
+from motorjax.effects import effects_from_table
+from motorjax.fit.settings import fit_settings_from_table
+from motorjax.motor import MotorModel
+from motorjax.schema import read_toml
+
+
+def load_config(path: str | Path) -> MotorConfig:
+    """Load and validate a motor config and its ``base`` chain; raise
+    :class:`~motorjax.schema.ConfigError` naming the file and key on any problem."""
+    path = Path(path)
+    return motor_config(read_toml(path), str(path),
+                        {"effects": effects_from_table, "fit": fit_settings_from_table})
+
+
+def atlas_config(**section_changes) -> MotorConfig:
+    """The default Atlas config; keyword ``section={field: value}`` overrides fields
+    (re-validated). Example: ``atlas_config(bearing={"geometry": "nominal"})``."""
+    cfg = load_config(default_config_path())
+    for section, changes in section_changes.items():
+        cfg = cfg.replace(section, **changes)
+    return cfg
+
+
+def atlas_example(**section_changes) -> MotorModel:
+    """The default Atlas motor (the fixture of the doctests, tests and notebooks);
+    overrides as :func:`atlas_config`."""
+    return motor_from_config(atlas_config(**section_changes))

@@ -1,0 +1,223 @@
+"""The one table of updatable parameters: name, unit, bounds, transform, where it lives.
+
+Every parameter that model updating, the reports or the diagnosis may touch is a
+:class:`Parameter` in :data:`PARAMETERS`, declared once here with
+
+* its unit and its bounds [lo, hi] (with the source of the range);
+* its transform to an unbounded variable u ∈ ℝ, with σ the logistic function:
+
+      log (positive quantities):  p = exp(ln lo + (ln hi − ln lo) σ(u))
+      linear:                     p = lo + (hi − lo) σ(u)
+
+  so every iterate stays inside the bounds and a fit that runs into one shows |u|
+  growing (reported as "at bound");
+* where it lives: its value in a config (``read``), and in the model either the FE
+  materials it sets (``materials``; the housing is re-solved), the housing's modal
+  damping, an effect's field (``effect``; the effect is re-applied), or a leaf of the
+  :class:`~motorjax.motor.MotorModel` (``write``).
+
+An effect's numeric fields join the table as ``"EFFECT.FIELD"`` (e.g.
+``"joint_compliance.kt_compliance_m3_per_n"``); :func:`parameter_table` gives the
+model's own parameters plus those of the effects a config switches on. An effect field
+whose admissible range starts at its null value 0 is a positive quantity: log
+transform over [10⁻⁶·hi, hi]; other fields are linear over their range.
+
+Example:
+    >>> p = PARAMETERS["damping_ratio"]
+    >>> round(float(p.to_physical(p.to_internal(0.02))), 12)
+    0.02
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+from motorjax.effects import EFFECTS, numeric_fields
+from motorjax.excitation import AMPLITUDE_KEYS
+from motorjax.schema import spec_fields
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One updatable parameter (module docstring)."""
+
+    name: str
+    unit: str
+    lo: float
+    hi: float
+    transform: str = "log"           # log | linear
+    doc: str = ""
+    source: str = ""                 # where the bounds come from
+    read: Callable | None = None     # MotorConfig → value [unit]
+    materials: tuple[str, ...] = ()  # FE materials whose modulus it is
+    write: Callable | None = None    # (MotorModel, value) → MotorModel
+    effect: str | None = None        # the effect whose field it is
+
+    def __post_init__(self):
+        if not self.lo < self.hi or (self.transform == "log" and self.lo <= 0):
+            raise ValueError(f"parameter {self.name}: bounds ({self.lo}, {self.hi}) do not "
+                             f"suit the {self.transform} transform")
+        if self.transform not in ("log", "linear"):
+            raise ValueError(f"parameter {self.name}: unknown transform {self.transform!r}")
+
+    @property
+    def rebuilds_housing(self) -> bool:
+        """True when a new value re-solves the housing's modes (moduli, damping,
+        structural effects) rather than replacing one model leaf."""
+        return self.write is None and (self.effect is None or EFFECTS[self.effect].structural)
+
+    def to_physical(self, u):
+        s = jax.nn.sigmoid(u)
+        if self.transform == "log":
+            p = jnp.exp(math.log(self.lo) + (math.log(self.hi) - math.log(self.lo)) * s)
+            return jnp.clip(p, self.lo, self.hi)        # exp(log hi) may round above hi
+        return self.lo + (self.hi - self.lo) * s
+
+    def to_internal(self, p: float) -> float:
+        if not (self.lo < p < self.hi):
+            raise ValueError(f"parameter {self.name}: initial value {p:g} {self.unit} is not "
+                             f"inside its bounds ({self.lo:g}, {self.hi:g})")
+        if self.transform == "log":
+            s = (math.log(p) - math.log(self.lo)) / (math.log(self.hi) - math.log(self.lo))
+        else:
+            s = (p - self.lo) / (self.hi - self.lo)
+        return math.log(s / (1.0 - s))
+
+    def at_bound(self, p: float, rel: float = 1e-3) -> bool:
+        if self.transform == "log":
+            span = math.log(self.hi) - math.log(self.lo)
+            return min(math.log(p) - math.log(self.lo), math.log(self.hi) - math.log(p)) < rel * span
+        return min(p - self.lo, self.hi - p) < rel * (self.hi - self.lo)
+
+
+# ---------------------------------------------------------------- where values live
+
+def _flexbody(field_name: str) -> Callable:
+    return lambda cfg: getattr(cfg.flexbody, field_name)
+
+
+def _amplitude(i: int) -> Callable:
+    def write(model, value):
+        amps = model.excitation.amplitudes
+        return eqx.tree_at(lambda m: m.excitation.amplitudes, model,
+                           amps.at[i].set(jnp.asarray(value, dtype=jnp.float64)))
+    return write
+
+
+def _write_unbalance(model, value):
+    """m·r [kg·m] → the flywheel's unbalance mass at its configured radius."""
+    return eqx.tree_at(lambda m: m.rotor.unbalance_mass, model,
+                       value / model.rotor.unbalance_radius)
+
+
+def _write_phase(model, value):
+    return eqx.tree_at(lambda m: m.rotor.unbalance_phase, model, jnp.asarray(value))
+
+
+def _write_clearance(model, value):
+    c = jnp.asarray(value, dtype=jnp.float64)
+    return eqx.tree_at(lambda m: (m.bearings[0].clearance, m.bearings[1].clearance), model,
+                       (c, c))
+
+
+def _modulus(name, lo, hi, materials, doc, source):
+    return Parameter(name, "Pa", lo, hi, doc=doc, source=source, read=_flexbody(name),
+                     materials=materials)
+
+
+_ALLOY = "assumed: wide about cast aluminium (~70 GPa), down to a soft effective layer"
+_STEEL = "assumed: steels 190–210 GPa, widened"
+MODEL_PARAMETERS = (
+    _modulus("armature_modulus_pa", 2e9, 150e9, ("armature",), "stator teeth + windings E",
+             "assumed: a copper/insulation composite (a few GPa) up to steel"),
+    _modulus("steel_modulus_pa", 150e9, 230e9, ("steel",), "lamination steel E", _STEEL),
+    _modulus("lamination_shear_modulus_pa", 5e9, 90e9, ("lamination shear",),
+             "stator stack transverse shear modulus G_t",
+             "assumed: a loose stack (a few GPa) up to solid steel (G = 81 GPa)"),
+    _modulus("kt_modulus_pa", 2e9, 105e9, ("KT",), "KT cover plate E", _ALLOY),
+    _modulus("kt_skirt_modulus_pa", 2e9, 105e9, ("KT skirt", "KT joint"),
+             "KT cover skirt E (welded: its joint layer follows it)", _ALLOY),
+    _modulus("kta_modulus_pa", 2e9, 105e9, ("KTA",), "KTA cover plate E", _ALLOY),
+    _modulus("kta_skirt_modulus_pa", 2e9, 105e9, ("KTA skirt", "KTA joint"),
+             "KTA cover skirt E (welded: its joint layer follows it)", _ALLOY),
+    _modulus("screw_modulus_pa", 150e9, 230e9, ("screw",), "cover screws' E (M5 beams)",
+             _STEEL),
+    Parameter("damping_ratio", "-", 1e-3, 0.2,
+              doc="modal damping ratio of the housing's elastic modes",
+              source="assumed: lightly damped castings (0.1 %) to heavily damped joints (20 %)",
+              read=_flexbody("damping_ratio")),
+    Parameter("unbalance_kg_m", "kg·m", 1e-7, 1e-3, doc="unbalance mass × radius",
+              source="assumed: spans ISO 21940-11 G0.4 (1e-6) to G40 (1e-4 kg·m) for 2.5 kg at "
+                     "10000 RPM, widened",
+              read=lambda cfg: cfg.unbalance.mass_kg * cfg.unbalance.radius_m,
+              write=_write_unbalance),
+    Parameter("unbalance_phase_rad", "rad", -math.pi, math.pi, "linear",
+              doc="unbalance angle", source="the full circle",
+              read=lambda cfg: cfg.unbalance.phase_rad, write=_write_phase),
+    *(Parameter(key, "N", 1e-3, 1e3, doc=f"{key.split('_')[1].upper()} "
+                f"{'torque-ripple' if key.startswith('tangential') else 'radial'} force "
+                "per armature", source="assumed: 1 mN to 1 kN per armature",
+                read=lambda cfg, key=key: getattr(cfg.excitation, key), write=_amplitude(i))
+      for i, key in enumerate(AMPLITUDE_KEYS)),
+    Parameter("clearance_m", "m", 0.0, 5e-5, "linear", doc="radial clearance of both bearings",
+              source="assumed: closed gap up to past the C4 clearance class of a 6202",
+              read=lambda cfg: cfg.bearing.clearance_m, write=_write_clearance),
+)
+
+
+MODULI = tuple(p.name for p in MODEL_PARAMETERS if p.materials)
+"""The FE material moduli among the model's parameters."""
+
+_UNIT_SUFFIXES = (("_m3_per_n", "m³/N"), ("_n_per_m", "N/m"), ("_kg", "kg"), ("_rad", "rad"),
+                  ("_m", "m"), ("_n", "N"))
+
+
+def _unit(field_name: str) -> str:
+    return next((u for suffix, u in _UNIT_SUFFIXES if field_name.endswith(suffix)), "-")
+
+
+def _effect_parameters(effect: str) -> tuple[Parameter, ...]:
+    """The numeric fields of ``effect`` as parameters (module docstring)."""
+    cls = EFFECTS[effect]
+    meta = {f.name: f.metadata for f in spec_fields(cls)}
+    out = []
+    for field_name in numeric_fields(cls):
+        lo, hi = meta[field_name]["lo"], meta[field_name]["hi"]
+        out.append(Parameter(
+            f"{effect}.{field_name}", _unit(field_name), 1e-6 * hi if lo == 0.0 else lo, hi,
+            "log" if lo == 0.0 else "linear", doc=f"effect {effect}: {field_name}",
+            source=f"admissible range of effects.{effect}.{field_name}",
+            read=lambda cfg, e=effect, f=field_name: getattr(cfg.effects[e], f), effect=effect))
+    return tuple(out)
+
+
+PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
+    *MODEL_PARAMETERS, *(p for effect in EFFECTS for p in _effect_parameters(effect)))}
+"""Every parameter of the model and of the effect library, by name."""
+
+
+def parameter_table(effects) -> dict[str, Parameter]:
+    """The model's own parameters and those of the effects switched on (names or a
+    {name: effect} dict, as ``cfg.effects``)."""
+    return {n: p for n, p in PARAMETERS.items() if p.effect is None or p.effect in effects}
+
+
+def config_values(cfg) -> dict[str, float]:
+    """Every parameter's value in config ``cfg`` (SI), effects switched on included."""
+    return {n: p.read(cfg) for n, p in parameter_table(cfg.effects).items()}
+
+
+def config_moduli(cfg) -> dict[str, float]:
+    """{FE material: E [Pa]} of a config, in the reduced models' material names."""
+    return {m: p.read(cfg) for p in MODEL_PARAMETERS for m in p.materials}
+
+
+def effect_of(name: str) -> str | None:
+    """The effect an updating parameter belongs to, None for the model's own."""
+    return PARAMETERS[name].effect if name in PARAMETERS else None
