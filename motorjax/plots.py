@@ -1,14 +1,15 @@
-"""Plots an NVH engineer looks at: Campbell diagrams (matplotlib, Agg)."""
+"""Plots an NVH engineer looks at: Campbell diagrams, rendered to PNG bytes.
+
+Figures are bare :class:`matplotlib.figure.Figure` objects, never pyplot's: importing
+motorjax changes no matplotlib backend or state (a notebook keeps its inline plots).
+"""
 
 from __future__ import annotations
 
 import io
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import numpy as np
+from matplotlib.figure import Figure
 
 LABELLED_ORDERS = (1, 2, 3, 6, 8, 12, 16, 18)
 
@@ -21,7 +22,7 @@ def campbell_png(rpm, freq_hz, amplitude_db, *, title="Campbell diagram",
     spectra have no sensor noise, so the weak harmonics sit 100 dB under the EM lines.
     """
     rpm, freq, amp = np.asarray(rpm), np.asarray(freq_hz), np.asarray(amplitude_db)
-    fig, ax = plt.subplots(figsize=(10, 6), constrained_layout=True)
+    fig, ax = subplots(figsize=(10, 6))
     vmax = float(np.max(amp))
     if rpm.size > 1:
         mesh = ax.pcolormesh(freq, rpm, amp, shading="nearest", cmap="viridis",
@@ -49,8 +50,14 @@ def campbell_png(rpm, freq_hz, amplitude_db, *, title="Campbell diagram",
     return png_bytes(fig)
 
 
+def subplots(nrows: int = 1, ncols: int = 1, *, figsize, sharex=False):
+    """(figure, axes) of a new constrained-layout figure outside pyplot."""
+    fig = Figure(figsize=figsize, layout="constrained")
+    return fig, fig.subplots(nrows, ncols, sharex=sharex)
+
+
 def png_bytes(fig) -> bytes:
+    """The figure as PNG bytes (110 dpi)."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
     return buf.getvalue()

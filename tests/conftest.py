@@ -21,3 +21,4 @@ def reference():
 @pytest.fixture(scope="session")
 def config_path():
     return ROOT / "configs" / "atlas.toml"
+

@@ -78,6 +78,7 @@ def test_hertz_law_far_inside_the_contact():
 def test_contact_force_gradients_at_onset_and_zero_deflection(deflection):
     """check_grads with a step (1e-11 m) far below the 10 nm smoothing width."""
     f = lambda d, r: ball_contact_force(d, r, 6.4e9, 1e-5, 1e-8)  # noqa: E731
+    # rtol 1e-4: (eps/w)² = 1e-6 truncation of the central difference, plus its round-off
     check_grads(f, (jnp.asarray(deflection), jnp.asarray(1e-3)), order=1, modes=["fwd", "rev"],
                 eps=1e-11, atol=1e-6, rtol=1e-4)
     g = jax.grad(f)(jnp.asarray(deflection), 1e-3)
@@ -105,6 +106,7 @@ def test_bearing_force_gradient_at_zero_clearance_matches_finite_differences(con
     g = float(jax.grad(fy)(jnp.asarray(0.0)))
     h = 1e-10
     fd = (float(fy(jnp.asarray(h))) - float(fy(jnp.asarray(-h)))) / (2 * h)
+    # 1e-4: h = 0.1 nm is 1 % of the 10 nm smoothing width, (h/w)² = 1e-4 truncation
     assert np.isfinite(g) and g == pytest.approx(fd, rel=1e-4)
 
 
@@ -132,4 +134,5 @@ def test_bushing_is_the_tangent_of_the_hertz_bearing(config_path):
     mean_force = lambda d: jnp.mean(jax.vmap(lambda a: b.force(d, jnp.zeros(2), a))(angles), 0)  # noqa: E731
     expected = mean_force(d0 + dd) - mean_force(d0)
     got = bush.force(d0 + dd, jnp.zeros(2), 0.0) - bush.force(d0, jnp.zeros(2), 0.0)
+    # 1e-3: the step is 5e-4 of the static deflection; Hertz's second-order term is that big
     np.testing.assert_allclose(np.asarray(got), np.asarray(expected), rtol=1e-3, atol=1e-12)

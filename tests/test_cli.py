@@ -7,34 +7,40 @@ import sys
 import numpy as np
 import pytest
 
+from helpers import run_cli
+from motorjax.bearing.__main__ import main as bearing_main
 from motorjax.cli import UsageError
+from motorjax.sweep import main as sweep_main
 from motorjax.sweep import parse_rpm_range
 
 
 def _cli(*args):
+    """A real ``python -m`` subprocess: what a user's shell sees."""
     return subprocess.run([sys.executable, "-m", *args], capture_output=True, text=True,
                           timeout=600)
 
 
 def test_bearing_json(config_path, reference):
-    r = _cli("motorjax.bearing", str(config_path), "--contact-angle", "0.2", "--json")
-    assert r.returncode == 0, r.stderr
-    out = json.loads(r.stdout)
+    code, stdout, stderr = run_cli(bearing_main, config_path, "--contact-angle", "0.2", "--json")
+    assert code == 0, stderr
+    out = json.loads(stdout)
     for key in ("k_inner_N_per_m1.5", "k_outer_N_per_m1.5", "bpfo_hz", "bpfi_hz", "bsf_hz", "ftf_hz"):
         assert key in out
     assert out["bpfo_hz"] == pytest.approx(reference["bpfo"]["bpfo_hz"], rel=reference["bpfo"]["tolerance_rel"])
-    assert out["k_inner_N_per_m1.5"] / 1e3**1.5 == pytest.approx(5.53e5, rel=0.005)
+    assert out["k_inner_N_per_m1.5"] / 1e3**1.5 == pytest.approx(
+        reference["hertz"]["k_inner_n_per_mm15"], rel=reference["hertz"]["tolerance_rel"])
 
 
 def test_bearing_table_and_bad_angle(config_path):
-    r = _cli("motorjax.bearing", str(config_path))
-    assert r.returncode == 0 and "BPFO" in r.stdout and "contact radius inner" in r.stdout
-    bad = _cli("motorjax.bearing", str(config_path), "--contact-angle", "1.0")
-    assert bad.returncode == 2 and bad.stderr.startswith("error: --contact-angle")
-    assert "Traceback" not in bad.stderr
+    code, stdout, _ = run_cli(bearing_main, config_path)
+    assert code == 0 and "BPFO" in stdout and "contact radius inner" in stdout
+    code, _, stderr = run_cli(bearing_main, config_path, "--contact-angle", "1.0")
+    assert code == 2 and stderr.startswith("error: --contact-angle")
+    assert "Traceback" not in stderr
 
 
 def test_bad_config_gives_one_line_error(tmp_path):
+    """Through a real subprocess: one line on stderr, no traceback, exit status 2."""
     p = tmp_path / "bad.toml"
     p.write_text("[bearing]\nfoo = 1\n")
     r = _cli("motorjax.bearing", str(p))
@@ -55,17 +61,18 @@ def test_malformed_rpm_range(text):
 
 
 def test_sweep_command_writes_campbell(config_path, tmp_path):
-    r = _cli("motorjax.sweep", str(config_path), "--rpm", "9000:10000:1000", "--out", str(tmp_path))
-    assert r.returncode == 0, r.stderr
+    code, stdout, stderr = run_cli(sweep_main, config_path, "--rpm", "9000:10000:1000",
+                                   "--out", tmp_path)
+    assert code == 0, stderr
     data = np.load(tmp_path / "campbell.npz")
     assert data["rpm"].tolist() == [9000.0, 10000.0]
     assert data["amplitude_db"].shape == (2, data["freq_hz"].size)
     assert data["freq_hz"].max() <= 3200.0 and bool(data["ok"].all())
     assert (tmp_path / "campbell.png").stat().st_size > 10_000
-    assert "2/2 speeds" in r.stdout
+    assert "2/2 speeds" in stdout
 
 
 def test_sweep_malformed_range_exits_2(config_path, tmp_path):
-    r = _cli("motorjax.sweep", str(config_path), "--rpm", "9000-10000", "--out", str(tmp_path))
-    assert r.returncode == 2 and r.stderr.startswith("error: --rpm")
+    code, _, stderr = run_cli(sweep_main, config_path, "--rpm", "9000-10000", "--out", tmp_path)
+    assert code == 2 and stderr.startswith("error: --rpm")
     assert not (tmp_path / "campbell.npz").exists()

@@ -28,6 +28,26 @@ def base(cfg):
     return model, np.asarray(mj.steady_state(model, 10000.0, **SHORT).acceleration)
 
 
+@pytest.fixture(scope="module")
+def states(base):
+    """Random states about the static equilibrium (µm, µrad and mm/s scales) and times
+    within the forcing ramp and after it: where the vector field is compared."""
+    model = base[0]
+    y0 = np.asarray(mj.static_equilibrium(model))
+    rng = np.random.default_rng(7)
+    n = y0.size // 2
+    scale = np.concatenate([np.full(n, 1e-6), np.full(n, 1e-3)])
+    ys = [jnp.asarray(y0 + scale * rng.standard_normal(y0.size)) for _ in range(4)]
+    return list(zip((0.01, 0.37, 0.61, 1.23), ys))
+
+
+def _outputs(model, states):
+    args = {"omega": 10000.0 * 2 * np.pi / 60}
+    return [np.concatenate([np.asarray(model.vector_field(t, y, args)),
+                            np.atleast_1d(np.asarray(model.accelerometer(t, y, args)))])
+            for t, y in states]
+
+
 def _traced_null(name):
     """The effect at its null value with every numeric field as a JAX array, so that
     it takes its full path (no shortcut for concrete zeros)."""
@@ -37,22 +57,32 @@ def _traced_null(name):
                                      if isinstance(getattr(p, f.name), float)})
 
 
-def test_switching_an_effect_on_at_its_null_value_is_the_base_model_bit_for_bit(cfg, base):
-    model, signal = base
-    for name in NAMES:
-        m = mj.motor_from_config(mj.with_effect(cfg, name))
-        out = np.asarray(mj.steady_state(m, 10000.0, **SHORT).acceleration)
-        assert np.array_equal(out, signal), name
+@pytest.mark.parametrize("name", NAMES)
+def test_switching_an_effect_on_at_its_null_value_is_the_base_model_bit_for_bit(
+        cfg, base, states, name):
+    """Vector field and accelerometer at random states, to the last bit."""
+    m = mj.motor_from_config(mj.with_effect(cfg, name))
+    for a, b in zip(_outputs(m, states), _outputs(base[0], states)):
+        assert np.array_equal(a, b), name
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_the_full_path_at_the_null_value_reproduces_the_base_model(cfg, base, name):
-    model, signal = base
+def test_the_full_path_at_the_null_value_reproduces_the_base_model(cfg, base, states, name):
+    """The effect's traced path (what a fit differentiates) at its null value: the same
+    vector field to rounding (1e-12 of its scale; the softened joint layer is rebuilt
+    through the eigen-solution, where float64 rounding enters)."""
+    model = base[0]
     fe = fe_housing(cfg)
-    ctx = EffectContext(cfg, fe, fe.positions)
-    m = _traced_null(name).apply(model, ctx)
-    out = np.asarray(mj.steady_state(m, 10000.0, **SHORT).acceleration)
-    np.testing.assert_allclose(out, signal, rtol=0, atol=1e-12 * np.abs(signal).max())
+    m = _traced_null(name).apply(model, EffectContext(cfg, fe, fe.positions))
+    for a, b in zip(_outputs(m, states), _outputs(model, states)):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.abs(b).max())
+
+
+def test_the_null_checks_can_fail(cfg, base, states):
+    """A defect of 0.1 nm, far below anything measurable, already breaks equality."""
+    m = mj.motor_from_config(mj.with_effect(cfg, "outer_race_defect", depth_m=1e-10))
+    assert not all(np.array_equal(a, b) for a, b in zip(_outputs(m, states),
+                                                         _outputs(base[0], states)))
 
 
 def test_unknown_effect_and_bad_parameter_are_config_errors(cfg):
@@ -77,7 +107,7 @@ def test_outer_race_defect_line_sits_at_bpfo_and_grows_with_depth(cfg):
         f, a = np.asarray(res.freq_hz), np.asarray(res.amplitude_db)
         if depth > 0:
             f_peak, _ = mj.signal.peak_frequency(f, a, 0.97 * bpfo, 1.03 * bpfo)
-            assert f_peak == pytest.approx(bpfo, rel=0.005)
+            assert f_peak == pytest.approx(bpfo, rel=0.005)     # 2.6 Hz: the ±2.5 Hz line window
         levels.append(float(to_db(mj.signal.amplitude_at(res.acceleration, res.sample_hz,
                                                          jnp.array([bpfo])))[0]))
     assert levels[0] < levels[1] < levels[2]
@@ -92,6 +122,7 @@ def test_sensor_mass_lowers_the_modes_as_rayleighs_quotient_predicts(cfg):
     f0, f1 = np.asarray(b0.omega[6:]), np.asarray(b1.omega[6:])
     rayleigh = f0 / np.sqrt(1.0 + m * np.sum(s[:, 6:] ** 2, axis=0))
     assert np.all(f1 <= f0 * (1 + 1e-12))
+    # 1 %: Rayleigh's quotient with the unloaded shape errs by O((m|s|²)²), under 1 % here
     np.testing.assert_allclose(f1, rayleigh, rtol=0.01)
     assert np.max(1 - f1 / f0) > 0.005      # the mass matters for some mode
 

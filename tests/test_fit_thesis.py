@@ -10,11 +10,14 @@ are reported here, and asserted against the thesis' tolerances in test_thesis_ta
 """
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+
+from helpers import run_cli
+from motorjax.fit.__main__ import main as fit_main
+
+pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parent.parent
 MEASURED = {"KT": [872.0, 1341.0, 1930.0, 2175.0, 3113.0], "KTA": [1157.0, 1252.0, 2390.0, 2938.0],
@@ -24,9 +27,8 @@ MEASURED = {"KT": [872.0, 1341.0, 1930.0, 2175.0, 3113.0], "KTA": [1157.0, 1252.
 @pytest.fixture(scope="module")
 def thesis(tmp_path_factory):
     out = tmp_path_factory.mktemp("thesis")
-    r = subprocess.run([sys.executable, "-m", "motorjax.fit", str(ROOT / "configs" / "atlas.toml"),
-                        "--thesis", "--out", str(out)], capture_output=True, text=True, cwd=ROOT)
-    assert r.returncode == 0, r.stderr
+    code, _, stderr = run_cli(fit_main, ROOT / "configs" / "atlas.toml", "--thesis", "--out", out)
+    assert code == 0, stderr
     return json.loads((out / "thesis_fit.json").read_text()), (out / "thesis_fit.md").read_text()
 
 

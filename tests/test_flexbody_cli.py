@@ -1,14 +1,13 @@
 """The engineers' flexbody command and the shipped reduced housing models."""
 
 import json
-import subprocess
-import sys
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from helpers import run_cli
 from motorjax import load_config
 from motorjax.flexbody.housing import load_part
 from motorjax.flexbody.fe import HousingGeometry, assemble, material_table
@@ -16,14 +15,15 @@ from motorjax.flexbody.reduce import constrained_matrices, interface_nodes, natu
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "motorjax.flexbody", *args], capture_output=True,
-                          text=True, timeout=600)
+    """``python -m motorjax.flexbody ARGS``, in-process: (exit code, stdout, stderr)."""
+    from motorjax.flexbody.__main__ import main
+    return run_cli(main, *args)
 
 
 def test_json_frequencies_of_the_stator(config_path):
-    r = _cli(str(config_path), "--part", "stator", "--json")
-    assert r.returncode == 0, r.stderr
-    out = json.loads(r.stdout)
+    code, stdout, stderr = _cli(config_path, "--part", "stator", "--json")
+    assert code == 0, stderr
+    out = json.loads(stdout)
     from motorjax import load_config
     n_modes = load_config(config_path).flexbody.n_modes          # the config's elastic modes
     assert out["part"] == "stator" and len(out["frequencies_hz"]) == n_modes
@@ -32,13 +32,13 @@ def test_json_frequencies_of_the_stator(config_path):
 
 def test_frf_plot_and_unknown_node(config_path, tmp_path):
     png = tmp_path / "frf.png"
-    r = _cli(str(config_path), "--part", "stator", "--frf", "accelerometer:y", "armature 3:x",
-             "--out", str(png))
-    assert r.returncode == 0, r.stderr
+    code, _, stderr = _cli(config_path, "--part", "stator", "--frf", "accelerometer:y",
+                           "armature 3:x", "--out", png)
+    assert code == 0, stderr
     assert png.stat().st_size > 10_000
-    bad = _cli(str(config_path), "--part", "stator", "--frf", "nowhere:y", "armature 3:x",
-               "--out", str(png))
-    assert bad.returncode == 2 and "unknown node 'nowhere'" in bad.stderr
+    code, _, stderr = _cli(config_path, "--part", "stator", "--frf", "nowhere:y", "armature 3:x",
+                           "--out", png)
+    assert code == 2 and "unknown node 'nowhere'" in stderr
 
 
 def test_energy_shares_are_the_stator_modes_modulus_sensitivities(config_path, capsys):
@@ -82,8 +82,8 @@ def test_modulus_outside_the_declared_range_is_an_error(config_path, tmp_path):
     assert n == 1
     cfg_path = tmp_path / "c.toml"
     cfg_path.write_text(text.replace('"../data/housing"', f'"{config_path.parent.parent / "data" / "housing"}"'))
-    r = _cli(str(cfg_path), "--part", "stator")
-    assert r.returncode == 2 and "outside the declared range" in r.stderr
+    code, _, stderr = _cli(cfg_path, "--part", "stator")
+    assert code == 2 and "outside the declared range" in stderr
 
 
 @pytest.mark.parametrize("part", ["KT", "KTA", "stator", "assembly", "housing"])
@@ -134,8 +134,8 @@ def test_stator_calibration_reproduces_table_4_4(config_path, reference):
 
 
 def test_calibration_command_json(config_path):
-    r = subprocess.run([sys.executable, "-m", "motorjax.flexbody.calibrate", str(config_path),
-                        "--part", "stator", "--json"], capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stderr
-    out = json.loads(r.stdout)
+    from motorjax.flexbody.calibrate import main
+    code, stdout, stderr = run_cli(main, config_path, "--part", "stator", "--json")
+    assert code == 0, stderr
+    out = json.loads(stdout)
     assert out["converged"] and max(abs(x) for x in out["error_percent"]) <= 2.0

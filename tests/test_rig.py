@@ -64,6 +64,8 @@ def test_hammer_frf_of_a_part_matches_the_model_frf_within_noise():
     model = np.asarray(frf(windowed)(f))
     good = (coh > 0.98) & (f > 100)
     assert good.sum() > 0.5 * f.size
+    # 5 %: |Ĥ1|'s random error at γ² > 0.98 over 10 averages is √((1−γ²)/(2nγ²)) < 3.2 %
+    # (Bendat & Piersol Eq. 9.73), plus the force window's leakage near the peaks
     np.testing.assert_allclose(np.abs(h1[good]), np.abs(model[good]), rtol=0.05)
 
 
@@ -99,6 +101,7 @@ def test_different_seeds_differ_only_by_the_random_parts(tiny_sets):
     assert not np.array_equal(s_a.data, s_c.data)
     # the deterministic part agrees: the 6X line (≫ noise) within the tacho jitter
     k = int(round(6 * 10000 / 60))
+    # 1 dB: the line's scalloping as the ±3 RPM jitter moves it by up to 0.3 Hz in the bin
     assert 20 * np.log10(s_a.data[k] / s_c.data[k]) == pytest.approx(0.0, abs=1.0)
     f_a = a.get("frf/KT/KT hammer:z/KT hammer:z")
     f_c = c.get("frf/KT/KT hammer:z/KT hammer:z")
@@ -107,7 +110,7 @@ def test_different_seeds_differ_only_by_the_random_parts(tiny_sets):
     for lo, hi in ((900.0, 1100.0), (1950.0, 2150.0)):     # one dominant mode each
         band = (f_a.x >= lo) & (f_a.x <= hi)
         assert f_a.x[band][np.argmax(np.abs(f_a.data[band]))] == \
-            pytest.approx(f_c.x[band][np.argmax(np.abs(f_c.data[band]))], abs=1.0)
+            pytest.approx(f_c.x[band][np.argmax(np.abs(f_c.data[band]))], abs=1.0)  # 1 bin
 
 
 def test_the_default_data_set_is_valid_and_has_fit_and_heldout_records():
@@ -131,6 +134,7 @@ def test_the_measured_campbell_diagram_has_order_lines_with_the_right_slopes():
             near = np.abs(f - centre) < 5
             peaks.append(f[near][np.argmax(row[near])])
         slope = np.polyfit(rpm, peaks, 1)[0]
+        # 0.5 %: peaks picked on the 1 Hz grid over a 100-RPM-step run-up, ±0.5 Hz each
         assert slope == pytest.approx(order / 60, rel=0.005), order
 
 

@@ -59,6 +59,7 @@ def test_default_configuration_is_not_chaotic(model, y0):
     a, _ = integrate_fixed(model, y0, RPM, n_settle, n_samples)
     kicked = y0.at[1].add(1e-6).at[0].add(-1e-6)
     b, _ = integrate_fixed(model, kicked, RPM, n_settle, n_samples)
+    # 0.01 dB: a tenth of the solver-comparison bound; a chaotic orbit differs by dBs
     np.testing.assert_allclose(_order_db(model, b), _order_db(model, a), atol=0.01)
 
 
@@ -158,6 +159,8 @@ def _order_gradient(model, y0, where, index, order):
 def test_gradients_through_the_simulation(model, y0, name, where, index, order):
     g, fd = _order_gradient(model, y0, where, index, order)
     assert np.isfinite(g)
+    # 2 %: central differences at h = 1e-4·v are far closer than that on a smooth line;
+    # 2 % catches a wrong derivative (sign, factor, a path cut) without chasing FD noise
     assert g == pytest.approx(fd, rel=0.02), name
 
 
@@ -178,7 +181,7 @@ def test_gradient_with_respect_to_clearance(model, y0):
     h = 1e-3 * float(c0)
     fd = (float(loss(c0 + h)) - float(loss(c0 - h))) / (2 * h)
     assert np.isfinite(g) and g != 0.0
-    assert g == pytest.approx(fd, rel=0.02)
+    assert g == pytest.approx(fd, rel=0.02)              # as for the gradients above
 
 
 def test_linearisation_matches_the_vector_field_and_keeps_uncoupled_modes(modal_model):
@@ -188,10 +191,12 @@ def test_linearisation_matches_the_vector_field_and_keeps_uncoupled_modes(modal_
     dy = 1e-9 * jnp.ones_like(y0)
     args = {"omega": 2 * np.pi / 60}
     f = lambda y: model.vector_field(0.0, y, args)  # noqa: E731
+    # 1e-5: the central difference's O(dy²) error, dy = 1 nm against µm Hertz deflections
     np.testing.assert_allclose(np.asarray(lin.a @ dy), np.asarray((f(y0 + dy) - f(y0 - dy)) / 2),
                                rtol=1e-5, atol=1e-12)
     # the stator ring modes do not move the bearing seats: unchanged by the rotor
     for f_ring in (1997.0, 3180.0):
+        # 0.5 Hz: half the thesis' 1 Hz reporting grid (the pole itself is exact, see below)
         assert np.min(np.abs(np.asarray(lin.natural_hz) - f_ring * np.sqrt(1 - 0.02**2))) < 0.5
 
 
@@ -240,7 +245,8 @@ def test_gyroscopic_whirl_split_grows_with_speed(modal_model):
                  + float(r.diametral_inertia) + m_r * (float(r.cg_z) - z_c) ** 2)
     omega = 10000 * 2 * np.pi / 60
     assert forward[2] == pytest.approx(float(model.rotor.polar_inertia) * omega / i_d_total
-                                       / (2 * np.pi), rel=0.05)
+                                       / (2 * np.pi), rel=0.05)   # the asymptote
+    # neglects the 5 Hz suspension and the bearings' flexibility: a few per cent
 
 
 def test_em_modal_force_is_the_projection_of_the_armature_forces(model):

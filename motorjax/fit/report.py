@@ -86,10 +86,10 @@ def markdown(result, data_name: str, config_source: str, curves=(), coherence=No
 
 def frf_overlay_png(curves) -> bytes:
     """curves: [(title, freq, measured, before, after)] inertance magnitudes."""
-    from motorjax.plots import plt, png_bytes
+    from motorjax.plots import png_bytes, subplots
 
     n = len(curves)
-    fig, axes = plt.subplots(n, 1, figsize=(9, 2.4 * n), sharex=True, constrained_layout=True)
+    fig, axes = subplots(n, 1, figsize=(9, 2.4 * n), sharex=True)
     for ax, (title, f, meas, b, a) in zip(np.atleast_1d(axes), curves):
         ax.semilogy(f, np.abs(meas), "k", lw=1.0, label="measured (H1)")
         ax.semilogy(f, np.abs(b), "C1--", lw=0.8, label="model before")
@@ -102,9 +102,9 @@ def frf_overlay_png(curves) -> bytes:
 
 
 def spectrum_overlay_png(f, meas, before, after, rpm) -> bytes:
-    from motorjax.plots import plt, png_bytes
+    from motorjax.plots import png_bytes, subplots
 
-    fig, ax = plt.subplots(figsize=(10, 4.5), constrained_layout=True)
+    fig, ax = subplots(figsize=(10, 4.5))
     db = lambda a: 20 * np.log10(np.maximum(np.abs(a), 1e-12))  # noqa: E731
     ax.plot(f, db(meas), "k", lw=0.8, label="measured")
     ax.plot(f, db(before), "C1", lw=0.6, alpha=0.8, label="model before")

@@ -35,9 +35,9 @@ def _node_dir(text: str, names) -> tuple[str, str]:
 
 
 def frf_png(freq_hz, h, title: str) -> bytes:
-    from motorjax.plots import plt, png_bytes
+    from motorjax.plots import png_bytes, subplots
 
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True, constrained_layout=True)
+    fig, (a1, a2) = subplots(2, 1, figsize=(9, 6), sharex=True)
     a1.semilogy(freq_hz, np.abs(h))
     a1.set_ylabel("|inertance| [m/s²/N]")
     a1.set_title(title)
