@@ -102,7 +102,7 @@ def test_outer_race_defect_line_sits_at_bpfo_and_grows_with_depth(cfg):
     levels = []
     for depth in (0.0, 1e-6, 2e-6):
         model = mj.motor_from_config(mj.with_effect(cfg, "outer_race_defect", depth_m=depth))
-        res = mj.steady_state(model, 10000.0)
+        res = mj.steady_state(model, 10000.0, record_s=0.5)       # 2 Hz lines: enough here
         bpfo = _kt_bpfo(model, 10000.0)
         f, a = np.asarray(res.freq_hz), np.asarray(res.amplitude_db)
         if depth > 0:
@@ -175,6 +175,7 @@ def test_contact_angle_shift_moves_the_cage_speed_as_the_contact_circles_say(cfg
     assert float(c.cage_ratio()) == pytest.approx(float(expected), rel=1e-12)
 
 
+@pytest.mark.slow
 def test_inner_race_waviness_with_n_balls_waves_excites_bpfi(cfg):
     def bpfi_level(model):
         res = mj.steady_state(model, 10000.0, record_s=0.5)

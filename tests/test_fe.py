@@ -49,6 +49,7 @@ def test_stiffness_is_linear_in_the_moduli(stator):
     assert abs(diff).max() < 1e-9 * abs(k1).max()
 
 
+@pytest.mark.slow
 def test_square_stator_corners_split_the_n2_pair():
     """An axisymmetric-pitch stator has degenerate in-plane n=2 pairs; square corners (the
     thesis' laminations carry pins at their corners) split the pair, as the measured
@@ -63,6 +64,7 @@ def test_square_stator_corners_split_the_n2_pair():
     assert first_two(HousingGeometry()) > 1.3
 
 
+@pytest.mark.slow
 def test_laminated_stack_at_the_isotropic_shear_modulus_is_the_solid():
     """K_steel(E) + K_shear(G_t = E/(2(1+ν))) is the isotropic steel's stiffness."""
     from skfem import Basis, ElementHex2, ElementVector

@@ -119,6 +119,7 @@ def test_frf_loss_gradient_wrt_effect_parameters_matches_finite_differences(data
     np.testing.assert_allclose(g_ad, g_fd, rtol=0.02)
 
 
+@pytest.mark.slow
 def test_running_loss_gradient_matches_finite_differences_and_is_finite_at_zero_clearance(cfg, data):
     # a non-structural effect's field too (re-applied to the motor at each evaluation)
     fm = FitModel.from_config(mj.with_effect(cfg, "misalignment", force_2x_n=0.5))
@@ -145,6 +146,7 @@ def _components_only(cfg, max_iterations=6):
                        max_iterations=max_iterations)
 
 
+@pytest.mark.slow
 def test_an_interrupted_job_resumes_to_the_same_parameters(cfg, frf_data, tmp_path):
     data = frf_data
     settings = _components_only(cfg)

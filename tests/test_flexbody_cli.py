@@ -86,6 +86,7 @@ def test_modulus_outside_the_declared_range_is_an_error(config_path, tmp_path):
     assert code == 2 and "outside the declared range" in stderr
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("part", ["KT", "KTA", "stator", "assembly", "housing"])
 def test_shipped_reduced_part_matches_full_fe(config_path, part):
     """Elastic modes below 3.5 kHz at the config's moduli: reduced within 0.5 % of full FE

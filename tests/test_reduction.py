@@ -15,11 +15,14 @@ from motorjax.flexbody.reduce import (ReducedModelError, check_parameters, craig
                                       natural_frequencies_full, vertex_dofs)
 
 RANGE = (50e9, 150e9)     # declared armature modulus range [Pa]
+# The reduction method is under test here, not the shipped geometry (that is
+# test_flexbody_cli's): a lattice half as fine in θ and z builds in 6 s instead of 30 s.
+COARSE = HousingGeometry(theta_cells_per_pitch=4, tooth_cells=2, z_cells_stack=2)
 
 
 @pytest.fixture(scope="module")
 def stator():
-    g = HousingGeometry()
+    g = COARSE
     fe = assemble(g, "stator")
     e = {m: DEFAULT_MATERIALS[m].youngs_modulus for m in fe.stiffness}
     rho = {m: DEFAULT_MATERIALS[m].density for m in fe.mass}
@@ -217,7 +220,7 @@ def test_matrix_market_import_reads_the_same_model(stator, tmp_path):
 def test_reduced_frf_matches_a_direct_full_fe_harmonic_solve(stator):
     """Receptance (K − ω²M)⁻¹ of the full FE vs the reduced model, away from resonances."""
     fe, red, e, rho = stator
-    nodes = {nd.name: nd for nd in interface_nodes(HousingGeometry(), "stator")}
+    nodes = {nd.name: nd for nd in interface_nodes(COARSE, "stator")}
     k, m = fe.matrices(material_table(e, rho))
     a_dof = vertex_dofs(fe.basis, fe.basis.mesh, nodes["accelerometer"])[1]
     b_dof = vertex_dofs(fe.basis, fe.basis.mesh, nodes["armature 3"])[0]
@@ -228,7 +231,7 @@ def test_reduced_frf_matches_a_direct_full_fe_harmonic_solve(stator):
     n_el = pf.stiffness.shape[1] - 6
     body = pf.modal_body(ev, rv, jnp.full(n_el, 1e-9), n_modes=n_el, suspension_hz=1e-3,
                          suspension_zeta=1e-9)
-    for f_hz in (500.0, 1250.0, 2600.0):
+    for f_hz in (500.0, 1500.0, 3200.0):
         assert np.min(np.abs(full_hz / f_hz - 1.0)) > 0.05      # away from resonances
         w = 2 * np.pi * f_hz
         force = np.zeros(k.shape[0])

@@ -85,6 +85,7 @@ def tiny_sets(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_same_seed_gives_identical_files(tiny_sets):
     a, b = tiny_sets["a"], tiny_sets["b"]
     names = sorted(p.name for p in a.iterdir())
@@ -93,6 +94,7 @@ def test_same_seed_gives_identical_files(tiny_sets):
         assert (a / name).read_bytes() == (b / name).read_bytes(), name
 
 
+@pytest.mark.slow
 def test_different_seeds_differ_only_by_the_random_parts(tiny_sets):
     a, c = read_set(tiny_sets["a"]), read_set(tiny_sets["c"])
     assert [r.id for r in a.records] == [r.id for r in c.records]

@@ -63,6 +63,7 @@ def test_default_configuration_is_not_chaotic(model, y0):
     np.testing.assert_allclose(_order_db(model, b), _order_db(model, a), atol=0.01)
 
 
+@pytest.mark.slow
 def test_fast_path_agrees_with_scipy_dop853(model, y0):
     """Shaft orders 1X–19X of the fixed-step RK4 path vs solve_ivp DOP853 (tight tol)."""
     settle, record = 0.2, 0.25
@@ -85,6 +86,7 @@ def test_fast_path_agrees_with_scipy_dop853(model, y0):
     np.testing.assert_allclose(db_fast, db_ref, atol=0.1)
 
 
+@pytest.mark.slow
 def test_adaptive_diffrax_path_agrees_with_fast_path(model, y0):
     """Dopri8 (rtol 1e-9) against the fixed-step RK4 path: shaft orders within 0.1 dB
     (a tenth of the 1 dB level weight of the running fit, motorjax.fit.job.LEVEL_SIGMA_DB).
@@ -148,13 +150,16 @@ def _order_gradient(model, y0, where, index, order):
     v0 = pick(base)
     g = float(jax.jit(jax.grad(loss))(v0))
     h = 1e-4 * float(jnp.abs(v0))
-    return g, (float(loss(v0 + h)) - float(loss(v0 - h))) / (2 * h)
+    forward = jax.jit(loss)                          # one compilation for both evaluations
+    return g, (float(forward(v0 + h)) - float(forward(v0 - h))) / (2 * h)
 
 
 @pytest.mark.parametrize("name,where,index,order", [
     ("unbalance mass", lambda m: m.rotor.unbalance_mass, None, 1),
-    ("EM tangential 6X", lambda m: m.excitation.amplitudes, 0, 6),
-    ("modal damping, ring n=2", lambda m: m.housing.zeta, 8, 12),
+    pytest.param("EM tangential 6X", lambda m: m.excitation.amplitudes, 0, 6,
+                 marks=pytest.mark.slow),
+    pytest.param("modal damping, ring n=2", lambda m: m.housing.zeta, 8, 12,
+                 marks=pytest.mark.slow),
 ])
 def test_gradients_through_the_simulation(model, y0, name, where, index, order):
     g, fd = _order_gradient(model, y0, where, index, order)
@@ -164,6 +169,7 @@ def test_gradients_through_the_simulation(model, y0, name, where, index, order):
     assert g == pytest.approx(fd, rel=0.02), name
 
 
+@pytest.mark.slow           # the kernel's gradient at zero clearance: test_bearing.py
 def test_gradient_with_respect_to_clearance(model, y0):
     """The clearance moves the contact circles (cage speed); the sideband line follows."""
     n_settle, n_samples = record_lengths(model, settle_s=0.15, record_s=0.2)
@@ -179,7 +185,8 @@ def test_gradient_with_respect_to_clearance(model, y0):
     c0 = model.bearings[0].clearance
     g = float(jax.grad(loss)(c0))
     h = 1e-3 * float(c0)
-    fd = (float(loss(c0 + h)) - float(loss(c0 - h))) / (2 * h)
+    forward = jax.jit(loss)
+    fd = (float(forward(c0 + h)) - float(forward(c0 - h))) / (2 * h)
     assert np.isfinite(g) and g != 0.0
     assert g == pytest.approx(fd, rel=0.02)              # as for the gradients above
 
@@ -258,6 +265,7 @@ def test_em_modal_force_is_the_projection_of_the_armature_forces(model):
                                np.asarray(direct), rtol=1e-12, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_seat_compliance_restores_the_bearing_modes_of_the_full_housing():
     """60 kept modes against all 150 below 55 kHz (linearised at 10000 RPM): the left-out
     modes soften the bearing seats, so without their compliance the rotor-on-bearing
