@@ -133,6 +133,8 @@ class ExcitationConfig:
     radial_8x_n: float = field(metadata=spec(0.0, 1e3))
     radial_16x_n: float = field(metadata=spec(0.0, 1e3))
     phase_seed: int = field(metadata=spec(0, 2**31 - 1))
+    # 1σ of the per-armature amplitude factors (manufacturing scatter); 0: uniform
+    amplitude_scatter: float = field(default=0.0, metadata=spec(0.0, 0.3))
 
 
 @dataclass(frozen=True)
@@ -171,6 +173,15 @@ class FlexbodyConfig:
     # the left-out modes' static compliance at the bearing seats, in series with the
     # contacts (MotorModel.bearing_forces); off: the seats move with the kept modes only
     seat_compliance: bool = field(default=False, metadata=spec())
+    # log-normal scatter of the elastic modes' damping ratios: ζ_i = ζ·exp(σ z_i), z
+    # standard normal from damping_seed (median ζ, mean ζ·exp(σ²/2)); 0: uniform ζ
+    damping_scatter: float = field(default=0.0, metadata=spec(0.0, 1.0))
+    damping_seed: int = field(default=0, metadata=spec(0, 2**31 - 1))
+    # the parts' densities come from their weighed masses; these factors move them within
+    # the weighing's uncertainty (a truth config's nuisance parameters); 1: as reduced
+    kt_density_scale: float = field(default=1.0, metadata=spec(0.8, 1.2))
+    kta_density_scale: float = field(default=1.0, metadata=spec(0.8, 1.2))
+    stator_density_scale: float = field(default=1.0, metadata=spec(0.8, 1.2))
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,10 @@ thesis). At armature k (angle θ_k) order n gives
     F_k(t) = A_n cos(n Ω t + φ_{n,k}) · e_n(θ_k),   e = e_t (tangential) or e_r (radial),
 
 with amplitudes A_n [N] as parameters and random phases φ_{n,k} drawn uniformly in
-[0, 2π) from a seeded key, as the thesis did.
+[0, 2π) from a seeded key, as the thesis did. A real stator's armatures differ by a few
+per cent (windings, air gap): ``amplitude_scatter`` σ gives each armature and order a
+factor s_{n,k} = 1 + σ z_{n,k}, z standard normal from the same seed, so that
+F_k = A_n s_{n,k} cos(…); σ = 0 (the default) is the uniform stator exactly.
 """
 
 from __future__ import annotations
@@ -23,18 +26,23 @@ AMPLITUDE_KEYS = ("tangential_6x_n", "tangential_12x_n", "tangential_18x_n",
 
 
 class EMForcing(eqx.Module):
-    """Harmonic EM forces: amplitudes (5,) [N], phases (5, n_armatures) [rad]."""
+    """Harmonic EM forces: amplitudes (5,) [N], phases (5, n_armatures) [rad], and
+    optionally per-armature amplitude factors (5, n_armatures) [-] (None: all 1)."""
 
     amplitudes: jax.Array
     phases: jax.Array
     armature_angles: jax.Array
     orders: tuple[int, ...] = eqx.field(static=True, default=ORDERS)
     tangential: tuple[bool, ...] = eqx.field(static=True, default=TANGENTIAL)
+    armature_factors: jax.Array | None = None
 
     def magnitudes(self, t, omega):
         """Signed force magnitudes (n_orders, n_armatures) [N] along each order's direction."""
         orders = jnp.asarray(self.orders, dtype=jnp.float64)[:, None]
-        return self.amplitudes[:, None] * jnp.cos(orders * omega * t + self.phases)
+        amps = self.amplitudes[:, None]
+        if self.armature_factors is not None:
+            amps = amps * self.armature_factors
+        return amps * jnp.cos(orders * omega * t + self.phases)
 
     def directions(self):
         """Unit force directions (n_orders, n_armatures, 3): e_t or e_r at each armature."""
@@ -62,13 +70,18 @@ class EMForcing(eqx.Module):
 
 
 def em_forcing_from_config(cfg, armature_angles) -> EMForcing:
-    """EM forcing with amplitudes from the config and phases from its seed.
+    """EM forcing with amplitudes from the config, phases and (if ``amplitude_scatter``
+    > 0) per-armature factors from its seed (module docstring).
 
     armature_angles: (n_armatures,) angular positions θ_k [rad] of the armature centres.
     """
     angles = jnp.asarray(armature_angles, dtype=jnp.float64)
     key = jax.random.PRNGKey(cfg.phase_seed)
-    phases = jax.random.uniform(key, (len(ORDERS), angles.shape[0]), jnp.float64, 0.0,
-                                2 * jnp.pi)
+    shape = (len(ORDERS), angles.shape[0])
+    phases = jax.random.uniform(key, shape, jnp.float64, 0.0, 2 * jnp.pi)
     amps = jnp.asarray([getattr(cfg, k) for k in AMPLITUDE_KEYS], dtype=jnp.float64)
-    return EMForcing(amps, phases, angles)
+    factors = None
+    if cfg.amplitude_scatter > 0.0:
+        z = jax.random.normal(jax.random.fold_in(key, 1), shape, jnp.float64)
+        factors = 1.0 + cfg.amplitude_scatter * z
+    return EMForcing(amps, phases, angles, armature_factors=factors)

@@ -131,7 +131,11 @@ def test_no_upward_imports():
 
 
 def test_no_private_name_crosses_a_module():
-    bad = [f"{m} imports {name} from {mod}" for m, edges in _imports(_modules()).items()
+    """Nor do the tests and benchmarks reach into a module's private names."""
+    root = PACKAGE.parent
+    users = {**_modules(), **{str(f.relative_to(root)): f for folder in ("tests", "bench")
+                              for f in (root / folder).glob("*.py")}}
+    bad = [f"{m} imports {name} from {mod}" for m, edges in _imports(users).items()
            for mod, name in edges if name.startswith("_") and not name.startswith("__")]
     assert not bad, "\n".join(sorted(bad))
 

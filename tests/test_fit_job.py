@@ -1,7 +1,8 @@
 """The main job (README's first command) on the default rig data: what it recovers.
 
 The rig's truth is the default motor plus compliant joints, lamination damping and a
-5 g sensor (data/README.md), simulated with a finer step. The main job's
+5 g sensor, with every housing mode below 55 kHz, scattered modal damping and EM forces,
+nuisance parameters off their nominal values and a finer step (docs/rig.md). The main job's
 model class (configs/atlas_fit.toml) has those effects, with the sensor mass known and
 the other two free, so every fitted parameter exists in the truth. Tolerances: moduli
 3 % (a natural frequency ∝ √E, so 3 % in E is 1.5 % in f, inside the 2 % a component
@@ -17,6 +18,7 @@ import io
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from motorjax.cli import run
@@ -29,9 +31,33 @@ ROOT = Path(__file__).resolve().parent.parent
 TRUTH = {"armature_modulus_pa": 6.420942e9, "steel_modulus_pa": 1.982036e11,
          "kt_modulus_pa": 5.028230e10, "kt_skirt_modulus_pa": 3.943729e9,
          "kta_modulus_pa": 1.962529e10, "kta_skirt_modulus_pa": 2.063946e10,
-         "unbalance_kg_m": 2.0e-4 * 0.065, "damping_ratio": 0.02,
+         "unbalance_kg_m": 2.0e-4 * 0.065, "damping_ratio": None,   # see _truth_mean_damping
          "tangential_6x_n": 2.0, "tangential_12x_n": 1.0, "tangential_18x_n": 0.5,
          "radial_8x_n": 3.0, "radial_16x_n": 1.0}                   # configs/atlas_truth.toml
+
+
+def _truth_mean_damping() -> float:
+    """The mean of the truth's scattered modal damping ratios over the modes the FRF
+    stages see (every part's elastic modes below 3.2 kHz): what one fitted ζ stands for."""
+    from motorjax import load_config
+    from motorjax.flexbody.housing import load_part, modal_damping
+    from motorjax.io import HAMMER_PARTS
+
+    cfg = load_config(ROOT / "configs" / "atlas_truth.toml")
+    zeta = []
+    for part in HAMMER_PARTS:
+        _, body, e, rho = load_part(cfg, part)
+        n = body.stiffness.shape[1] - 6
+        f = np.asarray(body.natural_frequencies_hz(e, rho, n))
+        zeta.append(np.asarray(modal_damping(cfg.flexbody, n, part))[f < 3200.0])
+    return float(np.mean(np.concatenate(zeta)))
+
+
+@pytest.fixture(scope="module")
+def truth():
+    return {**TRUTH, "damping_ratio": _truth_mean_damping()}
+
+
 TOLERANCE = {**{k: 0.03 for k in TRUTH if k.endswith("modulus_pa")}, "unbalance_kg_m": 0.05,
              "damping_ratio": 0.20,
              **{k: 0.10 for k in TRUTH if k.startswith(("tangential", "radial"))}}
@@ -91,10 +117,10 @@ def test_lamination_loss_factor_is_recovered_within_the_damping_tolerance(job):
 
 
 @pytest.mark.parametrize("name", sorted(TRUTH))
-def test_parameters_in_the_model_class_are_recovered(job, name):
+def test_parameters_in_the_model_class_are_recovered(job, truth, name):
     p = job[1]["parameters"][name]
-    assert abs(p["initial"] / TRUTH[name] - 1) > 0.14            # started 15–30 % away
-    assert p["value"] == pytest.approx(TRUTH[name], rel=TOLERANCE[name])
+    assert abs(p["initial"] / truth[name] - 1) > 0.14            # started 15–30 % away
+    assert p["value"] == pytest.approx(truth[name], rel=TOLERANCE[name])
 
 
 def test_every_em_order_is_fitted_where_it_stands_10_db_above_the_floor(job):

@@ -10,6 +10,7 @@ elastic modes, all with the config's modal damping ratio.
 
 from __future__ import annotations
 
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,8 +35,22 @@ def load_part(cfg, part: str):
     check_parameters(reduced, {m: v for m, v in moduli.items() if m in reduced.modulus_range})
     body = ParametricFlexbody.from_reduced(reduced)
     e = jnp.array([moduli[m] for m in body.materials])
-    rho = jnp.array([reduced.nominal_density[m] for m in body.materials])
+    rho = jnp.array([reduced.nominal_density[m] * density_scale(cfg.flexbody, m)
+                     for m in body.materials])
     return reduced, body, e, rho
+
+
+def density_scale(flexbody, material: str) -> float:
+    """The config's density factor of the part a material belongs to: the KT cover's
+    plate, skirt and joint layer, the KTA cover's, the stator's steel and armatures (the
+    screws keep theirs)."""
+    if material.startswith("KTA"):
+        return flexbody.kta_density_scale
+    if material.startswith("KT"):
+        return flexbody.kt_density_scale
+    if material in ("steel", "armature", "lamination shear"):
+        return flexbody.stator_density_scale
+    return 1.0
 
 
 @dataclass(frozen=True)
@@ -66,11 +81,24 @@ class FEHousing:
         return self.body.materials.index(material)
 
 
+def modal_damping(flexbody, n_modes: int, part: str = "housing") -> jax.Array:
+    """Damping ratios (n_modes,) of a part's elastic modes: ``flexbody.damping_ratio`` on
+    every mode, or with ``damping_scatter`` σ > 0 log-normally scattered per mode,
+    ζ_i = ζ·exp(σ z_i), z standard normal from ``damping_seed`` and the part's name (each
+    part its own stream). A real structure is not uniformly damped; the fitted model
+    class keeps one ζ, so the scatter is the virtual rig's (truth configs)."""
+    if flexbody.damping_scatter == 0.0:
+        return jnp.full(n_modes, flexbody.damping_ratio)
+    rng = np.random.default_rng([flexbody.damping_seed, zlib.crc32(part.encode())])
+    z = rng.standard_normal(n_modes)
+    return jnp.asarray(flexbody.damping_ratio * np.exp(flexbody.damping_scatter * z))
+
+
 def fe_housing(cfg) -> FEHousing:
     """The motor's housing of ``cfg``: the welded assembly with its bearing seats
     (``[flexbody]`` moduli, damping, mode count)."""
     reduced, body, e, rho = load_part(cfg, "housing")
     fb, hs = cfg.flexbody, cfg.housing
-    return FEHousing(body, e, rho, jnp.full(fb.n_modes, fb.damping_ratio),
+    return FEHousing(body, e, rho, modal_damping(fb, fb.n_modes),
                      np.asarray(reduced.node_positions), fb.n_modes, hs.suspension_hz,
                      hs.suspension_damping_ratio)

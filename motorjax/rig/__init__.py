@@ -24,7 +24,7 @@ import numpy as np
 
 from motorjax.effects import on_structure, part_moduli
 from motorjax.assemble import motor_from_config
-from motorjax.flexbody.housing import load_part
+from motorjax.flexbody.housing import load_part, modal_damping
 from motorjax.io.manifest import MeasurementSet, Record
 from motorjax.load import load_config
 from motorjax.rig.acquisition import (HammerSettings, RunningSettings, hammer_test,
@@ -71,7 +71,7 @@ def part_body(cfg, part: str, response_node: str):
     reduced, body, e, rho = load_part(cfg, part)
     e = part_moduli(cfg.effects, body.materials, e)
     n = body.stiffness.shape[1] - 6          # every mode of the reduced model: no truncation
-    mb = body.modal_body(e, rho, jnp.full(n, cfg.flexbody.damping_ratio), n_modes=n,
+    mb = body.modal_body(e, rho, modal_damping(cfg.flexbody, n, part), n_modes=n,
                          suspension_hz=cfg.housing.suspension_hz,
                          suspension_zeta=cfg.housing.suspension_damping_ratio)
     return on_structure(mb, cfg.effects, response_node)

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from motorjax.cli import atomic_write_bytes, run
+from motorjax.cli import atomic_write_bytes, run, use_all_cpu_cores
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -46,4 +46,5 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
+    use_all_cpu_cores()                  # the twin's sweep is sharded over the cores
     sys.exit(run(main))
