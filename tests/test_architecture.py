@@ -170,9 +170,10 @@ def test_importing_the_library_changes_no_environment_variable():
     assert run.returncode == 0, run.stderr[-2000:]
 
 
-def test_the_sharding_entry_point_sets_xla_flags_only_when_run():
-    src = (PACKAGE / "sweep.py").read_text()
-    top_calls = [n for n in ast.parse(src).body
-                 if isinstance(n, ast.Expr) and isinstance(n.value, ast.Call)]
-    assert not top_calls, "module-level calls with side effects"
-    assert "use_all_cpu_cores()" in src.split('if __name__ == "__main__":', 1)[1]
+def test_the_sharding_entry_points_set_xla_flags_only_when_run():
+    for path in (PACKAGE / "sweep.py", PACKAGE / "rig" / "__main__.py"):
+        src = path.read_text()
+        top_calls = [n for n in ast.parse(src).body
+                     if isinstance(n, ast.Expr) and isinstance(n.value, ast.Call)]
+        assert not top_calls, f"{path}: module-level calls with side effects"
+        assert "use_all_cpu_cores()" in src.split('if __name__ == "__main__":', 1)[1], path
