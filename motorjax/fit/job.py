@@ -171,6 +171,11 @@ class RunningTarget:
     def from_record(cls, rec) -> "RunningTarget":
         """Measured features; the sideband spacing and levels only where the pair stands
         at least 10 dB above the noise floor (else the estimator would pick noise)."""
+        step = float(rec.x[1] - rec.x[0])
+        if abs(rec.x[0]) > 1e-9 * step or not np.allclose(np.diff(rec.x), step, rtol=1e-9,
+                                                             atol=0.0):
+            raise FitError(f"record {rec.id!r}: the spectrum's frequencies must be the uniform "
+                           f"grid 0, df, 2 df, … of an FFT; got {rec.x[0]:g}, {rec.x[1]:g}, …")
         shaft = rec.rpm / 60.0
         floor = noise_floor_power(rec.x, rec.data)
         spacing = measured_spacing_hz(rec.x, rec.data, shaft)
@@ -181,11 +186,6 @@ class RunningTarget:
         if min(feats[k] for k in sidebands) < floor_db + 10.0:
             spacing = None
             feats = {k: v for k, v in feats.items() if k not in sidebands}
-        step = float(rec.x[1] - rec.x[0])
-        if abs(rec.x[0]) > 1e-9 * step or not np.allclose(np.diff(rec.x), step, rtol=1e-9,
-                                                             atol=0.0):
-            raise FitError(f"record {rec.id!r}: the spectrum's frequencies must be the uniform "
-                           f"grid 0, df, 2 df, … of an FFT; got {rec.x[0]:g}, {rec.x[1]:g}, …")
         return cls(rec.rpm, feats, spacing, floor, rec.x.size, step, rec.id)
 
     def check_grid(self, freq_hz) -> None:
