@@ -94,7 +94,7 @@ def main():
           f"{t_g * 1e3:.1f} ms")
 
     ns, nr = record_lengths(mj.atlas_example())
-    for name, m in (("config-modal housing (14 modes)", mj.atlas_example(housing={"model": "modes"})),
+    for name, m in (("config-modal housing (14 modes)", mj.atlas_example(housing={"model": "modes"}, flexbody={"seat_compliance": False})),
                     (f"FE housing ({6 + n} modes + residual, the default)", mj.atlas_example()),
                     ("FE housing with the seat compliance",
                      mj.atlas_example(flexbody={"seat_compliance": True}))):

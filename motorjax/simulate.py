@@ -210,15 +210,23 @@ def steady_state(model: MotorModel, rpm, *, method: str = "fixed", y0=None,
     if y0 is None:
         y0 = static_equilibrium(model)
     if method == "fixed":
-        signal, _ = integrate_fixed(model, y0, rpm, n_settle, n_samples)
-        ok = jnp.asarray(True)
-    elif method == "adaptive":
+        # one compiled function per model structure and record length: a repeated call
+        # with new parameter values or a new speed runs without recompiling
+        return _steady_fixed(model, y0, jnp.asarray(rpm, dtype=jnp.float64), n_settle,
+                             n_samples)
+    if method == "adaptive":
         signal, sol = integrate_adaptive(model, y0, rpm, n_settle, n_samples,
                                          **adaptive_options)
         ok = sol.result == diffrax.RESULTS.successful
-    else:
-        raise ValueError(f"unknown method {method!r}; expected 'fixed' or 'adaptive'")
-    return _finish(model, rpm, signal, ok, n_settle)
+        return _finish(model, rpm, signal, ok, n_settle)
+    raise ValueError(f"unknown method {method!r}; expected 'fixed' or 'adaptive'")
+
+
+@eqx.filter_jit
+def _steady_fixed(model, y0, rpm, n_settle: int, n_samples: int) -> SteadyState:
+    """The fixed-step steady state, compiled once per (model structure, lengths)."""
+    signal, _ = integrate_fixed(model, y0, rpm, n_settle, n_samples)
+    return _finish(model, rpm, signal, jnp.asarray(True), n_settle)
 
 
 # --------------------------------------------------------------------------- sweeps

@@ -58,7 +58,7 @@ def m3_modal(rpm):
     """M3 on the assumed modal housing. With the FE housing (the default) the lower 7X
     sideband falls more than 80 dB under the 7X line, inside its Hann leakage skirt, so
     the pair at 7X is checked on the modal housing (the mechanism is the bearing's)."""
-    return _run(rpm, housing={"model": "modes"})
+    return _run(rpm, housing={"model": "modes"}, flexbody={"seat_compliance": False})
 
 
 @pytest.mark.parametrize("order,key,housing", [(2, "sideband_spacing_2x_hz", "fe"),

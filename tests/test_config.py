@@ -76,6 +76,6 @@ def test_invalid_toml(tmp_path):
 
 
 def test_a_switch_must_be_true_or_false(config_path, tmp_path):
-    p = _with(config_path, tmp_path, "seat_compliance = false", 'seat_compliance = "yes"')
+    p = _with(config_path, tmp_path, "seat_compliance = true", 'seat_compliance = "yes"')
     with pytest.raises(ConfigError, match="flexbody.seat_compliance.*expected true or false"):
         load_config(p)

@@ -147,10 +147,14 @@ def _components_only(cfg, max_iterations=6):
 
 
 @pytest.mark.slow
-def test_an_interrupted_job_resumes_to_the_same_parameters(cfg, frf_data, tmp_path):
+@pytest.mark.parametrize("search", [False, pytest.param(True, marks=pytest.mark.slow)])
+def test_an_interrupted_job_resumes_to_the_same_parameters(cfg, frf_data, tmp_path, search):
+    """Killed in its first local fit, resumed from the checkpoint: the same result (with
+    the start search: three starts, the checkpoint records which one ran)."""
     data = frf_data
     settings = _components_only(cfg)
-    full = fit(cfg, data, settings=settings, out_dir=tmp_path / "full", progress=lambda *_: None)
+    full = fit(cfg, data, settings=settings, out_dir=tmp_path / "full", search=search,
+               progress=lambda *_: None)
 
     class Killed(Exception):
         pass
@@ -161,10 +165,10 @@ def test_an_interrupted_job_resumes_to_the_same_parameters(cfg, frf_data, tmp_pa
             raise Killed
     (tmp_path / "cut").mkdir()
     with pytest.raises(Killed):
-        fit(cfg, data, settings=settings, out_dir=tmp_path / "cut", progress=dying)
+        fit(cfg, data, settings=settings, out_dir=tmp_path / "cut", search=search, progress=dying)
     ckpt = json.loads((tmp_path / "cut" / ".checkpoint.json").read_text())
     assert ckpt["lm"]["iteration"] >= 1
-    resumed = fit(cfg, data, settings=settings, out_dir=tmp_path / "cut", resume=True,
+    resumed = fit(cfg, data, settings=settings, out_dir=tmp_path / "cut", resume=True, search=search,
                   progress=lambda *_: None)
     for name, p in full.parameters.items():
         assert resumed.parameters[name]["value"] == pytest.approx(p["value"], rel=1e-10)
@@ -199,7 +203,7 @@ def test_bad_inputs_give_clear_errors_and_no_outputs(cfg, tmp_path):
 
 def test_a_fit_stopped_by_the_iteration_cap_says_so(cfg, frf_data):
     settings = _components_only(cfg, max_iterations=1)
-    res = fit(cfg, frf_data, settings=settings, progress=lambda *_: None)
+    res = fit(cfg, frf_data, settings=settings, search=False, progress=lambda *_: None)
     assert res.converged is False
     assert any("did not converge" in m and "iteration cap" in m for m in res.messages)
     assert res.to_json()["converged"] is False
@@ -211,7 +215,7 @@ def test_a_gaussian_prior_pulls_a_parameter_by_its_weight(cfg, frf_data, tmp_pat
     base = _components_only(cfg)
     settings = FitSettings(free=base.free, initial=base.initial, max_iterations=6,
                            prior={"armature_modulus_pa": (8.0e9, 8.0e5)})
-    res = fit(cfg, frf_data, settings=settings, progress=lambda *_: None)
+    res = fit(cfg, frf_data, settings=settings, search=False, progress=lambda *_: None)
     e = res.parameters["armature_modulus_pa"]["value"]
     assert e == pytest.approx(8.0e9, rel=0.01) and abs(e / 6.415005e9 - 1) > 0.2
     bad = tmp_path / "prior.toml"
@@ -226,7 +230,7 @@ def test_a_parameter_the_data_cannot_see_gets_null_std_and_correlations(cfg, frf
     and the job says the data do not determine it."""
     settings = FitSettings(free=("armature_modulus_pa", "screw_modulus_pa"),
                            initial={"armature_modulus_pa": 7.0e9}, max_iterations=2)
-    res = fit(cfg, frf_data, settings=settings, progress=lambda *_: None)
+    res = fit(cfg, frf_data, settings=settings, search=False, progress=lambda *_: None)
     stage = res.stages[0]
     assert stage["unseen"] == ["screw_modulus_pa"]
     assert res.parameters["screw_modulus_pa"]["std"] is None

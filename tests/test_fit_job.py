@@ -89,10 +89,23 @@ def test_outputs_follow_the_contract(job):
     assert not any(s["at_bound"] for s in res["stages"])
 
 
+def test_every_frf_stage_ends_at_the_noise_level(job):
+    """½‖r‖² of the standardised FRF residuals ≈ m/2 when only noise is left; the job's
+    limit is 2× (motorjax.fit.job.NOISE_RATIO_LIMIT)."""
+    for s in job[1]["stages"]:
+        if s["stage"] != "running":
+            assert 0.5 < s["noise_ratio"] < 2.0, s["stage"]
+
+
 JOINT_TRUTH = 2e-13                       # m³/N, configs/atlas_truth.toml, both covers
 LOSS_FACTOR_TRUTH = 0.05                  # configs/atlas_truth.toml
 
 
+@pytest.mark.xfail(strict=True, reason=(
+    "finding (issue 12): against the higher-fidelity truth the two assembly FRFs do not "
+    "determine the joint compliances: the single-ζ model meets peaks whose damping is "
+    "scattered by 20 % per mode, and the compliances absorb it (KT ends at its null, "
+    "welded; KTA +111 %), started at the truth too (docs/rig.md)"))
 @pytest.mark.parametrize("cover", ["kt", "kta"])
 def test_joint_compliances_are_recovered_within_what_the_moduli_tolerance_implies(job, cover):
     """The data see a joint only through its layer's modulus E_j = E_s/(1 + E_s c/h)

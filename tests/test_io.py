@@ -175,3 +175,20 @@ def test_a_coherence_outside_0_1_is_an_error_not_clipped(tmp_path):
                      coh.role, coh.x, np.where(coh.x == 100.0, 1.2, coh.data))
     write_set(tmp_path, MeasurementSet(mset.name, tuple(recs), mset.nodes, True, "bad"))
     _expect(tmp_path, r"coherence\.uff", r"KT/coh", r"field data", r"within \[0, 1\]", r"1\.2")
+
+
+def test_the_window_time_constant_and_a_multiline_description_round_trip(tmp_path):
+    """exponential_window_s (optional) survives the manifest; a description with line
+    breaks and quotes is escaped, not written as broken TOML."""
+    import dataclasses
+    mset = dataclasses.replace(_set(), description='line 1\nline "2"\t\\ end',
+                               exponential_window_s=0.217)
+    write_set(tmp_path, mset)
+    back = read_set(tmp_path)
+    assert back.exponential_window_s == 0.217
+    assert back.description == mset.description
+    text = (tmp_path / "manifest.toml").read_text()
+    (tmp_path / "manifest.toml").write_text(text.replace("exponential_window_s = 0.217",
+                                                         "exponential_window_s = -1.0"))
+    with pytest.raises(MeasurementError, match="exponential_window_s must be"):
+        read_set(tmp_path)

@@ -9,8 +9,13 @@ import numpy as np
 import pytest
 
 from motorjax import load_config
+from motorjax.flexbody.housing import modal_damping
 from motorjax.io import read_set, write_set
-from motorjax.rig import RigSettings, measure, part_body
+from motorjax.assemble import motor_from_config
+from motorjax.rig import RigSettings, hammer_record, jittered_speeds, measure, part_body, \
+    running_records
+from motorjax.rig.fidelity import differing_axes
+from motorjax.simulate import sweep
 from motorjax.rig.acquisition import HammerSettings, hammer_test
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -152,3 +157,64 @@ def test_the_measured_campbell_diagram_shows_the_resonance_regions():
     housing = mj.motor_from_config(load_config(TRUTH)).housing
     natural = np.asarray(housing.omega[6:]) / (2 * np.pi)
     assert np.min(np.abs(natural / (16 * rpm[k] / 60) - 1)) < 0.03
+
+
+# ----------------------------------------------------------- the shipped data set
+
+def test_a_shipped_hammer_frf_regenerates_from_the_committed_code_and_seed():
+    """data/atlas_rig is python -m motorjax.rig configs/atlas_truth.toml --seed 0: each
+    record has its own stream, so one hammer test regenerates alone (1e-9 relative;
+    UFF58 stores 17 significant digits)."""
+    shipped = read_set(DATA)
+    cfg = load_config(TRUTH)
+    frf, coh = hammer_record(cfg, "KT", "KT hammer:z", "KT hammer:z", "fit", seed=0)
+    for new in (frf, coh):
+        old = shipped.get(new.id)
+        np.testing.assert_allclose(new.x, old.x, rtol=1e-12)
+        np.testing.assert_allclose(new.data, old.data, rtol=1e-9, atol=0.0)
+
+
+@pytest.mark.slow
+def test_a_shipped_running_spectrum_regenerates_from_the_committed_code_and_seed():
+    shipped = read_set(DATA)
+    cfg = load_config(TRUTH)
+    settings = RigSettings()
+    rpm = settings.other_rpm[0]
+    model = motor_from_config(cfg)
+    speeds = jittered_speeds(rpm, 0, settings)
+    acc = np.asarray(sweep(model, speeds).acceleration)
+    new = running_records(cfg, rpm, acc, model.settings.sample_hz, 0, settings)[0]
+    old = shipped.get(new.id)
+    # relative to the record's norm: the shipped sweep ran 48 speeds sharded over two
+    # devices, this one 4 on one, and the different batching reorders float sums
+    # (4.6e-9 relative in a few bins 40 dB under the lines, 1e-16 of the signal)
+    assert np.linalg.norm(new.data - old.data) <= 1e-9 * np.linalg.norm(old.data)
+    assert np.max(np.abs(new.data - old.data)) <= 1e-9 * np.max(old.data)
+
+
+def test_the_truth_differs_from_the_fitted_model_on_every_fidelity_axis():
+    """Issue 12: mode count, seat compliance (on in both: the truth keeps it with its
+    150 modes), damping scatter, EM scatter, nuisance parameters."""
+    truth, model = load_config(TRUTH), load_config(ROOT / "configs" / "atlas_fit.toml")
+    assert truth.flexbody.n_modes == 150 > model.flexbody.n_modes
+    assert truth.flexbody.seat_compliance and model.flexbody.seat_compliance
+    assert truth.flexbody.damping_scatter >= 0.1 and model.flexbody.damping_scatter == 0.0
+    assert truth.excitation.amplitude_scatter > 0.0 == model.excitation.amplitude_scatter
+    moved = {label for label, _ in differing_axes(truth, model)}
+    assert {"lamination shear modulus", "part densities", "suspension", "RK4 step",
+            "retained modes (at the step they need)", "modal damping scatter",
+            "EM amplitude scatter"} <= moved
+    # the nuisance values are off by a few per cent, not more
+    for a, b in ((truth.flexbody.lamination_shear_modulus_pa,
+                  model.flexbody.lamination_shear_modulus_pa),
+                 (truth.housing.suspension_hz, model.housing.suspension_hz),
+                 (truth.flexbody.kt_density_scale, model.flexbody.kt_density_scale)):
+        assert 0.005 < abs(a / b - 1) < 0.1
+
+
+def test_the_truths_damping_is_scattered_per_mode_and_the_models_uniform():
+    truth, model = load_config(TRUTH), load_config(ROOT / "configs" / "atlas_fit.toml")
+    z_truth = np.asarray(modal_damping(truth.flexbody, 150, "assembly"))
+    z_model = np.asarray(modal_damping(model.flexbody, 60, "assembly"))
+    assert np.std(np.log(z_truth)) == pytest.approx(0.2, rel=0.15)    # σ, 150 draws: ±12 %
+    assert np.all(z_model == model.flexbody.damping_ratio)

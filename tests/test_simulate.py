@@ -32,7 +32,7 @@ def y0(model):
 def modal_model():
     """The motor on the assumed modal housing (config modes: ring modes leave the seats
     still, and the housing's mass and inertia are the config's), for closed-form checks."""
-    return mj.atlas_example(housing={"model": "modes"})
+    return mj.atlas_example(housing={"model": "modes"}, flexbody={"seat_compliance": False})
 
 
 def test_static_equilibrium_balances_the_rotor_weight(model, y0):
@@ -292,3 +292,26 @@ def test_seat_compliance_needs_the_fe_housing():
     cfg = cfg.replace("housing", model="modes").replace("flexbody", seat_compliance=True)
     with pytest.raises(ConfigError, match="seat_compliance = true needs the FE housing"):
         mj.motor_from_config(cfg)
+
+
+def test_a_repeated_steady_state_compiles_nothing(caplog):
+    """The fixed-step steady state is compiled once per model structure: a second call
+    with a new speed and new parameter values (same shapes) compiles nothing."""
+    import logging
+
+    import equinox as eqx
+
+    model = mj.motor_from_config(mj.atlas_config())
+    mj.steady_state(model, 9000.0, settle_s=0.01, record_s=0.05)
+    other = eqx.tree_at(lambda m: m.excitation.amplitudes, model,
+                        model.excitation.amplitudes * 1.1)
+    jax.config.update("jax_log_compiles", True)
+    try:
+        with caplog.at_level(logging.WARNING):
+            caplog.clear()
+            mj.steady_state(other, 9100.0, settle_s=0.01, record_s=0.05)
+    finally:
+        jax.config.update("jax_log_compiles", False)
+    compiled = [r.getMessage() for r in caplog.records if "Compiling" in r.getMessage()
+                and "_steady_fixed" in r.getMessage()]
+    assert not compiled, compiled

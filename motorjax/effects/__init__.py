@@ -113,12 +113,16 @@ def part_moduli(effects: dict, materials: tuple, modulus):
 
 
 def on_structure(body, effects: dict, response_node: str):
-    """A free-free structure's ModalBody under the structural ``effects``: the
-    lamination damping where it has armatures, the sensor mass at the response node
-    (a hammer test's accelerometer sits where the response is measured)."""
+    """A free-free structure's ModalBody under the structural ``effects``, applied in the
+    registry's order (:data:`NAMES`) as on the motor's housing: the sensor mass at the
+    response node (a hammer test's accelerometer sits where the response is measured),
+    then the lamination damping where the structure has armatures."""
     arm = tuple(i for i, n in enumerate(body.node_names) if is_armature(n))
-    if "lamination_damping" in effects and arm:
-        body = damp_axial_modes(body, arm, effects["lamination_damping"].loss_factor)
-    if "sensor_mass" in effects and not is_null(effects["sensor_mass"].mass_kg):
-        body = add_point_mass(body, response_node, effects["sensor_mass"].mass_kg)
+    for name in NAMES:
+        if name not in effects:
+            continue
+        if name == "sensor_mass" and not is_null(effects[name].mass_kg):
+            body = add_point_mass(body, response_node, effects[name].mass_kg)
+        elif name == "lamination_damping" and arm:
+            body = damp_axial_modes(body, arm, effects[name].loss_factor)
     return body

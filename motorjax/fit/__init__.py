@@ -6,6 +6,8 @@ module         role
 ``settings``   the ``[fit]`` table: free parameters, start values, priors, data
 ``model``      FitModel: parameter values (:mod:`motorjax.parameters`) → motor and parts
 ``features``   spectral and FRF features and residuals, alike for model and data
+``modal``      the measured modes: LSCF poles (sdypy-EMA), window-corrected damping
+``search``     the FRF stages' starts: vmapped grid over the mode-setting parameters
 ``optimise``   Levenberg–Marquardt with JAX Jacobians, checkpoint and resume
 ``job``        the staged job: components → assembly → running motor
 ``report``     report.md and the overlay plots

@@ -92,9 +92,8 @@ def write_outputs(out: Path, result, cfg, data, log) -> None:
     curves, coherence = [], {}
     for rec, coh in frf_pairs(data, HAMMER_PARTS, FIT):
         coherence[rec.id] = coh.data
-        hs = [np.asarray(fm.part_body(rec.part, v, rec.response[0]).frf(
-            2 * np.pi * jnp.asarray(rec.x), rec.response[0], rec.response[1], rec.reference[0],
-            rec.reference[1])) for v in (before, after)]
+        hs = [np.asarray(fm.hammer_frf(rec, v, data.exponential_window_s))
+              for v in (before, after)]
         curves.append((rec.id, rec.x, rec.data, *hs))
     if curves:
         atomic_write_bytes(out / "frf_overlay.png", report.frf_overlay_png(curves))

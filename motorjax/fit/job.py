@@ -40,7 +40,9 @@ from motorjax.effects import NAMES, STRUCTURAL
 from motorjax.excitation import AMPLITUDE_KEYS
 from motorjax.fit.features import (frf_rms_db, frf_standardised_residuals, measured_spacing_hz,
                                    model_spacing_hz, noise_floor_power, spectrum_features)
+from motorjax.fit.modal import median_damping, record_modes
 from motorjax.fit.model import FitModel
+from motorjax.fit.search import multi_starts
 from motorjax.fit.optimise import LMState, levenberg_marquardt
 from motorjax.fit.settings import FitSettings
 from motorjax.io import COHERENCE, FIT, FRF, HAMMER_PARTS, MOTOR, ROLES, SPECTRUM
@@ -57,15 +59,20 @@ class Stage:
     parameters: tuple[str, ...]
     effects: tuple[str, ...]
     parts: tuple[str, ...]
+    grid: tuple[str, ...] = ()     # the mode-setting parameters searched on a grid first
 
 
+JOINTS = ("joint_compliance.kt_compliance_m3_per_n", "joint_compliance.kta_compliance_m3_per_n")
 STAGES = (
-    Stage("components", (*MODULI, "damping_ratio"), ("sensor_mass",), ("KT", "KTA", "stator")),
+    Stage("components", (*MODULI, "damping_ratio"), ("sensor_mass",), ("KT", "KTA", "stator"),
+          MODULI),
     Stage("assembly", ("damping_ratio",), ("joint_compliance", "lamination_damping"),
-          ("assembly",)),
+          ("assembly",), JOINTS),
     Stage("running", ("unbalance_kg_m", "unbalance_phase_rad", *AMPLITUDE_KEYS, "clearance_m"),
           tuple(n for n in NAMES if n not in STRUCTURAL), (MOTOR,)),
 )
+NOISE_RATIO_LIMIT = 2.0       # a stage whose cost exceeds this × the noise level did not fit
+STARTS = 3                    # local fits per FRF stage, from the best distinct grid points
 RUNNING_RPM = 10000.0
 LEVEL_SIGMA_DB = 1.0          # weight of a spectral level residual
 SPACING_SIGMA_HZ = 0.01       # weight of the sideband-spacing residual
@@ -119,26 +126,42 @@ def stage_free(names, effects, free) -> list:
     return [n for n in free if n in names or effect_of(n) in effects]
 
 
-def check_data(settings: FitSettings, data) -> None:
-    """Every free parameter must have data that sees it (clear error otherwise)."""
+def has_stage_data(stage: Stage, data) -> bool:
+    """Whether the set holds the fit records a stage needs."""
+    if stage.name == "running":
+        return spectrum_record(data, RUNNING_RPM, FIT) is not None
+    return bool(frf_pairs(data, stage.parts, FIT))
+
+
+def stages_to_run(settings: FitSettings, data) -> list[tuple[int, Stage, list]]:
+    """(index, stage, free) of the stages that run: those with free parameters and data.
+    Every free parameter must have data that sees it (clear error otherwise); a stage
+    without data is skipped if another stage fits all its free parameters (a set with
+    the stator FRFs alone still fits the damping in the components stage)."""
+    out, covered = [], set()
+    for i, stage in enumerate(STAGES):
+        free = stage_free(stage.parameters, stage.effects, settings.free)
+        if free and has_stage_data(stage, data):
+            out.append((i, stage, free))
+            covered.update(free)
     for stage in STAGES:
         free = stage_free(stage.parameters, stage.effects, settings.free)
-        if not free:
-            continue
-        if stage.name == "running":
-            if spectrum_record(data, RUNNING_RPM, FIT) is None:
-                raise FitError(f"fit.free has {free} but the measurement set {data.name!r} has "
-                               f"no spectrum at {RUNNING_RPM:.0f} RPM with role fit")
-        elif not frf_pairs(data, stage.parts, FIT):
+        if not set(free) <= covered:
+            what = (f"no spectrum at {RUNNING_RPM:.0f} RPM" if stage.name == "running"
+                    else f"no FRF of {'/'.join(stage.parts)}")
             raise FitError(f"fit.free has {free} but the measurement set {data.name!r} has "
-                           f"no FRF of {'/'.join(stage.parts)} with role fit")
+                           f"{what} with role fit")
+    return out
 
 
 # ------------------------------------------------------------------------ residuals
 
-def frf_stage_residual(fm: FitModel, pairs, names, fixed: dict, averages: int):
+def frf_stage_residual(fm: FitModel, pairs, names, fixed: dict, averages: int,
+                       window_s: float | None = None):
     """u ↦ stacked FRF residuals / σ for the records in ``pairs`` (σ: model-error floor
-    and the H1 random error of ``averages`` averages, :mod:`motorjax.fit.features`)."""
+    and the H1 random error of ``averages`` averages, :mod:`motorjax.fit.features`);
+    the model seen through the hammer tests' exponential window of time constant
+    ``window_s`` (:meth:`FitModel.hammer_frf`)."""
     specs = [PARAMETERS[n] for n in names]
 
     def residual(u):
@@ -146,9 +169,7 @@ def frf_stage_residual(fm: FitModel, pairs, names, fixed: dict, averages: int):
         values.update({p.name: p.to_physical(u[i]) for i, p in enumerate(specs)})
         out = []
         for rec, coh in pairs:
-            body = fm.part_body(rec.part, values, rec.response[0])
-            h = body.frf(2 * jnp.pi * jnp.asarray(rec.x), rec.response[0], rec.response[1],
-                         rec.reference[0], rec.reference[1], kind="inertance")
+            h = fm.hammer_frf(rec, values, window_s)
             out.append(frf_standardised_residuals(h, rec.data, coh.data, rec.x, averages,
                                                   FRF_SIGMA_LN))
         return jnp.concatenate(out)
@@ -253,9 +274,7 @@ def metrics(fm: FitModel, values: dict, data) -> dict:
     out = {}
     for role in ROLES:
         for rec, coh in frf_pairs(data, HAMMER_PARTS, role):
-            body = fm.part_body(rec.part, values, rec.response[0])
-            h = body.frf(2 * jnp.pi * jnp.asarray(rec.x), rec.response[0], rec.response[1],
-                         rec.reference[0], rec.reference[1], kind="inertance")
+            h = fm.hammer_frf(rec, values, data.exponential_window_s)
             out[f"{role} FRF rms dB: {rec.id}"] = frf_rms_db(np.asarray(h), rec.data, coh.data,
                                                             rec.x)
     for rec in data.records:
@@ -301,16 +320,130 @@ def _covariance(j, r_cost, n_res, names, u):
     return std, corr
 
 
+@dataclass
+class StageProblem:
+    """One stage's least-squares problem: r(u) (with priors), the starts of its local
+    fits, the number of data residuals and what the start search found."""
+
+    name: str
+    residual: object
+    starts: list
+    n_data: int
+    can_move_modes: bool          # some free parameter is a grid (mode-setting) one
+    search: dict
+    jacobians: dict = field(default_factory=dict)
+
+
+def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSettings,
+                   search_starts: bool, progress) -> StageProblem:
+    """The residual and the starts of a stage: for an FRF stage the damping start from
+    the measured modes (if the damping is first fitted here) and the grid search
+    (:mod:`motorjax.fit.search`)."""
+    values = {k: float(v) for k, v in state["values"].items()}
+    search: dict = {}
+    jvals = lambda v: {k: jnp.asarray(x, dtype=jnp.float64) for k, x in v.items()}  # noqa: E731
+    if spec.name == "running":
+        target = RunningTarget.from_record(spectrum_record(data, RUNNING_RPM, FIT))
+        base = running_residual(fm, target, free, jvals({k: v for k, v in values.items()
+                                                         if k not in free}))
+        grid_parts: dict = {}
+    else:
+        pairs = frf_pairs(data, spec.parts, FIT)
+        fitted_before = {n for st in state["stages"] for n in st["free"]}
+        if search_starts and "damping_ratio" in free and "damping_ratio" not in fitted_before:
+            modes = record_modes(pairs, data.exponential_window_s)
+            search["measured_modes"] = {k: [[m.frequency_hz, m.damping_ratio] for m in ms]
+                                        for k, ms in modes.items()}
+            zeta = median_damping(modes)
+            p = PARAMETERS["damping_ratio"]
+            if zeta is not None and p.lo < zeta < p.hi:
+                values["damping_ratio"] = zeta
+                search["start_damping_ratio"] = zeta
+                progress(f"{spec.name}: damping start {zeta:.4g}, the median of "
+                         f"{sum(map(len, modes.values()))} modes identified (LSCF)")
+        fixed = jvals({k: v for k, v in values.items() if k not in free})
+        tau = data.exponential_window_s
+        base = frf_stage_residual(fm, pairs, free, fixed, settings.frf_averages, tau)
+        grid_parts = {part: frf_stage_residual(fm, [q for q in pairs if q[0].part == part], free,
+                                               fixed, settings.frf_averages, tau)
+                      for part in spec.parts if any(q[0].part == part for q in pairs)}
+    u0 = np.asarray([PARAMETERS[n].to_internal(values[n]) for n in free])
+    starts = [u0]
+    can_move = any(n in spec.grid for n in free)
+    if can_move and search_starts:
+        starts, search["grid"] = multi_starts(grid_parts, free, u0, values, spec.grid, STARTS,
+                                              progress)
+    n_data = int(jax.eval_shape(base, jnp.asarray(u0)).shape[0])
+    return StageProblem(spec.name, with_prior(base, free, settings.prior), starts, n_data,
+                        can_move, search)
+
+
+def _stage_record(stage: StageProblem, free, state) -> dict:
+    """The stage's entry in fit.json: the best start's result, its uncertainties and the
+    noise-level test (module docstring)."""
+    finals = [LMState.from_json(f) for f in state["finals"]]
+    k_best = int(np.argmin([f.cost for f in finals]))
+    st = finals[k_best]
+    u = np.asarray(st.u)
+    jac = stage.jacobians.get(k_best)
+    if jac is None:
+        jac = np.asarray(jax.jacfwd(stage.residual)(jnp.asarray(u)))
+    fitted = {n: float(PARAMETERS[n].to_physical(u[i])) for i, n in enumerate(free)}
+    std, corr = _covariance(jac, st.cost, jac.shape[0], free, u)
+    at_bound = [n for n in free if PARAMETERS[n].at_bound(fitted[n])]
+    # an effect's field at the lower end of a range that starts at its null value: the
+    # data prefer the effect absent (a welded joint), a constrained minimum, not a failure
+    at_null = [n for n in at_bound if PARAMETERS[n].effect is not None
+               and fitted[n] < PARAMETERS[n].lo * 10 and PARAMETERS[n].transform == "log"]
+    at_bound = [n for n in at_bound if n not in at_null]
+    unseen = [n for i, n in enumerate(free) if not np.any(jac[:, i]) and n not in at_null]
+    std = [None if n in at_bound or n in at_null or n in unseen or not np.isfinite(v)
+           else float(v) for n, v in zip(free, std)]
+    calibrated = stage.name != "running"
+    noise = 0.5 * stage.n_data
+    ratio = st.cost / noise if calibrated else None
+    return {
+        "stage": stage.name, "free": free, "iterations": sum(f.iteration for f in finals),
+        "converged": st.converged, "reason": st.reason, "cost_before": st.history[0]["cost"],
+        "cost_after": st.cost, "evaluations": sum(f.evaluations for f in finals),
+        "jacobians": sum(f.jacobians for f in finals), "at_bound": at_bound, "at_null": at_null,
+        "unseen": unseen,
+        "std": dict(zip(free, std)),
+        # undefined correlations (a parameter the data do not see) stay null, not 0
+        "correlation": [[float(c) if np.isfinite(c) else None for c in row] for row in corr],
+        "n_residuals": stage.n_data, "noise_level": noise if calibrated else None,
+        "noise_ratio": ratio, "diagnosis": _misfit_diagnosis(stage, finals),
+        "starts": [{"cost": f.cost, "iterations": f.iteration, "converged": f.converged}
+                   for f in finals], "best_start": k_best, "search": stage.search}
+
+
+def _misfit_diagnosis(stage: StageProblem, finals) -> str:
+    """What a cost above the noise level points to: a model class that cannot fit, or a
+    wrong minimum (read only when the noise-level test fails)."""
+    costs = sorted(f.cost for f in finals)
+    if not stage.can_move_modes:
+        return ("no free parameter of this stage moves the modes, so no start can pair them "
+                "differently: the model class cannot fit these data (model-form error)")
+    if costs[-1] <= 1.01 * costs[0]:
+        return (f"all {len(costs)} starts end in the same minimum: the model class cannot fit "
+                "these data (model-form error), not a wrong minimum")
+    return (f"the starts end in different minima (costs {', '.join(f'{c:.4g}' for c in costs)}): "
+            "a wrong minimum is possible; widen the search or check the data")
+
+
 def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume: bool = False,
-        progress=print) -> FitResult:
+        search: bool = True, progress=print) -> FitResult:
     """Update the model of ``cfg`` to the measurement set ``data`` (module docstring).
 
+    search: False fits locally from the start values alone (no grid search, no
+    multi-start, no damping start from the measured modes), e.g. to measure the
+    model-form floor from a start at a known truth.
     out_dir: where ``.checkpoint.json`` is written after every iteration (None: no
     checkpoints); resume: continue from that checkpoint.
     """
     t0 = time.perf_counter()
     settings = settings or cfg.fit or FitSettings()
-    check_data(settings, data)
+    plan = stages_to_run(settings, data)
     fm = FitModel.from_config(cfg)
     config_values = fm.initial_values()
     initial = dict(config_values)
@@ -323,7 +456,8 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
                            f"on: add an [effects.{effect}] table (its values are the start)")
         PARAMETERS[name].to_internal(initial[name])        # bounds check, clear error
     ckpt_path = Path(out_dir) / ".checkpoint.json" if out_dir is not None else None
-    state = {"values": dict(initial), "stage": 0, "lm": None, "stages": []}
+    state = {"values": dict(initial), "stage": 0, "lm": None, "start": 0, "finals": [],
+             "stages": []}
     if resume:
         if ckpt_path is None or not ckpt_path.exists():
             raise FitError(f"--resume: no checkpoint {ckpt_path} to resume from")
@@ -331,58 +465,39 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
         progress(f"resuming at stage {state['stage'] + 1}")
     jvals = lambda v: {k: jnp.asarray(x, dtype=jnp.float64) for k, x in v.items()}  # noqa: E731
     before = metrics(fm, jvals(initial), data)
-    for i_stage, stage_spec in enumerate(STAGES):
-        stage = stage_spec.name
-        free = stage_free(stage_spec.parameters, stage_spec.effects, settings.free)
-        if i_stage < state["stage"] or not free:
+    for i_stage, stage_spec, free in plan:
+        if i_stage < state["stage"]:
             continue
-        values = {k: float(v) for k, v in state["values"].items()}
-        fixed = jvals({k: v for k, v in values.items() if k not in free})
-        if stage == "running":
-            target = RunningTarget.from_record(spectrum_record(data, RUNNING_RPM, FIT))
-            residual = running_residual(fm, target, free, fixed)
-        else:
-            residual = frf_stage_residual(fm, frf_pairs(data, stage_spec.parts, FIT), free, fixed,
-                                          settings.frf_averages)
-        residual = with_prior(residual, free, settings.prior)
-        u0 = np.asarray([PARAMETERS[n].to_internal(values[n]) for n in free])
-        lm = LMState.from_json(state["lm"]) if state["lm"] is not None else None
+        stage = _stage_problem(fm, stage_spec, free, state, data, settings, search, progress)
         stage_t0 = time.perf_counter()
 
-        def report(st, stage=stage):
-            progress(f"{stage}: iteration {st.iteration}, cost {st.cost:.6g}, "
-                     f"{st.evaluations} evaluations, {st.jacobians} Jacobians, "
-                     f"{time.perf_counter() - stage_t0:.1f} s")
+        def report(st, name=stage_spec.name):
+            progress(f"{name}: start {state['start'] + 1}/{len(stage.starts)}, iteration "
+                     f"{st.iteration}, cost {st.cost:.6g}, {st.evaluations} evaluations, "
+                     f"{st.jacobians} Jacobians, {time.perf_counter() - stage_t0:.1f} s")
 
-        def save(st, i_stage=i_stage, free=free):
-            if ckpt_path is None:
-                return
-            v = dict(state["values"])
-            v.update({n: float(PARAMETERS[n].to_physical(st.u[i])) for i, n in enumerate(free)})
-            snapshot = {"values": v, "stage": i_stage, "lm": st.to_json(), "stages": state["stages"]}
-            atomic_write_bytes(ckpt_path, json.dumps(snapshot).encode())
+        def save(st, i_stage=i_stage):
+            if ckpt_path is not None:
+                snapshot = dict(state, stage=i_stage, lm=st.to_json())
+                atomic_write_bytes(ckpt_path, json.dumps(snapshot).encode())
 
-        progress(f"{stage}: fitting {free}")
-        st, jac = levenberg_marquardt(residual, u0, max_iterations=settings.max_iterations,
-                                      tol=settings.tolerance, resume=lm, checkpoint=save,
-                                      progress=report)
-        u = np.asarray(st.u)
-        fitted = {n: float(PARAMETERS[n].to_physical(u[i])) for i, n in enumerate(free)}
-        state["values"].update(fitted)
-        std, corr = _covariance(jac, st.cost, jac.shape[0], free, u)
-        at_bound = [n for n in free if PARAMETERS[n].at_bound(fitted[n])]
-        unseen = [n for i, n in enumerate(free) if not np.any(np.asarray(jac)[:, i])]
-        std = [None if n in at_bound or n in unseen or not np.isfinite(v) else float(v)
-               for n, v in zip(free, std)]
-        state["stages"].append({
-            "stage": stage, "free": free, "iterations": st.iteration, "converged": st.converged,
-            "reason": st.reason, "cost_before": st.history[0]["cost"], "cost_after": st.cost,
-            "evaluations": st.evaluations, "jacobians": st.jacobians,
-            "at_bound": at_bound, "unseen": unseen, "std": dict(zip(free, std)),
-            # undefined correlations (a parameter the data do not see) stay null, not 0
-            "correlation": [[float(c) if np.isfinite(c) else None for c in row]
-                            for row in corr]})
-        state["stage"], state["lm"] = i_stage + 1, None
+        progress(f"{stage_spec.name}: fitting {free} from {len(stage.starts)} start(s)")
+        while state["start"] < len(stage.starts):
+            lm = LMState.from_json(state["lm"]) if state["lm"] is not None else None
+            st, jac = levenberg_marquardt(stage.residual, stage.starts[state["start"]],
+                                          max_iterations=settings.max_iterations,
+                                          tol=settings.tolerance, resume=lm, checkpoint=save,
+                                          progress=report)
+            stage.jacobians[state["start"]] = np.asarray(jac)
+            state["finals"].append(st.to_json())
+            state["start"], state["lm"] = state["start"] + 1, None
+            if ckpt_path is not None:
+                atomic_write_bytes(ckpt_path, json.dumps(dict(state, stage=i_stage)).encode())
+        state["stages"].append(_stage_record(stage, free, state))
+        best = LMState.from_json(min(state["finals"], key=lambda f: f["cost"]))
+        state["values"].update({n: float(PARAMETERS[n].to_physical(best.u[i]))
+                                for i, n in enumerate(free)})
+        state["stage"], state["lm"], state["start"], state["finals"] = i_stage + 1, None, 0, []
         if ckpt_path is not None:
             atomic_write_bytes(ckpt_path, json.dumps(state).encode())
     final = {k: float(v) for k, v in state["values"].items()}
@@ -398,11 +513,18 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
             msgs.append(f"stage {s['stage']} did not converge: {s['reason']}")
         if s["at_bound"]:
             msgs.append(f"stage {s['stage']}: {s['at_bound']} ended at a bound")
+        if s["at_null"]:
+            msgs.append(f"stage {s['stage']}: {s['at_null']} ended at the effect's null end of its "
+                        "range: the data prefer the effect absent there")
         if s.get("unseen"):
             msgs.append(f"stage {s['stage']}: the data do not determine {s['unseen']} (zero "
                         "sensitivity): their std and correlations are null")
-    converged = all(s["converged"] for s in state["stages"]) and not any(
-        s["at_bound"] for s in state["stages"])
+        if s["noise_ratio"] is not None and s["noise_ratio"] > NOISE_RATIO_LIMIT:
+            msgs.append(f"stage {s['stage']}: cost {s['cost_after']:.4g} is {s['noise_ratio']:.1f}× "
+                        f"the noise level {s['noise_level']:.4g} (limit {NOISE_RATIO_LIMIT}): "
+                        f"{s['diagnosis']}")
+    converged = all(s["converged"] and not s["at_bound"] and (
+        s["noise_ratio"] is None or s["noise_ratio"] <= NOISE_RATIO_LIMIT) for s in state["stages"])
     return FitResult(params, {k: {"before": before[k], "after": after.get(k)} for k in before},
                      converged, sum(s["iterations"] for s in state["stages"]),
                      time.perf_counter() - t0, state["stages"], msgs)

@@ -103,3 +103,15 @@ class FitModel:
         ctx = EffectContext(self.cfg, self.fe, self.fe.positions)
         return apply_effects(m, self.effects_at(values), ctx,
                              tuple(n for n in NAMES if n not in STRUCTURAL))
+
+    def hammer_frf(self, rec, values: dict, window_s: float | None = None):
+        """The inertance [m/s²/N] of FRF record ``rec`` as the hammer test measures it:
+        through an exponential window exp(−t/τ), each mode's decay rate grows by 1/τ,
+        ζ_i → ζ_i + 1/(ω_i τ) (the windowed impulse response Σ A_i e^{(s_i − 1/τ) t};
+        Ewins, Modal Testing, 2000, Sec. 3.10), so the model sees what the data saw."""
+        body = self.part_body(rec.part, values, rec.response[0])
+        if window_s is not None:
+            body = eqx.tree_at(lambda b: b.zeta, body,
+                               body.zeta + 1.0 / (jnp.maximum(body.omega, 1e-9) * window_s))
+        return body.frf(2 * jnp.pi * jnp.asarray(rec.x), rec.response[0], rec.response[1],
+                        rec.reference[0], rec.reference[1], kind="inertance")

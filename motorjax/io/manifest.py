@@ -6,6 +6,8 @@
     synthetic = true                     # false for real test data
     description = "..."
     nodes_file = "nodes.uff"             # dataset 15: node numbers and coordinates [m]
+    exponential_window_s = 0.217         # optional: time constant τ of the hammer tests'
+                                         # exponential window w = exp(-t/τ); omit if none
 
     [nodes]                              # node name → UFF node number
     "KT hammer" = 3
@@ -90,6 +92,7 @@ class MeasurementSet:
     nodes: dict
     synthetic: bool = True
     description: str = ""
+    exponential_window_s: float | None = None   # τ of the FRFs' exponential window (None: none)
 
     def select(self, *, kind=None, part=None, role=None, response=None) -> list[Record]:
         """Records matching every given field (None: any)."""
@@ -235,8 +238,14 @@ def read_set(folder) -> MeasurementSet:
         keys[key] = rec.id
         records.append(rec)
     _check_coherence_grids(records, path)
+    tau = manifest.get("exponential_window_s")
+    if tau is not None and (isinstance(tau, bool) or not isinstance(tau, (int, float))
+                            or not tau > 0):
+        raise MeasurementError(f"{path}: exponential_window_s must be the window's time "
+                               f"constant in s (> 0), got {tau!r}")
     return MeasurementSet(manifest["name"], tuple(records), nodes,
-                          bool(manifest.get("synthetic", False)), manifest.get("description", ""))
+                          bool(manifest.get("synthetic", False)), manifest.get("description", ""),
+                          None if tau is None else float(tau))
 
 
 def _check_coherence_grids(records, path) -> None:
@@ -253,7 +262,11 @@ def _toml_value(v) -> str:
         return "true" if v else "false"
     if isinstance(v, (int, float)):
         return repr(v)
-    return '"' + str(v).replace("\\", "\\\\").replace('"', '\\"') + '"'
+    text = str(v).replace("\\", "\\\\").replace('"', '\\"')
+    # TOML basic strings hold no raw control characters: escape them (\n, \uXXXX)
+    text = "".join(c if ord(c) >= 0x20 and c != "\x7f" else ("\\n" if c == "\n" else
+                   f"\\u{ord(c):04x}") for c in text)
+    return '"' + text + '"'
 
 
 def write_set(folder, mset: MeasurementSet, *, file_of=lambda r: f"{r.kind}.uff") -> None:
@@ -291,8 +304,10 @@ def write_set(folder, mset: MeasurementSet, *, file_of=lambda r: f"{r.kind}.uff"
             entries.append(dataclasses.replace(r, file=name, index=i))
         write(name, sets)
     lines = [f"name = {_toml_value(mset.name)}", f"synthetic = {_toml_value(mset.synthetic)}",
-             f"description = {_toml_value(mset.description)}", 'nodes_file = "nodes.uff"',
-             "", "[nodes]"]
+             f"description = {_toml_value(mset.description)}", 'nodes_file = "nodes.uff"']
+    if mset.exponential_window_s is not None:
+        lines.append(f"exponential_window_s = {_toml_value(mset.exponential_window_s)}")
+    lines += ["", "[nodes]"]
     lines += [f"{_toml_value(n)} = {num}" for n, num in numbers.items()]
     for r in entries:
         lines += ["", "[[records]]"]

@@ -1,9 +1,17 @@
 """The virtual test rig: a high-fidelity twin measured through the thesis' acquisition
 chain, written as a measurement set (``python -m motorjax.rig``).
 
-The twin is the motor of a *truth* config: usually ``configs/atlas_truth.toml``, the
-default motor plus effects the fitted model lacks, more retained modes and a finer
-time step. The rig measures it the way the thesis did:
+The twin is the motor of a *truth* config, usually ``configs/atlas_truth.toml``: the
+default motor plus effects the fitted model lacks, at higher fidelity than any fitted
+model class. What differs from ``configs/atlas_fit.toml``, and what each difference
+alone moves (``python -m motorjax.rig.fidelity``, docs/rig.md): the RK4 step halved
+(order lines −0.01 dB); all 150 reduced modes below 55 kHz instead of 60 (+0.15 dB);
+per-mode damping scattered log-normally by 20 % (the first modes' ζ up to 8 %,
+−0.08 dB); EM amplitudes scattered 3 % per armature (+0.91 dB at 18X, whose excitation
+nearly cancels over the 12 armatures); lamination shear +4 % (0.03 % on the first
+assembly modes); part densities ±1 % (0.48 %, +0.56 dB); suspension 5.2 Hz instead of
+5.0. Both have the seats' residual compliance. Every record has its own random stream
+(:func:`stream`), so each regenerates alone. The rig measures it the way the thesis did:
 - free-free hammer FRFs (H1, coherence) of KT, KTA, the stator and the welded
   assembly, the accelerometer's mass loading the response point;
 - steady-state accelerometer spectra at 10000 RPM (S1, fit) and at other speeds
@@ -17,18 +25,21 @@ time step. The rig measures it the way the thesis did:
 
 from __future__ import annotations
 
+import zlib
 from dataclasses import dataclass
 
 import jax.numpy as jnp
 import numpy as np
 
+from motorjax.config import MotorConfig
 from motorjax.effects import on_structure, part_moduli
 from motorjax.assemble import motor_from_config
 from motorjax.flexbody.housing import load_part, modal_damping
 from motorjax.io.manifest import MeasurementSet, Record
 from motorjax.load import load_config
 from motorjax.rig.acquisition import (HammerSettings, RunningSettings, hammer_test,
-                                      exponential_window_damping, running_spectrum)
+                                      exponential_window_damping, running_spectrum,
+                                      window_time_constant_s)
 from motorjax.simulate import sweep
 
 # (part, response node:dir, reference node:dir, role) of the hammer tests
@@ -81,31 +92,69 @@ def _housing_positions(cfg) -> np.ndarray:
     return np.asarray(load_part(cfg, "housing")[0].node_positions)
 
 
+def stream(seed: int, name: str) -> np.random.Generator:
+    """The random stream of one record (or one group of averages): seeded by the rig's
+    seed and the record's name, so that any record can be regenerated alone."""
+    return np.random.default_rng([seed, zlib.crc32(name.encode())])
+
+
+def hammer_record(cfg, part: str, resp: str, ref: str, role: str, seed: int,
+                  s: HammerSettings = HammerSettings()) -> tuple[Record, Record]:
+    """(FRF record, coherence record) of one hammer test of the truth ``cfg``."""
+    a, b = _split(resp), _split(ref)
+    body = part_body(cfg, part, a[0])
+    inertance = lambda f: body.frf(2 * np.pi * jnp.asarray(f), a[0], a[1], b[0], b[1],  # noqa: E731
+                                   kind="inertance")
+    rid = f"{part}/{resp}/{ref}"
+    f, h1, coh = hammer_test(inertance, stream(seed, f"frf/{rid}"), s)
+    return (Record(f"frf/{rid}", "frf", part, a, b, None, role, f, h1),
+            Record(f"coherence/{rid}", "coherence", part, a, b, None, role, f, coh))
+
+
+def jittered_speeds(rpm: float, seed: int, settings: "RigSettings") -> np.ndarray:
+    """The speeds of the averages of the spectrum at ``rpm`` (tacho jitter, 1σ)."""
+    rng = stream(seed, f"tacho/{rpm:.0f}")
+    return rpm + settings.tacho_jitter_rpm * rng.standard_normal(settings.averages)
+
+
+def running_records(cfg, rpm: float, signals, sim_hz: float, seed: int,
+                    settings: "RigSettings") -> list[Record]:
+    """The spectrum record at ``rpm`` from the twin's signals of its averages (and at
+    the fit speed, the analyser's time record of the first average)."""
+    resp = ("accelerometer", _accelerometer_dir(cfg))
+    role = "fit" if rpm == settings.s1_rpm else "heldout"
+    f, amp = running_spectrum(signals, sim_hz, stream(seed, f"spectrum/{rpm:.0f}"),
+                              settings.running)
+    out = [Record(f"spectrum/{rpm:.0f}", "spectrum", "motor", resp, None, rpm, role, f, amp)]
+    if rpm == settings.s1_rpm:
+        t_sig = _analyser_time(signals[0], sim_hz, stream(seed, f"time/{rpm:.0f}"),
+                               settings.running)
+        out.append(Record(f"time/{rpm:.0f}", "time", "motor", resp, None, rpm, "fit",
+                          np.arange(t_sig.size) / settings.running.analyser_hz, t_sig))
+    return out
+
+
 def measure(truth_config, *, seed: int = 0, settings: RigSettings = RigSettings(),
             progress=print) -> tuple[MeasurementSet, dict]:
-    """Run the rig on a truth config: (measurement set, run-up Campbell arrays)."""
-    cfg = load_config(truth_config)
-    rng = np.random.default_rng(seed)
+    """Run the rig on a truth config (a path or a MotorConfig): (measurement set, run-up
+    Campbell arrays).
+
+    Every record draws from its own stream (:func:`stream`), so a record regenerated
+    alone with the same seed is identical to the one in the set."""
+    cfg = truth_config if isinstance(truth_config, MotorConfig) else load_config(truth_config)
     model = motor_from_config(cfg)
     records = []
     names = model.housing.node_names
     positions = _housing_positions(cfg)
     for part, resp, ref, role in settings.hammer_tests:
-        body = part_body(cfg, part, _split(resp)[0])
-        a, b = _split(resp), _split(ref)
-        inertance = lambda f, body=body, a=a, b=b: body.frf(  # noqa: E731
-            2 * np.pi * jnp.asarray(f), a[0], a[1], b[0], b[1], kind="inertance")
-        f, h1, coh = hammer_test(inertance, rng, settings.hammer)
-        rid = f"{part}/{resp}/{ref}"
-        records.append(Record(f"frf/{rid}", "frf", part, a, b, None, role, f, h1))
-        records.append(Record(f"coherence/{rid}", "coherence", part, a, b, None, role, f, coh))
+        records.extend(hammer_record(cfg, part, resp, ref, role, seed, settings.hammer))
         progress(f"hammer test {part} {resp} / {ref}: {settings.hammer.averages} averages")
     node_xyz = {nm: (i + 1, tuple(float(v) for v in positions[i])) for i, nm in enumerate(names)}
 
     speeds = [settings.s1_rpm, *settings.other_rpm]
     n_avg = settings.averages
-    jitter = settings.tacho_jitter_rpm * rng.standard_normal(len(speeds) * n_avg)
-    rpms = np.concatenate([np.repeat(speeds, n_avg) + jitter, np.asarray(settings.runup_rpm)])
+    rpms = np.concatenate([*(jittered_speeds(r, seed, settings) for r in speeds),
+                           np.asarray(settings.runup_rpm)])
     done = lambda k, total: progress(f"running twin: {k}/{total} speeds")  # noqa: E731
     result = sweep(model, rpms, chunk_size=12, progress=done)
     bad = result.failures()
@@ -113,28 +162,26 @@ def measure(truth_config, *, seed: int = 0, settings: RigSettings = RigSettings(
         raise RuntimeError(f"the twin failed at {bad} RPM; no data written")
     acc = np.asarray(result.acceleration)
     sim_hz = model.settings.sample_hz
-    resp = ("accelerometer", _accelerometer_dir(cfg))
     for k, rpm in enumerate(speeds):
-        sig = acc[k * n_avg:(k + 1) * n_avg]
-        f, amp = running_spectrum(sig, sim_hz, rng, settings.running)
-        role = "fit" if rpm == settings.s1_rpm else "heldout"
-        records.append(Record(f"spectrum/{rpm:.0f}", "spectrum", "motor", resp, None, rpm,
-                              role, f, amp))
-        if rpm == settings.s1_rpm:
-            t_sig = _analyser_time(sig[0], sim_hz, rng, settings.running)
-            records.append(Record(f"time/{rpm:.0f}", "time", "motor", resp, None, rpm, "fit",
-                                  np.arange(t_sig.size) / settings.running.analyser_hz, t_sig))
+        records.extend(running_records(cfg, rpm, acc[k * n_avg:(k + 1) * n_avg], sim_hz, seed,
+                                       settings))
+    resp = ("accelerometer", _accelerometer_dir(cfg))
     runup = []
     for j, rpm in enumerate(settings.runup_rpm):
-        f, amp = running_spectrum(acc[len(speeds) * n_avg + j][None], sim_hz, rng,
-                                  settings.running)
+        f, amp = running_spectrum(acc[len(speeds) * n_avg + j][None], sim_hz,
+                                  stream(seed, f"runup/{rpm:.0f}"), settings.running)
         runup.append(amp)
         records.append(Record(f"runup/{rpm:.0f}", "runup", "motor", resp, None, rpm,
                               "heldout", f, amp))
-    description = _description(cfg, truth_config, seed, settings)
-    mset = MeasurementSet("atlas_rig", tuple(records), node_xyz, True, description)
-    campbell = {"rpm": np.asarray(settings.runup_rpm), "freq_hz": f,
-                "amplitude_db": 20 * np.log10(np.maximum(np.stack(runup), 1e-12))}
+    source = truth_config if not isinstance(truth_config, MotorConfig) else \
+        f"<a MotorConfig from {truth_config.source}>"
+    description = _description(cfg, source, seed, settings)
+    mset = MeasurementSet("atlas_rig", tuple(records), node_xyz, True, description,
+                          window_time_constant_s(settings.hammer))
+    campbell = {"rpm": np.asarray(settings.runup_rpm),
+                "freq_hz": records[-1].x if runup else np.zeros(0),
+                "amplitude_db": 20 * np.log10(np.maximum(np.stack(runup), 1e-12))
+                if runup else np.zeros((0, 0))}
     return mset, campbell
 
 
@@ -156,7 +203,7 @@ def _analyser_time(signal, sim_hz, rng, s: RunningSettings) -> np.ndarray:
 
 
 def _description(cfg, path, seed, s: RigSettings) -> str:
-    eff = ", ".join(f"{k} {v}" for k, v in cfg.effects.items()) or "none"
+    eff = ", ".join(f"{k} {' '.join(repr(v).split())}" for k, v in cfg.effects.items()) or "none"
     zeta = exponential_window_damping(1000.0, s.hammer)
     return (f"SYNTHETIC: made by python -m motorjax.rig {path} --seed {seed}. Truth: "
             f"{cfg.flexbody.n_modes} housing modes, step {cfg.simulation.step_hz:.0f} Hz, "

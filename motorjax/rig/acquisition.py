@@ -65,8 +65,7 @@ def hammer_test(inertance, rng: np.random.Generator, s: HammerSettings = HammerS
     freq = np.fft.rfftfreq(n, 1.0 / s.sample_hz)
     h = np.asarray(inertance(freq))
     t = np.arange(n) / s.sample_hz
-    tau = -s.record_s / np.log(s.exp_end)
-    exp_w = np.exp(-t / tau)
+    exp_w = np.exp(-t / window_time_constant_s(s))
     f_spec, x_spec = [], []
     for _ in range(s.averages):
         delay = s.pre_trigger_s * (1.0 + 0.2 * rng.uniform(-1, 1))
@@ -83,10 +82,14 @@ def hammer_test(inertance, rng: np.random.Generator, s: HammerSettings = HammerS
     return freq[keep], np.asarray(h1)[keep], np.asarray(coh)[keep]
 
 
+def window_time_constant_s(s: HammerSettings = HammerSettings()) -> float:
+    """τ of the exponential window exp(−t/τ) that decays to ``exp_end`` at the record end."""
+    return float(-s.record_s / np.log(s.exp_end))
+
+
 def exponential_window_damping(freq_hz, s: HammerSettings = HammerSettings()):
     """Damping ratio the exponential window adds at freq_hz: 1/(ω τ)."""
-    tau = -s.record_s / np.log(s.exp_end)
-    return 1.0 / (2 * np.pi * np.asarray(freq_hz) * tau)
+    return 1.0 / (2 * np.pi * np.asarray(freq_hz) * window_time_constant_s(s))
 
 
 def running_spectrum(signals, sim_hz: float, rng: np.random.Generator,

@@ -1,0 +1,173 @@
+"""Benchmark: does the main job recover truths it was not developed on?
+
+Run:  python bench/fit_recovery.py [--cases 12] [--out bench/out/fit_recovery]
+
+For each case k (seeded), a truth is drawn within the declared prior ranges about
+configs/atlas.toml's values:
+- each free modulus ×U(0.75, 1.25) (inside the parameter's bounds);
+- the modal damping U(0.01, 0.04) (the rig scatters it per mode, σ = 20 %, seed k);
+- the unbalance and the five EM amplitudes ×10^U(log 0.5, log 2);
+- the joint compliances log-uniform in [1e-13, 1e-12] m³/N (screwed Al–steel joints,
+  1e12–1e13 N/m³, Mayer & Gaul 2007), the lamination loss factor U(0.01, 0.1)
+  (Wang & Lai 1999);
+on top of the higher-fidelity truth configs/atlas_truth.toml (150 modes, seat
+compliance, scattered damping and EM amplitudes, nuisance parameters moved). The rig
+measures it with noise seed k (no run-up: the job does not use it). Then:
+1. the main job, configs/atlas_fit.toml as shipped: the same default start for every case;
+2. the floor: the same job started at the case's truth, without the start search. What
+   it misses is model-form error, not a wrong minimum; the target of a parameter is
+   max(issue 5's tolerance, 1.5 × its floor error).
+A case succeeds when every identifiable parameter meets its target. Reported per
+case: errors, converged, the cost over the noise level, time, and whether the truth
+lies within ±2σ. One JSON file per case: the benchmark resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+import motorjax as mj
+from motorjax.cli import atomic_write_bytes
+from motorjax.excitation import AMPLITUDE_KEYS
+from motorjax.fit.job import RUNNING_RPM, RunningTarget, fit, spectrum_record
+from motorjax.flexbody.housing import modal_damping
+from motorjax.io import FIT, read_set, write_set
+from motorjax.parameters import MODULI, PARAMETERS
+from motorjax.rig import RigSettings, measure
+
+# issue 5's tolerances (docs/updating.md)
+TOLERANCE = {**{m: 0.03 for m in MODULI}, "damping_ratio": 0.20, "unbalance_kg_m": 0.05,
+             **{k: 0.10 for k in AMPLITUDE_KEYS}}
+JOINTS = ("joint_compliance.kt_compliance_m3_per_n", "joint_compliance.kta_compliance_m3_per_n")
+LOSS = "lamination_damping.loss_factor"
+
+
+def draw_truth(k: int, base_cfg, truth_cfg):
+    """Case k's truth config and its parameter values (module docstring)."""
+    rng = np.random.default_rng([2026, k])
+    fb = {"damping_ratio": float(rng.uniform(0.01, 0.04)), "damping_seed": k}
+    values = {}
+    for name in MODULI:
+        if name in ("lamination_shear_modulus_pa", "screw_modulus_pa"):
+            continue
+        p = PARAMETERS[name]
+        v = getattr(base_cfg.flexbody, name) * rng.uniform(0.75, 1.25)
+        fb[name] = values[name] = float(np.clip(v, p.lo * 1.02, p.hi / 1.02))
+    factor = lambda: float(10 ** rng.uniform(np.log10(0.5), np.log10(2.0)))
+    exc = {key: getattr(base_cfg.excitation, key) * factor() for key in AMPLITUDE_KEYS}
+    unb = dataclasses.replace(truth_cfg.unbalance, mass_kg=base_cfg.unbalance.mass_kg * factor())
+    joints = {f: float(10 ** rng.uniform(-13, -12)) for f in
+              ("kt_compliance_m3_per_n", "kta_compliance_m3_per_n")}
+    loss = float(rng.uniform(0.01, 0.1))
+    effects = dict(truth_cfg.effects)
+    effects["joint_compliance"] = dataclasses.replace(effects["joint_compliance"], **joints)
+    effects["lamination_damping"] = dataclasses.replace(effects["lamination_damping"],
+                                                        loss_factor=loss)
+    cfg = dataclasses.replace(truth_cfg, flexbody=dataclasses.replace(truth_cfg.flexbody, **fb),
+                              excitation=dataclasses.replace(truth_cfg.excitation, **exc),
+                              unbalance=unb, effects=effects)
+    values.update(exc)
+    values["unbalance_kg_m"] = unb.mass_kg * unb.radius_m
+    values.update({f"joint_compliance.{f}": v for f, v in joints.items()})
+    values[LOSS] = loss
+    # the damping the single-ζ model should find: the mean of the truth's scattered ζ
+    values["damping_ratio"] = float(np.mean(np.asarray(modal_damping(cfg.flexbody, 60))))
+    return cfg, values
+
+
+def identifiable(data) -> list[str]:
+    """The parameters with a tolerance the data can meet: the moduli, damping and
+    unbalance, and the EM amplitudes of orders 10 dB above the S1 noise floor."""
+    target = RunningTarget.from_record(spectrum_record(data, RUNNING_RPM, FIT))
+    floor = 10 * np.log10(target.floor_power) + 10.0
+    out = [n for n in TOLERANCE if n not in AMPLITUDE_KEYS]
+    for key in AMPLITUDE_KEYS:
+        order = key.split("_")[1].upper()
+        if target.features.get(f"order {order}", -np.inf) > floor:
+            out.append(key)
+    return out + list(JOINTS) + [LOSS]
+
+
+def errors(result, truth: dict) -> dict:
+    return {n: p["value"] / truth[n] - 1.0 for n, p in result.parameters.items() if n in truth}
+
+
+def within_2sigma(result, truth: dict) -> dict:
+    return {n: (abs(p["value"] - truth[n]) <= 2 * p["std"]) if p["std"] else None
+            for n, p in result.parameters.items() if n in truth}
+
+
+def run_case(k: int, out: Path, cfg_fit, base_cfg, truth_cfg, log) -> dict:
+    path = out / f"case_{k:02d}.json"
+    if path.exists():
+        return json.loads(path.read_text())
+    cfg, truth = draw_truth(k, base_cfg, truth_cfg)
+    t0 = time.perf_counter()
+    mset, _ = measure(cfg, seed=k, settings=RigSettings(runup_rpm=()), progress=lambda m: None)
+    write_set(out / f"rig_{k:02d}", mset, file_of=lambda r: f"{r.kind}_{r.part}.uff")
+    data = read_set(out / f"rig_{k:02d}")
+    t_rig = time.perf_counter() - t0
+    settings = cfg_fit.fit
+    runs = {}
+    for label, initial, search in (("default", settings.initial, True),
+                                   ("floor", {n: truth[n] for n in settings.free if n in truth},
+                                    False)):
+        t0 = time.perf_counter()
+        s = dataclasses.replace(settings, initial=initial)
+        res = fit(cfg_fit, data, settings=s, search=search, progress=lambda m: None)
+        runs[label] = {"errors": errors(res, truth), "within_2sigma": within_2sigma(res, truth),
+                       "converged": res.converged, "messages": res.messages,
+                       "noise_ratio": {st["stage"]: st["noise_ratio"] for st in res.stages},
+                       "seconds": time.perf_counter() - t0}
+        log(f"case {k} {label}: converged {res.converged}, {runs[label]['seconds']:.0f} s")
+    record = {"case": k, "truth": truth, "identifiable": identifiable(data), "rig_seconds": t_rig,
+              **runs}
+    atomic_write_bytes(path, json.dumps(record, indent=1).encode())
+    return record
+
+
+def summarise(cases: list[dict]) -> dict:
+    """Targets from the floors, the success rate and the 2σ coverage (module docstring)."""
+    names = sorted({n for c in cases for n in c["identifiable"]})
+    floor = {n: float(np.max([abs(c["floor"]["errors"][n]) for c in cases
+                              if n in c["identifiable"]])) for n in names}
+    target = {n: max(TOLERANCE.get(n, 0.0), 1.5 * floor[n]) for n in names}
+    rows, ok = [], 0
+    for c in cases:
+        miss = [n for n in c["identifiable"] if abs(c["default"]["errors"][n]) > target[n]]
+        ok += not miss
+        rows.append({"case": c["case"], "miss": miss, "converged": c["default"]["converged"],
+                     "false_convergence": bool(miss) and c["default"]["converged"]})
+    cover = [v for c in cases for n, v in c["default"]["within_2sigma"].items()
+             if v is not None and n in c["identifiable"]]
+    return {"targets": target, "floors": floor, "rows": rows, "success_rate": ok / len(cases),
+            "coverage_2sigma": float(np.mean(cover)) if cover else None}
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--cases", type=int, default=12)
+    parser.add_argument("--out", default="bench/out/fit_recovery")
+    args = parser.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    cfg_fit = mj.load_config("configs/atlas_fit.toml")
+    base_cfg = mj.load_config("configs/atlas.toml")
+    truth_cfg = mj.load_config("configs/atlas_truth.toml")
+    t0 = time.perf_counter()
+    log = lambda m: print(f"[{time.perf_counter() - t0:7.1f} s] {m}", flush=True)
+    cases = [run_case(k, out, cfg_fit, base_cfg, truth_cfg, log) for k in range(args.cases)]
+    summary = summarise(cases)
+    atomic_write_bytes(out / "summary.json", json.dumps(summary, indent=1).encode())
+    print(json.dumps(summary, indent=1))
+
+
+if __name__ == "__main__":
+    main()
