@@ -60,21 +60,24 @@ def test_transforms_round_trip_and_keep_inside_bounds():
             p.to_internal(p.hi * 2 if p.hi > 0 else 1.0)
 
 
-def test_half_power_modes_of_a_two_mode_frf():
-    """Peak picking + half-power bandwidth on an analytic inertance (two modes 1.6 octaves
-    apart): the method's bias is O(ζ²) plus the neighbour's slope (Ewins 2000, Sec. 4.3),
-    so f_n within 0.1 % and ζ within 5 %; the report applies it alike to model and data."""
-    from motorjax.fit.features import half_power_modes, nearest_modes
+def test_lscf_identifies_the_modes_of_a_two_mode_frf_through_a_window():
+    """sdypy-EMA's LSCF on an analytic inertance (two modes 1.6 octaves apart, one
+    near the band's upper edge) seen through an exponential window e^(−t/τ), i.e. at
+    s = iω + 1/τ: f_n within 0.1 % and, corrected for the window, ζ within 2 %
+    (the poles of a noise-free rational FRF are exact up to the fit's conditioning)."""
+    from motorjax.fit.modal import identify_modes
 
-    f = np.arange(100.0, 3200.0, 0.25)
-    w = 2 * np.pi * f
-    fn, zeta = np.array([500.0, 1500.0]), np.array([0.02, 0.01])
+    f = np.arange(0.0, 3200.5, 1.0)
+    tau = 1.0 / np.log(100.0)
+    s = 2j * np.pi * f + 1.0 / tau
+    fn, zeta = np.array([500.0, 3100.0]), np.array([0.02, 0.01])
     wn = 2 * np.pi * fn
-    h = -w**2 * np.sum(1.0 / (wn**2 - w[:, None]**2 + 2j * zeta * wn * w[:, None]), axis=1)
-    f_est, z_est = half_power_modes(f, h)
-    np.testing.assert_allclose(f_est, fn, rtol=1e-3)
-    np.testing.assert_allclose(z_est, zeta, rtol=0.05)
-    assert nearest_modes(f_est, [1490.0, 510.0]) == [1, 0]
+    h = s**2 * np.sum(1.0 / (s[:, None]**2 + 2 * zeta * wn * s[:, None] + wn**2), axis=1)
+    modes = identify_modes(f, h, window_s=tau)
+    np.testing.assert_allclose([m.frequency_hz for m in modes], fn, rtol=1e-3)
+    np.testing.assert_allclose([m.damping_ratio for m in modes], zeta, rtol=0.02)
+    near = identify_modes(f, h, window_s=tau, near_hz=[3090.0, 510.0])
+    np.testing.assert_allclose([m.frequency_hz for m in near], fn[::-1], rtol=1e-3)
 
 
 def _fd_check(residual, u0, rel=0.02):
@@ -150,9 +153,12 @@ def _components_only(cfg, max_iterations=6):
 @pytest.mark.parametrize("search", [False, pytest.param(True, marks=pytest.mark.slow)])
 def test_an_interrupted_job_resumes_to_the_same_parameters(cfg, frf_data, tmp_path, search):
     """Killed in its first local fit, resumed from the checkpoint: the same result (with
-    the start search: three starts, the checkpoint records which one ran)."""
+    the start search: three starts, the checkpoint records which one ran; on the KT
+    cover's moduli, whose grid is the cheapest)."""
     data = frf_data
-    settings = _components_only(cfg)
+    settings = _components_only(cfg) if not search else FitSettings(
+        free=("kt_modulus_pa", "kt_skirt_modulus_pa", "damping_ratio"),
+        initial={"kt_modulus_pa": 3.52e10, "kt_skirt_modulus_pa": 5.13e9}, max_iterations=6)
     full = fit(cfg, data, settings=settings, out_dir=tmp_path / "full", search=search,
                progress=lambda *_: None)
 

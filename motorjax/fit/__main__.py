@@ -104,7 +104,8 @@ def write_outputs(out: Path, result, cfg, data, log) -> None:
         atomic_write_bytes(out / "spectrum_overlay.png",
                            report.spectrum_overlay_png(s1.x, s1.data, *spectra, s1.rpm))
     atomic_write_bytes(out / "report.md",
-                       report.markdown(result, data.name, cfg.source, curves, coherence).encode())
+                       report.markdown(result, data.name, cfg.source, curves, coherence,
+                                       data.exponential_window_s).encode())
     atomic_write_bytes(out / "fit.json", json.dumps(result.to_json(), indent=1).encode())
 
 

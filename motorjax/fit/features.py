@@ -14,9 +14,8 @@ model's and the measured spectrum (Hann, peak scaling, same 1 Hz grid):
   kX);
 * band levels of the resonance regions and the overall level 10–3200 Hz.
 
-Modal features of an FRF: natural frequencies and damping ratios of its resonance
-peaks by peak picking and the half-power bandwidth, applied alike to the measured and
-the model FRF, and their paired residuals.
+Modal features of an FRF (natural frequencies and damping ratios) are identified by
+LSCF in :mod:`motorjax.fit.modal`.
 
 FRFs: ln-magnitude residuals over a band, each divided by its standard error
 
@@ -115,51 +114,3 @@ def frf_rms_db(h_model, h_measured, coherence, freq_hz, band=(100.0, 3200.0)) ->
     w = np.sqrt(np.clip(g2, 0.0, 1.0))
     r = np.asarray(w * err)
     return float(20 / np.log(10) * np.sqrt(np.sum(r**2) / np.sum(w**2)))
-
-
-def frequency_residuals(model_hz, measured_hz, pairing):
-    """(f_model[pairing] − f_measured) / f_measured."""
-    meas = jnp.asarray(measured_hz)
-    return (jnp.asarray(model_hz)[jnp.asarray(pairing)] - meas) / meas
-
-
-def half_power_modes(freq_hz, h, band=(100.0, 3200.0), min_prominence_db: float = 6.0,
-                     coherence=None, min_coherence: float = 0.9):
-    """(f_n [Hz], ζ) of the FRF's resonance peaks in the band: peaks of 20 log10|H| that
-    stand ``min_prominence_db`` above their surroundings, ζ = (f₂ − f₁)/(2 f_n) from the
-    −3 dB points, interpolated linearly in dB (half-power method; Ewins, Modal Testing,
-    2000, Sec. 4.3; exact to O(ζ²) for a well-separated mode). Peaks whose −3 dB points
-    fall outside the band or into a neighbour are skipped, and so are peaks where the
-    ``coherence`` (if given) is below ``min_coherence``: there the "peak" is noise."""
-    from scipy.signal import find_peaks
-
-    f = np.asarray(freq_hz, dtype=float)
-    db = 20 * np.log10(np.maximum(np.abs(np.asarray(h)), 1e-300))
-    keep = np.flatnonzero((f >= band[0]) & (f <= band[1]))
-    f, db = f[keep], db[keep]
-    peaks, _ = find_peaks(db, prominence=min_prominence_db)
-    if coherence is not None:
-        peaks = peaks[np.asarray(coherence)[keep][peaks] >= min_coherence]
-    out_f, out_z = [], []
-    for i in peaks:
-        level = db[i] - 10 * np.log10(2.0)
-        lo = i
-        while lo > 0 and db[lo] > level:
-            lo -= 1
-        hi = i
-        while hi < len(db) - 1 and db[hi] > level:
-            hi += 1
-        if db[lo] > level or db[hi] > level or any(lo < j < hi for j in peaks if j != i):
-            continue
-        f1 = np.interp(level, [db[lo], db[lo + 1]], [f[lo], f[lo + 1]])
-        f2 = np.interp(level, [db[hi], db[hi - 1]], [f[hi], f[hi - 1]])
-        out_f.append(float(f[i]))
-        out_z.append(float((f2 - f1) / (2 * f[i])))
-    return np.asarray(out_f), np.asarray(out_z)
-
-
-def nearest_modes(model_hz, measured_hz) -> list[int]:
-    """For each measured mode, the model mode nearest in log-frequency (explicit pairing
-    of peak lists from the same estimator; a model peak may serve two measured ones)."""
-    m = np.log(np.asarray(model_hz))
-    return [int(np.argmin(np.abs(m - np.log(f)))) for f in measured_hz]

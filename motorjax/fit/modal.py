@@ -21,10 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from motorjax.fit.features import half_power_modes
-
 POLE_ORDER = 60                 # highest LSCF model order (≥ 2 × the modes in the band)
 BAND_HZ = (100.0, 3200.0)       # as the FRF residuals (motorjax.fit.features)
+MIN_PROMINENCE_DB = 6.0         # as the half-power table (motorjax.fit.features)
 
 
 @dataclass(frozen=True)
@@ -36,13 +35,16 @@ class Mode:
 
 
 def identify_modes(freq_hz, frf, coherence=None, window_s: float | None = None,
-                   band=BAND_HZ) -> list[Mode]:
+                   band=BAND_HZ, near_hz=None) -> list[Mode]:
     """The modes of one measured inertance FRF in ``band``: LSCF poles, picked at the
     FRF's resonance peaks where the coherence is ≥ 0.9, window-corrected (module
-    docstring). Empty if the FRF shows no resonance in the band."""
+    docstring). Empty if the FRF shows no resonance in the band. ``near_hz``: pick the
+    stable poles nearest these frequencies instead (a model FRF's poles at the measured
+    modes, whether or not its peak stands out as far)."""
     import sdypy.EMA as ema
 
-    peaks, _ = half_power_modes(freq_hz, frf, band, coherence=coherence)
+    peaks = resonance_peaks(freq_hz, frf, band, coherence) if near_hz is None else \
+        np.asarray(near_hz, dtype=float)
     if not len(peaks):
         return []
     f = np.asarray(freq_hz, dtype=float)
@@ -59,6 +61,24 @@ def identify_modes(freq_hz, frf, coherence=None, window_s: float | None = None,
         zeta = zeta - 1.0 / (2 * np.pi * fn * window_s)
     return [Mode(float(a), float(z)) for a, z in zip(fn, zeta) if band[0] <= a <= band[1]
             and z > 0]
+
+
+def resonance_peaks(freq_hz, frf, band=BAND_HZ, coherence=None,
+                    min_prominence_db: float = MIN_PROMINENCE_DB,
+                    min_coherence: float = 0.9) -> np.ndarray:
+    """Frequencies [Hz] of the FRF's resonance peaks in ``band``: peaks of 20 log10|H|
+    standing ``min_prominence_db`` above their surroundings, where the coherence (if
+    given) is at least ``min_coherence``. They only tell LSCF where to pick its poles,
+    so a peak near the band edge counts even if its half-power points fall outside."""
+    from scipy.signal import find_peaks
+
+    f = np.asarray(freq_hz, dtype=float)
+    db = 20 * np.log10(np.maximum(np.abs(np.asarray(frf)), 1e-300))
+    keep = np.flatnonzero((f >= band[0]) & (f <= band[1]))
+    peaks, _ = find_peaks(db[keep], prominence=min_prominence_db)
+    if coherence is not None:
+        peaks = peaks[np.asarray(coherence)[keep][peaks] >= min_coherence]
+    return f[keep][peaks]
 
 
 def record_modes(pairs, window_s: float | None) -> dict:

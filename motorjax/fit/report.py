@@ -15,32 +15,56 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def modal_table(curves, coherence: dict) -> list[str]:
-    """Thesis-style table of the fit FRFs' resonances: half-power f_n and ζ of the measured
-    and the model FRF (before/after), the same estimator on both sides, nearest pairing;
-    measured peaks only where the record's coherence (``coherence[id]``) is ≥ 0.9."""
-    from motorjax.fit.features import half_power_modes, nearest_modes
+def modal_table(curves, coherence: dict, window_s=None) -> list[str]:
+    """Thesis-style table of the fit FRFs' modes: f_n and ζ identified by LSCF
+    (:mod:`motorjax.fit.modal`) on the measured FRF (where its coherence
+    ``coherence[id]`` is ≥ 0.9), and the model's poles before and after nearest each
+    measured mode, the same estimator on both sides; a model pole more than
+    ``PAIRING_RTOL`` away is shown as unpaired (–). ζ corrected for the window
+    ``window_s`` that both the data and the model curves are seen through."""
+    from motorjax.fit.modal import identify_modes
 
-    lines = ["## Natural frequencies and damping (half-power peaks of the fit FRFs)", "",
+    lines = ["## Natural frequencies and damping (LSCF modes of the fit FRFs)", "",
              "| record | mode | measured (Hz) | ζ measured | model before (Hz) | model after (Hz) | "
              "error after (%) | ζ model after |", "|---|---|---|---|---|---|---|---|"]
     for title, f, meas, before, after in curves:
-        f_m, z_m = half_power_modes(f, meas, coherence=coherence[title])
-        f_b, _ = half_power_modes(f, before)
-        f_a, z_a = half_power_modes(f, after)
-        if not (len(f_m) and len(f_b) and len(f_a)):
+        m = identify_modes(f, meas, coherence[title], window_s)
+        if not m:
             continue
-        pb, pa = nearest_modes(f_b, f_m), nearest_modes(f_a, f_m)
-        for k, (fm, zm) in enumerate(zip(f_m, z_m)):
-            lines.append(f"| {title} | {k + 1} | {fm:.0f} | {zm:.4f} | {f_b[pb[k]]:.0f} | "
-                         f"{f_a[pa[k]]:.0f} | {100 * (f_a[pa[k]] / fm - 1):+.2f} | "
-                         f"{z_a[pa[k]]:.4f} |")
+        near = [x.frequency_hz for x in m]
+        b = _paired(near, identify_modes(f, before, None, window_s, near_hz=near))
+        a = _paired(near, identify_modes(f, after, None, window_s, near_hz=near))
+        for k, mode in enumerate(m):
+            err = "–" if a[k] is None else f"{100 * (a[k].frequency_hz / near[k] - 1):+.2f}"
+            lines.append(f"| {title} | {k + 1} | {near[k]:.0f} | {mode.damping_ratio:.4f} | "
+                         f"{_fmt_hz(b[k])} | {_fmt_hz(a[k])} | {err} | "
+                         f"{'–' if a[k] is None else f'{a[k].damping_ratio:.4f}'} |")
     return lines + [""]
 
 
-def markdown(result, data_name: str, config_source: str, curves=(), coherence=None) -> str:
+PAIRING_RTOL = 0.10             # a model pole further from the measured mode is unpaired
+
+
+def _paired(near_hz, modes) -> list:
+    """For each measured frequency, the identified model mode nearest it (None if none
+    lies within PAIRING_RTOL)."""
+    out = []
+    for f in near_hz:
+        best = min(modes, key=lambda x: abs(x.frequency_hz - f), default=None)
+        out.append(best if best is not None and abs(best.frequency_hz / f - 1) <= PAIRING_RTOL
+                   else None)
+    return out
+
+
+def _fmt_hz(mode) -> str:
+    return "–" if mode is None else f"{mode.frequency_hz:.0f}"
+
+
+def markdown(result, data_name: str, config_source: str, curves=(), coherence=None,
+             window_s=None) -> str:
     """curves: [(record id, freq, measured, model before, model after)] of the fit FRFs;
-    coherence: record id → its coherence (for the resonance table)."""
+    coherence: record id → its coherence (for the resonance table); window_s: the
+    hammer tests' exponential-window time constant."""
     r = result
     lines = [f"# Model updating report: {config_source} on {data_name}", "",
              f"Converged: **{r.converged}**, {r.iterations} iterations, {r.seconds:.0f} s.", ""]
@@ -73,7 +97,7 @@ def markdown(result, data_name: str, config_source: str, curves=(), coherence=No
         elif not undefined:
             lines += [f"- {s['stage']}: all free parameters separable (max |ρ| = "
                       f"{np.nanmax(np.abs(corr - np.eye(len(corr)))) if len(corr) > 1 else 0:.2f})"]
-    lines += [""] + (modal_table(curves, coherence) if curves else [])
+    lines += [""] + (modal_table(curves, coherence, window_s) if curves else [])
     lines += ["## Metrics (model vs measured)", "", "| metric | before | after |", "|---|---|---|"]
     for k, v in r.metrics.items():
         lines.append(f"| {k} | {_fmt(v['before'])} | {_fmt(v['after'])} |")
