@@ -36,10 +36,9 @@ import motorjax as mj
 from motorjax.cli import atomic_write_bytes
 from motorjax.excitation import AMPLITUDE_KEYS
 from motorjax.fit.job import RUNNING_RPM, RunningTarget, fit, spectrum_record
-from motorjax.flexbody.housing import modal_damping
 from motorjax.io import FIT, read_set, write_set
 from motorjax.parameters import MODULI, PARAMETERS
-from motorjax.rig import RigSettings, measure
+from motorjax.rig import RigSettings, mean_damping, measure
 
 # issue 5's tolerances (docs/updating.md)
 TOLERANCE = {**{m: 0.03 for m in MODULI}, "damping_ratio": 0.20, "unbalance_kg_m": 0.05,
@@ -76,8 +75,7 @@ def draw_truth(k: int, base_cfg, truth_cfg):
     values["unbalance_kg_m"] = unb.mass_kg * unb.radius_m
     values.update({f"joint_compliance.{f}": v for f, v in joints.items()})
     values[LOSS] = loss
-    # the damping the single-ζ model should find: the mean of the truth's scattered ζ
-    values["damping_ratio"] = float(np.mean(np.asarray(modal_damping(cfg.flexbody, 60))))
+    values["damping_ratio"] = mean_damping(cfg)
     return cfg, values
 
 
@@ -121,9 +119,12 @@ def run_case(k: int, out: Path, cfg_fit, base_cfg, truth_cfg, log) -> dict:
         t0 = time.perf_counter()
         s = dataclasses.replace(settings, initial=initial)
         res = fit(cfg_fit, data, settings=s, search=search, progress=lambda m: None)
-        runs[label] = {"errors": errors(res, truth), "within_2sigma": within_2sigma(res, truth),
+        runs[label] = {"values": {n: p["value"] for n, p in res.parameters.items()},
+                       "std": {n: p["std"] for n, p in res.parameters.items()},
+                       "errors": errors(res, truth), "within_2sigma": within_2sigma(res, truth),
                        "converged": res.converged, "messages": res.messages,
                        "noise_ratio": {st["stage"]: st["noise_ratio"] for st in res.stages},
+                       "heldout": {k: v for k, v in res.metrics.items() if k.startswith("heldout")},
                        "seconds": time.perf_counter() - t0}
         log(f"case {k} {label}: converged {res.converged}, {runs[label]['seconds']:.0f} s")
     record = {"case": k, "truth": truth, "identifiable": identifiable(data), "rig_seconds": t_rig,
@@ -134,6 +135,8 @@ def run_case(k: int, out: Path, cfg_fit, base_cfg, truth_cfg, log) -> dict:
 
 def summarise(cases: list[dict]) -> dict:
     """Targets from the floors, the success rate and the 2σ coverage (module docstring)."""
+    for c in cases:                         # the identifiable parameters that are free
+        c["identifiable"] = [n for n in c["identifiable"] if n in c["default"]["errors"]]
     names = sorted({n for c in cases for n in c["identifiable"]})
     floor = {n: float(np.max([abs(c["floor"]["errors"][n]) for c in cases
                               if n in c["identifiable"]])) for n in names}
@@ -144,10 +147,44 @@ def summarise(cases: list[dict]) -> dict:
         ok += not miss
         rows.append({"case": c["case"], "miss": miss, "converged": c["default"]["converged"],
                      "false_convergence": bool(miss) and c["default"]["converged"]})
-    cover = [v for c in cases for n, v in c["default"]["within_2sigma"].items()
-             if v is not None and n in c["identifiable"]]
-    return {"targets": target, "floors": floor, "rows": rows, "success_rate": ok / len(cases),
-            "coverage_2sigma": float(np.mean(cover)) if cover else None}
+    cover = {n: [c["default"]["within_2sigma"][n] for c in cases
+                 if n in c["identifiable"] and c["default"]["within_2sigma"][n] is not None]
+             for n in names}
+    allc = [v for vs in cover.values() for v in vs]
+    same = [max(abs(c["default"]["values"][n] / c["floor"]["values"][n] - 1)
+                for n in c["identifiable"]) for c in cases]
+    return {"cases": len(cases), "targets": target, "floors": floor, "rows": rows,
+            "success_rate": ok / len(cases),
+            "coverage_2sigma": float(np.mean(allc)) if allc else None,
+            "coverage_2sigma_by_parameter": {n: float(np.mean(v)) if v else None
+                                             for n, v in cover.items()},
+            "default_vs_floor_max_relative_difference": same}
+
+
+def markdown(cases: list[dict], summary: dict) -> str:
+    """Per-case table for bench/RESULTS.md: worst error by group, convergence, cost over
+    the noise level, time, 2σ coverage, and whether the default start reached the floor."""
+    groups = {"moduli": [m for m in MODULI], "damping": ["damping_ratio"],
+              "unbalance": ["unbalance_kg_m"], "EM": list(AMPLITUDE_KEYS),
+              "joints": list(JOINTS), "loss factor": [LOSS]}
+    head = ("| case | " + " | ".join(f"{g} max error %" for g in groups) +
+            " | converged | cost / noise (components, assembly) | time default / floor (s) "
+            "| within 2σ | default − floor, max % | within targets |")
+    lines = [head, "|" + "---|" * (len(groups) + 7)]
+    for c, row, diff in zip(cases, summary["rows"], summary["default_vs_floor_max_relative_difference"]):
+        d = c["default"]
+        cells = []
+        for names in groups.values():
+            errs = [abs(d["errors"][n]) for n in names if n in c["identifiable"]]
+            cells.append(f"{100 * max(errs):.1f}" if errs else "–")
+        cover = [v for n, v in d["within_2sigma"].items() if n in c["identifiable"] and v is not None]
+        nr = d["noise_ratio"]
+        lines.append(f"| {c['case']} | " + " | ".join(cells) + f" | {d['converged']} | "
+                     f"{nr.get('components', 0):.2f}, {nr.get('assembly', 0):.2f} | "
+                     f"{d['seconds']:.0f} / {c['floor']['seconds']:.0f} | "
+                     f"{sum(cover)}/{len(cover)} | {100 * diff:.2f} | "
+                     f"{'yes' if not row['miss'] else 'no: ' + ', '.join(row['miss'])} |")
+    return "\n".join(lines)
 
 
 def main():
@@ -155,6 +192,8 @@ def main():
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--cases", type=int, default=12)
     parser.add_argument("--out", default="bench/out/fit_recovery")
+    parser.add_argument("--summary-only", action="store_true",
+                        help="summarise the case files already written, run nothing")
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -163,10 +202,14 @@ def main():
     truth_cfg = mj.load_config("configs/atlas_truth.toml")
     t0 = time.perf_counter()
     log = lambda m: print(f"[{time.perf_counter() - t0:7.1f} s] {m}", flush=True)
-    cases = [run_case(k, out, cfg_fit, base_cfg, truth_cfg, log) for k in range(args.cases)]
+    if args.summary_only:
+        cases = [json.loads(p.read_text()) for p in sorted(out.glob("case_*.json"))]
+    else:
+        cases = [run_case(k, out, cfg_fit, base_cfg, truth_cfg, log) for k in range(args.cases)]
     summary = summarise(cases)
     atomic_write_bytes(out / "summary.json", json.dumps(summary, indent=1).encode())
-    print(json.dumps(summary, indent=1))
+    print(json.dumps({k: v for k, v in summary.items() if k != "rows"}, indent=1))
+    print(markdown(cases, summary))
 
 
 if __name__ == "__main__":

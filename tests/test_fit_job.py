@@ -18,7 +18,6 @@ import io
 import json
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from motorjax.cli import run
@@ -31,31 +30,19 @@ ROOT = Path(__file__).resolve().parent.parent
 TRUTH = {"armature_modulus_pa": 6.420942e9, "steel_modulus_pa": 1.982036e11,
          "kt_modulus_pa": 5.028230e10, "kt_skirt_modulus_pa": 3.943729e9,
          "kta_modulus_pa": 1.962529e10, "kta_skirt_modulus_pa": 2.063946e10,
-         "unbalance_kg_m": 2.0e-4 * 0.065, "damping_ratio": None,   # see _truth_mean_damping
+         "unbalance_kg_m": 2.0e-4 * 0.065, "damping_ratio": None,   # see the truth fixture
          "tangential_6x_n": 2.0, "tangential_12x_n": 1.0, "tangential_18x_n": 0.5,
          "radial_8x_n": 3.0, "radial_16x_n": 1.0}                   # configs/atlas_truth.toml
 
 
-def _truth_mean_damping() -> float:
-    """The mean of the truth's scattered modal damping ratios over the modes the FRF
-    stages see (every part's elastic modes below 3.2 kHz): what one fitted ζ stands for."""
-    from motorjax import load_config
-    from motorjax.flexbody.housing import load_part, modal_damping
-    from motorjax.io import HAMMER_PARTS
-
-    cfg = load_config(ROOT / "configs" / "atlas_truth.toml")
-    zeta = []
-    for part in HAMMER_PARTS:
-        _, body, e, rho = load_part(cfg, part)
-        n = body.stiffness.shape[1] - 6
-        f = np.asarray(body.natural_frequencies_hz(e, rho, n))
-        zeta.append(np.asarray(modal_damping(cfg.flexbody, n, part))[f < 3200.0])
-    return float(np.mean(np.concatenate(zeta)))
-
-
 @pytest.fixture(scope="module")
 def truth():
-    return {**TRUTH, "damping_ratio": _truth_mean_damping()}
+    from motorjax import load_config
+    from motorjax.rig import mean_damping
+
+    # the mean of the truth's scattered ζ over the modes the FRF stages see
+    return {**TRUTH, "damping_ratio": mean_damping(load_config(ROOT / "configs" /
+                                                               "atlas_truth.toml"))}
 
 
 TOLERANCE = {**{k: 0.03 for k in TRUTH if k.endswith("modulus_pa")}, "unbalance_kg_m": 0.05,

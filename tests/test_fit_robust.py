@@ -14,9 +14,8 @@ import pytest
 from motorjax import load_config
 from motorjax.fit import FitSettings, fit
 from motorjax.fit.model import FitModel
-from motorjax.flexbody.housing import load_part, modal_damping
 from motorjax.io import MeasurementSet, read_set
-from motorjax.rig import HAMMER_TESTS, hammer_record
+from motorjax.rig import HAMMER_TESTS, hammer_record, mean_damping
 from motorjax.rig.acquisition import window_time_constant_s
 
 pytestmark = pytest.mark.slow
@@ -57,10 +56,7 @@ def hard_case():
                            initial=start, max_iterations=25)
     # what one fitted ζ stands for: the mean of the truth's ζ over the stator's modes in
     # the FRF band (as tests/test_fit_job.py)
-    _, body, e, rho = load_part(truth, "stator")
-    n = body.stiffness.shape[1] - 6
-    f = np.asarray(body.natural_frequencies_hz(e, rho, n))
-    zeta = float(np.mean(np.asarray(modal_damping(truth.flexbody, n, "stator"))[f < 3200.0]))
+    zeta = mean_damping(truth, ("stator",))
     return model, _hammer_set(truth, ("stator",)), settings, truth_fb, zeta, offset
 
 

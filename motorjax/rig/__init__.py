@@ -35,6 +35,7 @@ from motorjax.config import MotorConfig
 from motorjax.effects import on_structure, part_moduli
 from motorjax.assemble import motor_from_config
 from motorjax.flexbody.housing import load_part, modal_damping
+from motorjax.io import HAMMER_PARTS
 from motorjax.io.manifest import MeasurementSet, Record
 from motorjax.load import load_config
 from motorjax.rig.acquisition import (HammerSettings, RunningSettings, hammer_test,
@@ -86,6 +87,19 @@ def part_body(cfg, part: str, response_node: str):
                          suspension_hz=cfg.housing.suspension_hz,
                          suspension_zeta=cfg.housing.suspension_damping_ratio)
     return on_structure(mb, cfg.effects, response_node)
+
+
+def mean_damping(cfg, parts=HAMMER_PARTS, below_hz: float = 3200.0) -> float:
+    """What one fitted ζ stands for against a truth with scattered damping: the mean of
+    the truth's ζ_i over the modes the FRF fit sees, the ``parts``' elastic modes below
+    ``below_hz`` (the FRF band)."""
+    zeta = []
+    for part in parts:
+        _, body, e, rho = load_part(cfg, part)
+        n = body.stiffness.shape[1] - 6
+        f = np.asarray(body.natural_frequencies_hz(e, rho, n))
+        zeta.append(np.asarray(modal_damping(cfg.flexbody, n, part))[f < below_hz])
+    return float(np.mean(np.concatenate(zeta)))
 
 
 def _housing_positions(cfg) -> np.ndarray:
