@@ -254,6 +254,11 @@ def running_residual(fm: FitModel, target: RunningTarget, names, fixed: dict):
     return residual
 
 
+def jvals(values: dict) -> dict:
+    """Parameter values as float64 JAX scalars (what the residuals take)."""
+    return {k: jnp.asarray(x, dtype=jnp.float64) for k, x in values.items()}
+
+
 def with_prior(residual, names, prior: dict):
     """u ↦ [residual(u), (p_i − mean_i)/std_i] for the names with a Gaussian prior
     (:mod:`motorjax.parameters`); the residual itself when none has one."""
@@ -341,7 +346,6 @@ def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSe
     (:mod:`motorjax.fit.search`)."""
     values = {k: float(v) for k, v in state["values"].items()}
     search: dict = {}
-    jvals = lambda v: {k: jnp.asarray(x, dtype=jnp.float64) for k, x in v.items()}  # noqa: E731
     if spec.name == "running":
         target = RunningTarget.from_record(spectrum_record(data, RUNNING_RPM, FIT))
         base = running_residual(fm, target, free, jvals({k: v for k, v in values.items()
@@ -412,7 +416,7 @@ def _stage_record(stage: StageProblem, free, state) -> dict:
         # undefined correlations (a parameter the data do not see) stay null, not 0
         "correlation": [[float(c) if np.isfinite(c) else None for c in row] for row in corr],
         "n_residuals": stage.n_data, "noise_level": noise if calibrated else None,
-        "noise_ratio": ratio, "diagnosis": _misfit_diagnosis(stage, finals),
+        "noise_ratio": ratio, "diagnosis": _misfit_diagnosis(stage, finals) if calibrated else None,
         "starts": [{"cost": f.cost, "iterations": f.iteration, "converged": f.converged}
                    for f in finals], "best_start": k_best, "search": stage.search}
 
@@ -463,7 +467,6 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
             raise FitError(f"--resume: no checkpoint {ckpt_path} to resume from")
         state = json.loads(ckpt_path.read_text())
         progress(f"resuming at stage {state['stage'] + 1}")
-    jvals = lambda v: {k: jnp.asarray(x, dtype=jnp.float64) for k, x in v.items()}  # noqa: E731
     before = metrics(fm, jvals(initial), data)
     for i_stage, stage_spec, free in plan:
         if i_stage < state["stage"]:
