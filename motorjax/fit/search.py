@@ -51,7 +51,8 @@ def part_grid(names, indices, u0, values: dict) -> np.ndarray:
 
 
 def grid_costs(residual, grid: np.ndarray) -> np.ndarray:
-    """½‖r(u)‖² at every grid row (vmapped in chunks; NaN where the model fails)."""
+    """½‖r(u)‖² at every grid row (vmapped in chunks; +inf where the model fails, so
+    that a failed point is never picked)."""
     cost = jax.jit(jax.vmap(lambda u: 0.5 * jnp.sum(residual(u) ** 2)))
     out = []
     for k in range(0, grid.shape[0], CHUNK):
