@@ -1,6 +1,6 @@
 """Benchmark: does the main job recover truths it was not developed on?
 
-Run:  python bench/fit_recovery.py [--cases 12] [--out bench/out/fit_recovery]
+Run:  python bench/fit_recovery.py [--cases 12] [--shard I/N] [--summary-only]
 
 For each case k (seeded), a truth is drawn within the declared prior ranges about
 configs/atlas.toml's values:
@@ -19,7 +19,9 @@ measures it with noise seed k (no run-up: the job does not use it). Then:
    max(issue 5's tolerance, 1.5 × its floor error).
 A case succeeds when every identifiable parameter meets its target. Reported per
 case: errors, converged, the cost over the noise level, time, and whether the truth
-lies within ±2σ. One JSON file per case: the benchmark resumes where it stopped.
+lies within ±2σ. One JSON file per case in bench/results/fit_recovery/ (committed: the
+benchmark resumes where it stopped, in a later checkout too); the rig data in
+bench/out/fit_recovery/ (not committed).
 """
 
 from __future__ import annotations
@@ -96,20 +98,22 @@ def errors(result, truth: dict) -> dict:
     return {n: p["value"] / truth[n] - 1.0 for n, p in result.parameters.items() if n in truth}
 
 
-def within_2sigma(result, truth: dict) -> dict:
-    return {n: (abs(p["value"] - truth[n]) <= 2 * p["std"]) if p["std"] else None
+def within_2sigma(result, truth: dict, key: str = "std") -> dict:
+    """Whether the truth lies within ±2σ, σ the job's std (``key="std_noise"``: its noise
+    part alone); None where the job gives no std."""
+    return {n: (abs(p["value"] - truth[n]) <= 2 * p[key]) if p[key] else None
             for n, p in result.parameters.items() if n in truth}
 
 
-def run_case(k: int, out: Path, cfg_fit, base_cfg, truth_cfg, log) -> dict:
+def run_case(k: int, out: Path, scratch: Path, cfg_fit, base_cfg, truth_cfg, log) -> dict:
     path = out / f"case_{k:02d}.json"
     if path.exists():
         return json.loads(path.read_text())
     cfg, truth = draw_truth(k, base_cfg, truth_cfg)
     t0 = time.perf_counter()
     mset, _ = measure(cfg, seed=k, settings=RigSettings(runup_rpm=()), progress=lambda m: None)
-    write_set(out / f"rig_{k:02d}", mset, file_of=lambda r: f"{r.kind}_{r.part}.uff")
-    data = read_set(out / f"rig_{k:02d}")
+    write_set(scratch / f"rig_{k:02d}", mset, file_of=lambda r: f"{r.kind}_{r.part}.uff")
+    data = read_set(scratch / f"rig_{k:02d}")
     t_rig = time.perf_counter() - t0
     settings = cfg_fit.fit
     runs = {}
@@ -121,7 +125,9 @@ def run_case(k: int, out: Path, cfg_fit, base_cfg, truth_cfg, log) -> dict:
         res = fit(cfg_fit, data, settings=s, search=search, progress=lambda m: None)
         runs[label] = {"values": {n: p["value"] for n, p in res.parameters.items()},
                        "std": {n: p["std"] for n, p in res.parameters.items()},
+                       "std_noise": {n: p["std_noise"] for n, p in res.parameters.items()},
                        "errors": errors(res, truth), "within_2sigma": within_2sigma(res, truth),
+                       "within_2sigma_noise": within_2sigma(res, truth, "std_noise"),
                        "converged": res.converged, "messages": res.messages,
                        "noise_ratio": {st["stage"]: st["noise_ratio"] for st in res.stages},
                        "heldout": {k: v for k, v in res.metrics.items() if k.startswith("heldout")},
@@ -147,15 +153,21 @@ def summarise(cases: list[dict]) -> dict:
         ok += not miss
         rows.append({"case": c["case"], "miss": miss, "converged": c["default"]["converged"],
                      "false_convergence": bool(miss) and c["default"]["converged"]})
-    cover = {n: [c["default"]["within_2sigma"][n] for c in cases
-                 if n in c["identifiable"] and c["default"]["within_2sigma"][n] is not None]
-             for n in names}
-    allc = [v for vs in cover.values() for v in vs]
+    def coverage(key):
+        by_name = {n: [c["default"][key][n] for c in cases
+                       if n in c["identifiable"] and c["default"][key][n] is not None]
+                   for n in names}
+        pooled = [v for vs in by_name.values() for v in vs]
+        return by_name, pooled
+
+    cover, allc = coverage("within_2sigma")
+    _, noise_only = coverage("within_2sigma_noise")
     same = [max(abs(c["default"]["values"][n] / c["floor"]["values"][n] - 1)
                 for n in c["identifiable"]) for c in cases]
     return {"cases": len(cases), "targets": target, "floors": floor, "rows": rows,
             "success_rate": ok / len(cases),
             "coverage_2sigma": float(np.mean(allc)) if allc else None,
+            "coverage_2sigma_noise_alone": float(np.mean(noise_only)) if noise_only else None,
             "coverage_2sigma_by_parameter": {n: float(np.mean(v)) if v else None
                                              for n, v in cover.items()},
             "default_vs_floor_max_relative_difference": same}
@@ -191,11 +203,18 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--cases", type=int, default=12)
-    parser.add_argument("--out", default="bench/out/fit_recovery")
+    parser.add_argument("--out", default="bench/results/fit_recovery",
+                        help="the case files and the summary (committed: the raw numbers "
+                             "behind bench/RESULTS.md)")
+    parser.add_argument("--scratch", default="bench/out/fit_recovery",
+                        help="the cases' rig data (regenerated from the seed when missing)")
     parser.add_argument("--summary-only", action="store_true",
                         help="summarise the case files already written, run nothing")
+    parser.add_argument("--shard", default="0/1",
+                        help="I/N: run the cases k with k mod N = I (N processes side by side "
+                             "use N cores; each case is one file, so shards share --out)")
     args = parser.parse_args()
-    out = Path(args.out)
+    out, scratch = Path(args.out), Path(args.scratch)
     out.mkdir(parents=True, exist_ok=True)
     cfg_fit = mj.load_config("configs/atlas_fit.toml")
     base_cfg = mj.load_config("configs/atlas.toml")
@@ -205,7 +224,11 @@ def main():
     if args.summary_only:
         cases = [json.loads(p.read_text()) for p in sorted(out.glob("case_*.json"))]
     else:
-        cases = [run_case(k, out, cfg_fit, base_cfg, truth_cfg, log) for k in range(args.cases)]
+        shard, n_shards = (int(x) for x in args.shard.split("/"))
+        cases = [run_case(k, out, scratch, cfg_fit, base_cfg, truth_cfg, log)
+                 for k in range(args.cases) if k % n_shards == shard]
+        if n_shards > 1:                     # summarise what every shard has written so far
+            cases = [json.loads(p.read_text()) for p in sorted(out.glob("case_*.json"))]
     summary = summarise(cases)
     atomic_write_bytes(out / "summary.json", json.dumps(summary, indent=1).encode())
     print(json.dumps({k: v for k, v in summary.items() if k != "rows"}, indent=1))

@@ -12,8 +12,8 @@ Every parameter that model updating, the reports or the diagnosis may touch is a
   so every iterate stays inside the bounds and a fit that runs into one shows |u|
   growing (reported as "at bound");
 * where it lives: its value in a config (``read``), and in the model either the FE
-  materials it sets (``materials``; the housing is re-solved), the housing's modal
-  damping, an effect's field (``effect``; the effect is re-applied), or a leaf of the
+  materials it sets (``materials``; the housing is re-solved), a part's densities
+  (``density_of``; re-solved too), the housing's modal damping, an effect's field (``effect``; the effect is re-applied), or a leaf of the
   :class:`~motorjax.motor.MotorModel` (``write``).
 
 An effect's numeric fields join the table as ``"EFFECT.FIELD"`` (e.g.
@@ -58,6 +58,7 @@ class Parameter:
     materials: tuple[str, ...] = ()  # FE materials whose modulus it is
     write: Callable | None = None    # (MotorModel, value) → MotorModel
     effect: str | None = None        # the effect whose field it is
+    density_of: str | None = None    # the part whose densities it scales (kt, kta, stator)
 
     def __post_init__(self):
         if not self.lo < self.hi or (self.transform == "log" and self.lo <= 0):
@@ -148,6 +149,11 @@ MODEL_PARAMETERS = (
              "KTA cover skirt E (welded: its joint layer follows it)", _ALLOY),
     _modulus("screw_modulus_pa", 150e9, 230e9, ("screw",), "cover screws' E (M5 beams)",
              _STEEL),
+    *(Parameter(f"{part}_density_scale", "-", 0.8, 1.2, "linear",
+                doc=f"{part.upper()} density factor (its weighed mass over the model's)",
+                source="the config's admissible range (a part weighed to far better than 20 %)",
+                read=_flexbody(f"{part}_density_scale"), density_of=part)
+      for part in ("kt", "kta", "stator")),
     Parameter("damping_ratio", "-", 1e-3, 0.2,
               doc="modal damping ratio of the housing's elastic modes",
               source="assumed: lightly damped castings (0.1 %) to heavily damped joints (20 %)",

@@ -261,3 +261,74 @@ def test_a_spectrum_on_another_frequency_grid_is_an_error_not_a_cut(fm, data):
     uneven = dataclasses.replace(rec, x=rec.x ** 1.01, id="uneven")
     with pytest.raises(FitError, match="uniform grid"):
         RunningTarget.from_record(uneven)
+
+
+def test_a_density_factor_moves_the_fitted_parts_modes_as_the_config_does(cfg, fm):
+    """The part density factors are parameters (held fixed, or considered): in the fit
+    model ρ → 1.02 ρ on the stator's materials gives the same modes as a config with
+    stator_density_scale = 1.02 (every mode × 1/√1.02), and a finite derivative."""
+    import dataclasses
+
+    heavy = dataclasses.replace(cfg, flexbody=dataclasses.replace(cfg.flexbody,
+                                                                  stator_density_scale=1.02))
+    f0 = np.asarray(fm.part_body("stator", {}).omega)
+    f1 = np.asarray(fm.part_body("stator", {"stator_density_scale": jnp.float64(1.02)}).omega)
+    f_cfg = np.asarray(FitModel.from_config(heavy).part_body("stator", {}).omega)
+    elastic = f0 > 2 * np.pi * 100
+    np.testing.assert_allclose(f1[elastic], f0[elastic] / np.sqrt(1.02), rtol=1e-9)
+    np.testing.assert_allclose(f1, f_cfg, rtol=1e-9)
+    np.testing.assert_allclose(np.asarray(fm.part_body("KT", {"stator_density_scale": 1.02}).omega),
+                               np.asarray(fm.part_body("KT", {}).omega), rtol=1e-12)
+    d = jax.grad(lambda s: fm.part_body("stator", {"stator_density_scale": s}).omega[8])(1.0)
+    assert np.isfinite(float(d)) and float(d) < 0
+
+
+def test_the_consider_covariance_covers_a_fixed_parameter_known_only_to_its_std():
+    """A straight line y = a·x + θ·x² + noise, fitted for a with θ held at θ₀ while the
+    truth draws θ ~ N(θ₀, σ_θ²): the noise-only σ covers the truth far less than the
+    nominal 95 % within ±2σ; with the consider term S σ_θ² Sᵀ (S = −(JᵀJ)⁻¹ Jᵀ J_θ)
+    it covers 95 % (± 3 binomial standard errors of 4000 draws, 1 %)."""
+    from motorjax.fit.job import consider_covariance
+
+    rng = np.random.default_rng(0)
+    x = np.linspace(0.0, 1.0, 50)
+    sigma, sigma_theta, a_true = 0.01, 0.05, 1.0
+    j, j_theta = x[:, None] / sigma, (x ** 2)[:, None] / sigma
+    info = np.linalg.inv(j.T @ j)
+    var_total = info[0, 0] + consider_covariance(j, j_theta, [sigma_theta])[0, 0]
+    hits_noise, hits_total = 0, 0
+    for _ in range(4000):
+        theta = rng.normal(0.0, sigma_theta)
+        y = a_true * x + theta * x ** 2 + rng.normal(0.0, sigma, x.size)
+        a_hat = float((info @ j.T @ (y / sigma))[0])           # LS with θ held at θ₀ = 0
+        hits_noise += abs(a_hat - a_true) <= 2 * np.sqrt(info[0, 0])
+        hits_total += abs(a_hat - a_true) <= 2 * np.sqrt(var_total)
+    assert hits_noise / 4000 < 0.5
+    assert hits_total / 4000 == pytest.approx(0.9545, abs=0.01)
+
+
+@pytest.mark.parametrize("table, match", [
+    ("armature_modulus_pa = 1e9", "fit.consider.armature_modulus_pa': a considered parameter "
+                                  "must be a known parameter that is not in fit.free"),
+    ("kt_density_scale = -0.01", "fit.consider.kt_density_scale': expected its std > 0"),
+    ("no_such_thing = 0.01", "fit.consider.no_such_thing'")])
+def test_a_considered_parameter_must_be_known_fixed_and_have_a_positive_std(tmp_path, table,
+                                                                            match):
+    bad = tmp_path / "consider.toml"
+    bad.write_text(f'base = "{ROOT / "configs" / "atlas_fit.toml"}"\n[fit.consider]\n{table}\n')
+    with pytest.raises(ConfigError, match=match):
+        load_config(bad)
+
+
+def test_the_damping_model_error_counts_each_mode_once_and_pools_the_scatter():
+    """One mode seen by two records of one structure counts once; an assembly stage that
+    sees one mode gets the scatter of every mode identified so far, s_ζ/√1."""
+    from motorjax.fit.modal import distinct_damping, mean_damping_error
+
+    one_mode = {"a": [[1759.0, 0.0215]], "b": [[1758.7, 0.0217]]}
+    assert distinct_damping(one_mode) == pytest.approx([0.0216])
+    earlier = [0.0144, 0.0198, 0.0162, 0.0243, 0.0166, 0.0200, 0.0283, 0.0157]
+    s = np.std(earlier + [0.0216], ddof=1)
+    assert mean_damping_error([0.0216], earlier) == pytest.approx(s)
+    assert mean_damping_error(earlier, []) == pytest.approx(np.std(earlier, ddof=1) / np.sqrt(8))
+    assert mean_damping_error([0.02, 0.03], []) is None          # too few to tell a scatter

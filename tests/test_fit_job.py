@@ -123,6 +123,17 @@ def test_parameters_in_the_model_class_are_recovered(job, truth, name):
     assert p["value"] == pytest.approx(truth[name], rel=TOLERANCE[name])
 
 
+@pytest.mark.parametrize("name", sorted(TRUTH))
+def test_the_truth_lies_within_two_standard_deviations(job, truth, name):
+    """Honest uncertainties (issue 13): the std carries the noise and the model error the
+    noise does not show (the part densities, known to 1 %, and the lamination shear
+    modulus considered; the damping's scatter between modes), so the truth lies within
+    ±2σ; with the noise alone the moduli were 3–50σ off (E/ρ identified, ρ ±1 %)."""
+    p = job[1]["parameters"][name]
+    assert p["std"] >= p["std_noise"] > 0
+    assert abs(p["value"] - truth[name]) <= 2 * p["std"]
+
+
 def test_every_em_order_is_fitted_where_it_stands_10_db_above_the_floor(job):
     """The EM tolerance applies to orders 10 dB above the floor: all five are (metrics
     list exactly those orders)."""

@@ -37,6 +37,7 @@ from motorjax.signal import sideband_pair
 
 LINE_HALF_WIDTH_HZ = 2.5
 ORDERS = tuple(range(1, 20))
+FRF_BAND_HZ = (100.0, 3200.0)     # the FRF lines the fit and the metrics compare
 RESONANCE_BANDS_HZ = ((1150.0, 1450.0), (1850.0, 2150.0), (2500.0, 2850.0), (2950.0, 3200.0))
 
 
@@ -86,6 +87,24 @@ def spectrum_features(freq_hz, amplitude, shaft_hz: float, spacing_hz: float | N
     return out
 
 
+def defect_lines_hz(bearing, shaft_hz: float, harmonics: int = 3) -> dict:
+    """{"BPFO k": k·BPFO, "BPFI k": k·BPFI} [Hz], k = 1…harmonics, of a bearing at a
+    shaft frequency: BPFO = N f · (cage speed / shaft speed), BPFI = N f − BPFO (thesis
+    Eqs. 2.8–2.10, :mod:`motorjax.bearing.frequencies`), from the bearing's contact
+    circles (concrete values: the lines a spectrum is searched at)."""
+    bpfo = float(bearing.n_balls * shaft_hz * bearing.cage_ratio())
+    bpfi = float(bearing.n_balls * shaft_hz) - bpfo
+    return {f"{name} {k}": k * f for name, f in (("BPFO", bpfo), ("BPFI", bpfi))
+            for k in range(1, harmonics + 1)}
+
+
+def line_levels(freq_hz, amplitude, centres_hz: dict, floor_power: float) -> dict:
+    """{name: 10 log10(Σ A² over ±2.5 Hz + P_floor) [dB]} of named lines, as the order
+    levels of :func:`spectrum_features`."""
+    return {k: 10.0 * jnp.log10(line_power(freq_hz, amplitude, c) + floor_power)
+            for k, c in centres_hz.items()}
+
+
 def _band_log_error(h_model, h_measured, coherence, freq_hz, band):
     """(γ² of the lines in the band, ln|H_model| − ln|H_measured| there)."""
     f = np.asarray(freq_hz)
@@ -94,21 +113,21 @@ def _band_log_error(h_model, h_measured, coherence, freq_hz, band):
                                          - np.log(np.abs(np.asarray(h_measured)[keep])))
 
 
-def frf_residuals(h_model, h_measured, coherence, freq_hz, band=(100.0, 3200.0)):
+def frf_residuals(h_model, h_measured, coherence, freq_hz, band=FRF_BAND_HZ):
     """√γ² · (ln|H_model| − ln|H_measured|) over the band (one per line)."""
     g2, err = _band_log_error(h_model, h_measured, coherence, freq_hz, band)
     return np.sqrt(np.clip(g2, 0.0, 1.0)) * err
 
 
 def frf_standardised_residuals(h_model, h_measured, coherence, freq_hz, averages: int,
-                                sigma_model: float, band=(100.0, 3200.0)):
+                                sigma_model: float, band=FRF_BAND_HZ):
     """(ln|H_model| − ln|H_measured|) / σ_i over the band (module docstring)."""
     g2, err = _band_log_error(h_model, h_measured, coherence, freq_hz, band)
     g2 = np.clip(g2, 1e-6, 1.0)
     return err / np.sqrt(sigma_model**2 + (1.0 - g2) / (2.0 * averages * g2))
 
 
-def frf_rms_db(h_model, h_measured, coherence, freq_hz, band=(100.0, 3200.0)) -> float:
+def frf_rms_db(h_model, h_measured, coherence, freq_hz, band=FRF_BAND_HZ) -> float:
     """Coherence-weighted RMS of 20 log10|H_model/H_measured| over the band [dB]."""
     g2, err = _band_log_error(h_model, h_measured, coherence, freq_hz, band)
     w = np.sqrt(np.clip(g2, 0.0, 1.0))

@@ -18,10 +18,19 @@ the lamination loss factor waits for the assembly, whose cross FRF KT hammer:z �
 accelerometer:y excites the stator's axial modes: the stator's own in-plane FRFs barely
 see it and would let it drift to a bound).
 
-After each stage the values carry over. The Gauss–Newton covariance of a stage,
-C_u = s² (JᵀJ)⁻¹ with s² = ‖r‖²/(m − n), is mapped to the physical parameters and
-gives their standard deviations and correlations; |ρ| > 0.95 marks parameters the
-data cannot separate.
+After each stage the values carry over. The uncertainty of a stage's parameters is the
+Gauss–Newton covariance C_u = s² (JᵀJ)⁻¹ with s² = ‖r‖²/(m − n) (the noise, scaled by
+the reduced χ²) plus two model-error terms the noise does not show, both in an FRF
+stage's fit.json entry under ``model_error``:
+
+* the consider covariance of the parameters held fixed but known only to a std
+  (``[fit.consider]``: the part densities, say; :func:`consider_covariance`);
+* for the one modal damping ratio, the standard error of a mean of the stage's
+  identified modes' damping (:func:`motorjax.fit.modal.mean_damping_error`).
+
+Mapped to the physical parameters they give the standard deviations (``std``; the noise
+part alone is ``std_noise``) and correlations; |ρ| > 0.95 marks parameters the data
+cannot separate.
 """
 
 from __future__ import annotations
@@ -38,9 +47,11 @@ import numpy as np
 from motorjax.cli import atomic_write_bytes
 from motorjax.effects import NAMES, STRUCTURAL
 from motorjax.excitation import AMPLITUDE_KEYS
-from motorjax.fit.features import (frf_rms_db, frf_standardised_residuals, measured_spacing_hz,
-                                   model_spacing_hz, noise_floor_power, spectrum_features)
-from motorjax.fit.modal import median_damping, record_modes
+from motorjax.fit.features import (frf_rms_db, frf_standardised_residuals, line_levels,
+                                   measured_spacing_hz, model_spacing_hz, noise_floor_power,
+                                   spectrum_features)
+from motorjax.fit.modal import distinct_damping, mean_damping_error, median_damping, \
+    record_modes
 from motorjax.fit.model import FitModel
 from motorjax.fit.search import multi_starts
 from motorjax.fit.optimise import LMState, levenberg_marquardt
@@ -187,11 +198,14 @@ class RunningTarget:
     n_freq: int
     step_hz: float                # the measured grid: 0, step_hz, …, (n_freq − 1)·step_hz
     record_id: str
+    lines_hz: dict = field(default_factory=dict)   # extra named lines (their levels too)
 
     @classmethod
-    def from_record(cls, rec) -> "RunningTarget":
+    def from_record(cls, rec, lines_hz: dict | None = None) -> "RunningTarget":
         """Measured features; the sideband spacing and levels only where the pair stands
-        at least 10 dB above the noise floor (else the estimator would pick noise)."""
+        at least 10 dB above the noise floor (else the estimator would pick noise);
+        ``lines_hz``: extra lines {name: centre [Hz]} whose levels join the features
+        (the diagnosis' bearing defect lines, :func:`defect_lines_hz`)."""
         step = float(rec.x[1] - rec.x[0])
         if abs(rec.x[0]) > 1e-9 * step or not np.allclose(np.diff(rec.x), step, rtol=1e-9,
                                                              atol=0.0):
@@ -207,7 +221,15 @@ class RunningTarget:
         if min(feats[k] for k in sidebands) < floor_db + 10.0:
             spacing = None
             feats = {k: v for k, v in feats.items() if k not in sidebands}
-        return cls(rec.rpm, feats, spacing, floor, rec.x.size, step, rec.id)
+        lines = dict(lines_hz or {})
+        feats.update({k: float(v) for k, v in line_levels(rec.x, rec.data, lines, floor).items()})
+        return cls(rec.rpm, feats, spacing, floor, rec.x.size, step, rec.id, lines)
+
+    def residual_labels(self) -> list[str]:
+        """What each entry of :func:`running_residual` is: the features by name, then
+        the sideband spacing if it is measured."""
+        return sorted(self.features) + ([] if self.spacing_hz is None else
+                                         ["sideband spacing 2X"])
 
     def check_grid(self, freq_hz) -> None:
         """The model's FFT grid must be the measured one over the measured band: the
@@ -235,10 +257,13 @@ def model_features(fm: FitModel, values: dict, target: RunningTarget):
     spacing = model_spacing_hz(motor.bearings[1], shaft)
     amp = res.amplitude[:target.n_freq]
     feats = spectrum_features(freq, amp, shaft, target.spacing_hz, target.floor_power)
+    feats.update(line_levels(freq, amp, target.lines_hz, target.floor_power))
     return {k: v for k, v in feats.items() if k in target.features}, spacing, (freq, amp)
 
 
 def running_residual(fm: FitModel, target: RunningTarget, names, fixed: dict):
+    """u ↦ [(L_model − L_measured)/1 dB per feature, (spacing error)/0.01 Hz], in the
+    order of :meth:`RunningTarget.residual_labels`."""
     specs = [PARAMETERS[n] for n in names]
     keys = sorted(target.features)
 
@@ -305,24 +330,42 @@ def metrics(fm: FitModel, values: dict, data) -> dict:
 
 # ------------------------------------------------------------------------------ job
 
-def _covariance(j, r_cost, n_res, names, u):
-    """(std in physical units, correlation) from the Gauss–Newton covariance."""
+def _du_dp(names, u) -> np.ndarray:
+    """dp/du of each parameter's transform at u (central difference)."""
+    h = 1e-6
+    return np.asarray([float((PARAMETERS[n].to_physical(u[i] + h)
+                              - PARAMETERS[n].to_physical(u[i] - h)) / (2 * h))
+                       for i, n in enumerate(names)])
+
+
+def _covariance(j, r_cost, n_res, names, u, model_cov_u=None):
+    """(std in physical units, correlation, std of the noise part alone) from the
+    Gauss–Newton covariance s² (JᵀJ)⁺, s² = ‖r‖²/(m − n), plus the model-error covariance
+    ``model_cov_u`` (internal variables; :func:`consider_covariance`,
+    :func:`motorjax.fit.modal.mean_damping_error`)."""
     n = len(names)
     dof = max(n_res - n, 1)
     s2 = 2.0 * r_cost / dof
-    cov_u = s2 * np.linalg.pinv(j.T @ j)     # pseudo-inverse: a saturated (at-bound)
-                                              # parameter has a zero column
-    d = []
-    for i, name in enumerate(names):
-        p = PARAMETERS[name]
-        h = 1e-6
-        d.append(float((p.to_physical(u[i] + h) - p.to_physical(u[i] - h)) / (2 * h)))
-    d = np.asarray(d)
+    cov_noise = s2 * np.linalg.pinv(j.T @ j)  # pseudo-inverse: a saturated (at-bound)
+                                               # parameter has a zero column
+    cov_u = cov_noise if model_cov_u is None else cov_noise + model_cov_u
+    d = _du_dp(names, u)
     with np.errstate(invalid="ignore", divide="ignore"):
         cov_p = cov_u * np.outer(d, d)
         std = np.sqrt(np.abs(np.diag(cov_p)))
         corr = cov_p / np.outer(std, std)
-    return std, corr
+        std_noise = np.sqrt(np.abs(np.diag(cov_noise))) * np.abs(d)
+    return std, corr, std_noise
+
+
+def consider_covariance(j, j_consider, std_consider_u) -> np.ndarray:
+    """The covariance of the fitted u that parameters θ held fixed but known only to a
+    std (``[fit.consider]``) leave: S C_θ Sᵀ with the sensitivity of the minimum to them
+    S = ∂û/∂θ = −(JᵀJ)⁺ Jᵀ J_θ (the "consider" covariance: Bierman, Factorization Methods
+    for Discrete Sequential Estimation, 1977, Ch. VIII; Tapley, Schutz & Born,
+    Statistical Orbit Determination, 2004, Sec. 6.3)."""
+    sens = -np.linalg.pinv(j.T @ j) @ j.T @ j_consider
+    return sens @ np.diag(np.asarray(std_consider_u) ** 2) @ sens.T
 
 
 @dataclass
@@ -337,6 +380,10 @@ class StageProblem:
     can_move_modes: bool          # some free parameter is a grid (mode-setting) one
     search: dict
     jacobians: dict = field(default_factory=dict)
+    consider: tuple = ()                           # names held fixed, known to a std
+    consider_residual: object = None               # [u, θ] ↦ r, θ the considered ones
+    consider_u: np.ndarray | None = None           # θ (internal variables)
+    consider_std_u: np.ndarray | None = None       # their std (internal variables)
 
 
 def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSettings,
@@ -354,10 +401,11 @@ def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSe
     else:
         pairs = frf_pairs(data, spec.parts, FIT)
         fitted_before = {n for st in state["stages"] for n in st["free"]}
-        if search_starts and "damping_ratio" in free and "damping_ratio" not in fitted_before:
+        if "damping_ratio" in free:
             modes = record_modes(pairs, data.exponential_window_s)
             search["measured_modes"] = {k: [[m.frequency_hz, m.damping_ratio] for m in ms]
                                         for k, ms in modes.items()}
+        if search_starts and "damping_ratio" in free and "damping_ratio" not in fitted_before:
             zeta = median_damping(modes)
             p = PARAMETERS["damping_ratio"]
             if zeta is not None and p.lo < zeta < p.hi:
@@ -378,8 +426,22 @@ def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSe
         starts, search["grid"] = multi_starts(grid_parts, free, u0, values, spec.grid, STARTS,
                                               progress)
     n_data = int(jax.eval_shape(base, jnp.asarray(u0)).shape[0])
-    return StageProblem(spec.name, with_prior(base, free, settings.prior), starts, n_data,
-                        can_move, search)
+    problem = StageProblem(spec.name, with_prior(base, free, settings.prior), starts, n_data,
+                           can_move, search)
+    if spec.name != "running":
+        problem.consider = tuple(n for n in settings.consider if n not in free)
+    if problem.consider:
+        names = [*free, *problem.consider]
+        rest = jvals({k: v for k, v in values.items() if k not in names})
+        problem.consider_residual = with_prior(
+            frf_stage_residual(fm, pairs, names, rest, settings.frf_averages, tau), free,
+            settings.prior)
+        problem.consider_u = np.asarray([PARAMETERS[n].to_internal(values[n])
+                                         for n in problem.consider])
+        problem.consider_std_u = np.asarray(
+            [settings.consider[n] for n in problem.consider]) / np.abs(
+            _du_dp(problem.consider, problem.consider_u))
+    return problem
 
 
 def _stage_record(stage: StageProblem, free, state) -> dict:
@@ -393,7 +455,23 @@ def _stage_record(stage: StageProblem, free, state) -> dict:
     if jac is None:
         jac = np.asarray(jax.jacfwd(stage.residual)(jnp.asarray(u)))
     fitted = {n: float(PARAMETERS[n].to_physical(u[i])) for i, n in enumerate(free)}
-    std, corr = _covariance(jac, st.cost, jac.shape[0], free, u)
+    model_cov, model_error = np.zeros((len(free), len(free))), {}
+    d = _du_dp(free, u)
+    if stage.consider:
+        j_full = np.asarray(jax.jacfwd(stage.consider_residual)(
+            jnp.concatenate([jnp.asarray(u), jnp.asarray(stage.consider_u)])))
+        model_cov += consider_covariance(jac, j_full[:, len(free):], stage.consider_std_u)
+        model_error["consider"] = {n: float(np.sqrt(max(model_cov[i, i], 0.0)) * abs(d[i]))
+                                   for i, n in enumerate(free)}
+    earlier = [z for s in state["stages"]
+               for z in distinct_damping(s["search"].get("measured_modes", {}))]
+    zeta_error = None if "damping_ratio" not in free else mean_damping_error(
+        distinct_damping(stage.search.get("measured_modes", {})), earlier)
+    if zeta_error is not None:
+        i = free.index("damping_ratio")
+        model_cov[i, i] += (zeta_error / d[i]) ** 2
+        model_error["damping_scatter"] = zeta_error
+    std, corr, std_noise = _covariance(jac, st.cost, jac.shape[0], free, u, model_cov)
     at_bound = [n for n in free if PARAMETERS[n].at_bound(fitted[n])]
     # an effect's field at the lower end of a range that starts at its null value: the
     # data prefer the effect absent (a welded joint), a constrained minimum, not a failure
@@ -413,6 +491,8 @@ def _stage_record(stage: StageProblem, free, state) -> dict:
         "jacobians": sum(f.jacobians for f in finals), "at_bound": at_bound, "at_null": at_null,
         "unseen": unseen,
         "std": dict(zip(free, std)),
+        "std_noise": {n: float(v) if np.isfinite(v) else None for n, v in zip(free, std_noise)},
+        "model_error": model_error,
         # undefined correlations (a parameter the data do not see) stay null, not 0
         "correlation": [[float(c) if np.isfinite(c) else None for c in row] for row in corr],
         "n_residuals": stage.n_data, "noise_level": noise if calibrated else None,
@@ -505,11 +585,13 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
             atomic_write_bytes(ckpt_path, json.dumps(state).encode())
     final = {k: float(v) for k, v in state["values"].items()}
     after = metrics(fm, jvals(final), data)
-    std_of = {}
+    std_of, noise_of = {}, {}
     for s in state["stages"]:
         std_of.update(s["std"])
+        noise_of.update({n: s["std_noise"][n] if s["std"][n] is not None else None
+                         for n in s["free"]})
     params = {n: {"value": final[n], "unit": PARAMETERS[n].unit, "initial": initial[n],
-                  "std": std_of.get(n)} for n in settings.free}
+                  "std": std_of.get(n), "std_noise": noise_of.get(n)} for n in settings.free}
     msgs = []
     for s in state["stages"]:
         if not s["converged"]:

@@ -90,3 +90,52 @@ def median_damping(modes: dict) -> float | None:
     """The median identified damping ratio over all records' modes (None if none)."""
     z = [m.damping_ratio for ms in modes.values() for m in ms]
     return float(np.median(z)) if z else None
+
+
+def distinct_damping(measured_modes: dict, rtol: float = 0.01) -> list[float]:
+    """The damping ratios of the distinct modes among {record id: [[f_Hz, ζ], ...]}: a
+    mode seen in several records of one structure (within ``rtol`` in frequency) counts
+    once, with its mean ζ."""
+    modes = sorted((f, z) for ms in measured_modes.values() for f, z in ms)
+    groups: list[list] = []
+    for f, z in modes:
+        if groups and f <= groups[-1][0][0] * (1 + rtol):
+            groups[-1].append((f, z))
+        else:
+            groups.append([(f, z)])
+    return [float(np.mean([z for _, z in g])) for g in groups]
+
+
+def mean_damping_error(stage_zeta: list[float], earlier_zeta: list[float]) -> float | None:
+    """The std of one fitted ζ standing for the mean damping of modes whose damping
+    differs: s_ζ/√N, the standard error of the mean of the N distinct modes a stage sees,
+    with the mode-to-mode scatter s_ζ pooled over these and the earlier stages' modes
+    (an assembly stage may see one mode alone); None with fewer than 3 modes in all.
+    The model holds one ζ for every mode, a real housing's (and the rig truth's) differ
+    from mode to mode, and the noise alone does not show it."""
+    pooled = list(stage_zeta) + list(earlier_zeta)
+    if not stage_zeta or len(pooled) < 3:
+        return None
+    return float(np.std(pooled, ddof=1) / np.sqrt(len(stage_zeta)))
+
+
+PAIRING_RTOL = 0.10             # a model pole further from the measured mode is unpaired
+
+
+def paired_modes(freq_hz, measured, coherence, models, window_s: float | None):
+    """(measured modes, [model modes paired with them, per model FRF]): LSCF on the
+    measured FRF (where γ² ≥ 0.9), then on each model FRF the stable pole nearest each
+    measured mode, the same estimator on both sides; a model pole more than
+    ``PAIRING_RTOL`` away is unpaired (None)."""
+    m = identify_modes(freq_hz, measured, coherence, window_s)
+    near = [x.frequency_hz for x in m]
+    paired = []
+    for h in models:
+        modes = identify_modes(freq_hz, h, None, window_s, near_hz=near) if near else []
+        paired.append([_nearest(f, modes) for f in near])
+    return m, paired
+
+
+def _nearest(f: float, modes):
+    best = min(modes, key=lambda x: abs(x.frequency_hz - f), default=None)
+    return best if best is not None and abs(best.frequency_hz / f - 1) <= PAIRING_RTOL else None

@@ -4,7 +4,7 @@
 and builds, for a dict of parameter values (JAX scalars, SI), a differentiable
 ``MotorModel`` and the parts' ``ModalBody`` for the FRFs. Where each parameter lives
 is declared once, in :mod:`motorjax.parameters`: moduli and modal damping re-solve the
-housing, the others replace a model leaf.
+housing, as do the part density factors; the others replace a model leaf.
 
 Effects switched on in the config are part of the model class; their parameters
 ("EFFECT.FIELD") may be free. The structural ones
@@ -24,7 +24,7 @@ import jax.numpy as jnp
 from motorjax.assemble import motor_from_config
 from motorjax.effects import NAMES, STRUCTURAL, EffectContext, apply_effects, on_structure, \
     part_moduli
-from motorjax.flexbody.housing import FEHousing, fe_housing, load_part
+from motorjax.flexbody.housing import FEHousing, density_part, fe_housing, load_part
 from motorjax.flexbody.nodes import ACCELEROMETER
 from motorjax.io import HAMMER_PARTS
 from motorjax.motor import MotorModel
@@ -69,6 +69,19 @@ class FitModel:
                     e = e.at[body.materials.index(m)].set(v)
         return e
 
+    def densities(self, body, rho0, values: dict):
+        """The densities of ``body`` with the part density factors in ``values``: ρ_m =
+        ρ_m,config · s / s_config for the materials of the factor's part."""
+        rho = rho0
+        for name, v in values.items():
+            p = PARAMETERS[name]
+            if p.density_of is None:
+                continue
+            for i, m in enumerate(body.materials):
+                if density_part(m) == p.density_of:
+                    rho = rho.at[i].multiply(v / p.read(self.cfg))
+        return rho
+
     def part_body(self, part: str, values: dict, response_node: str | None = None,
                   n_modes: int | None = None):
         """Free-free ModalBody of a part (the hammer-tested "assembly" too; "housing":
@@ -84,7 +97,7 @@ class FitModel:
         n = n_modes or body.stiffness.shape[1] - 6
         effects = self.effects_at(values)
         e = part_moduli(effects, body.materials, self.moduli(body, e0, values))
-        mb = body.modal_body(e, rho, jnp.full(n, zeta), n_modes=n,
+        mb = body.modal_body(e, self.densities(body, rho, values), jnp.full(n, zeta), n_modes=n,
                              suspension_hz=self.fe.suspension_hz,
                              suspension_zeta=self.fe.suspension_zeta)
         return mb if response_node is None else on_structure(mb, effects, response_node)

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from motorjax.parameters import PARAMETERS
-
 
 def _fmt(v) -> str:
     if v is None:
@@ -16,44 +14,24 @@ def _fmt(v) -> str:
 
 
 def modal_table(curves, coherence: dict, window_s=None) -> list[str]:
-    """Thesis-style table of the fit FRFs' modes: f_n and ζ identified by LSCF
-    (:mod:`motorjax.fit.modal`) on the measured FRF (where its coherence
-    ``coherence[id]`` is ≥ 0.9), and the model's poles before and after nearest each
-    measured mode, the same estimator on both sides; a model pole more than
-    ``PAIRING_RTOL`` away is shown as unpaired (–). ζ corrected for the window
-    ``window_s`` that both the data and the model curves are seen through."""
-    from motorjax.fit.modal import identify_modes
+    """Thesis-style table of the fit FRFs' modes: f_n and ζ identified by LSCF on the
+    measured FRF (coherence ``coherence[id]``) and the model's poles before and after
+    paired with them (:func:`motorjax.fit.modal.paired_modes`; unpaired: –). ζ corrected
+    for the window ``window_s`` that both the data and the model curves are seen through."""
+    from motorjax.fit.modal import paired_modes
 
     lines = ["## Natural frequencies and damping (LSCF modes of the fit FRFs)", "",
              "| record | mode | measured (Hz) | ζ measured | model before (Hz) | model after (Hz) | "
              "error after (%) | ζ model after |", "|---|---|---|---|---|---|---|---|"]
     for title, f, meas, before, after in curves:
-        m = identify_modes(f, meas, coherence[title], window_s)
-        if not m:
-            continue
+        m, (b, a) = paired_modes(f, meas, coherence[title], (before, after), window_s)
         near = [x.frequency_hz for x in m]
-        b = _paired(near, identify_modes(f, before, None, window_s, near_hz=near))
-        a = _paired(near, identify_modes(f, after, None, window_s, near_hz=near))
         for k, mode in enumerate(m):
             err = "–" if a[k] is None else f"{100 * (a[k].frequency_hz / near[k] - 1):+.2f}"
             lines.append(f"| {title} | {k + 1} | {near[k]:.0f} | {mode.damping_ratio:.4f} | "
                          f"{_fmt_hz(b[k])} | {_fmt_hz(a[k])} | {err} | "
                          f"{'–' if a[k] is None else f'{a[k].damping_ratio:.4f}'} |")
     return lines + [""]
-
-
-PAIRING_RTOL = 0.10             # a model pole further from the measured mode is unpaired
-
-
-def _paired(near_hz, modes) -> list:
-    """For each measured frequency, the identified model mode nearest it (None if none
-    lies within PAIRING_RTOL)."""
-    out = []
-    for f in near_hz:
-        best = min(modes, key=lambda x: abs(x.frequency_hz - f), default=None)
-        out.append(best if best is not None and abs(best.frequency_hz / f - 1) <= PAIRING_RTOL
-                   else None)
-    return out
 
 
 def _fmt_hz(mode) -> str:
@@ -69,12 +47,15 @@ def markdown(result, data_name: str, config_source: str, curves=(), coherence=No
     lines = [f"# Model updating report: {config_source} on {data_name}", "",
              f"Converged: **{r.converged}**, {r.iterations} iterations, {r.seconds:.0f} s.", ""]
     lines += [f"- {m}" for m in r.messages] + ([""] if r.messages else [])
-    lines += ["## Parameters", "", "| parameter | unit | initial | fitted | std (1σ) | change |",
-              "|---|---|---|---|---|---|"]
+    lines += ["## Parameters", "", "std: the noise (scaled by the reduced χ²) and the model "
+              "error the noise does not show (the considered parameters, the damping's scatter "
+              "between modes); noise alone in the next column.", "",
+              "| parameter | unit | initial | fitted | std (1σ) | noise alone | change |",
+              "|---|---|---|---|---|---|---|"]
     for name, p in r.parameters.items():
         change = 100 * (p["value"] / p["initial"] - 1) if p["initial"] else float("nan")
         lines.append(f"| {name} | {p['unit']} | {_fmt(p['initial'])} | {_fmt(p['value'])} | "
-                     f"{_fmt(p['std'])} | {change:+.1f} % |")
+                     f"{_fmt(p['std'])} | {_fmt(p.get('std_noise'))} | {change:+.1f} % |")
     lines += ["", "## Stages", "", "| stage | free | iterations | evaluations | Jacobians | "
               "cost before | cost after | stop |", "|---|---|---|---|---|---|---|---|"]
     for s in r.stages:
@@ -141,8 +122,3 @@ def spectrum_overlay_png(f, meas, before, after, rpm) -> bytes:
     ax.set_ylim(bottom=max(-140, float(np.min(db(meas))) - 10))
     ax.legend(fontsize=8)
     return png_bytes(fig)
-
-
-def parameter_table(result) -> list[tuple]:
-    return [(n, PARAMETERS[n].unit, p["initial"], p["value"], p["std"])
-            for n, p in result.parameters.items()]

@@ -9,6 +9,9 @@
     armature_modulus_pa = 8.3e9             # (default: the config's own value)
     [fit.prior]                             # optional Gaussian priors: [mean, std]
     damping_ratio = [0.02, 0.01]            # in the parameter's unit
+    [fit.consider]                          # optional: parameters held fixed, known to a std
+    kt_density_scale = 0.01                 # (in their unit); their uncertainty is carried
+                                            # into the fitted parameters' (consider covariance)
 
 Errors name the config file and the key.
 """
@@ -34,13 +37,14 @@ class FitSettings:
     tolerance: float = 1e-6          # stop when the relative cost decrease is below this
     frf_averages: int = 10           # hammer averages behind the FRFs: their H1 random error
     prior: dict = field(default_factory=dict)   # name → (mean, std), free parameters only
+    consider: dict = field(default_factory=dict)  # name → std, fixed parameters only
 
 
 def fit_settings_from_table(table, file: str) -> FitSettings:
     if not isinstance(table, dict):
         raise ConfigError(f"{file}: key 'fit' must be a table")
     known = {"data_dir", "free", "initial", "max_iterations", "tolerance", "frf_averages",
-             "prior"}
+             "prior", "consider"}
     for key in table:
         if key not in known:
             raise ConfigError(f"{file}: unknown key 'fit.{key}'; expected one of {sorted(known)}")
@@ -77,9 +81,18 @@ def fit_settings_from_table(table, file: str) -> FitSettings:
                 and ms[1] > 0):
             raise ConfigError(f"{file}: key 'fit.prior.{name}': expected [mean, std] with "
                               f"std > 0 in {PARAMETERS[name].unit}, got {ms!r}")
+    consider = _parameter_table(table, "consider", file,
+                                [n for n in PARAMETERS if n not in free],
+                                "a considered parameter must be a known parameter that is "
+                                "not in fit.free (it stays at its config value)")
+    for name, std in consider.items():
+        if isinstance(std, bool) or not isinstance(std, (int, float)) or not std > 0:
+            raise ConfigError(f"{file}: key 'fit.consider.{name}': expected its std > 0 in "
+                              f"{PARAMETERS[name].unit}, got {std!r}")
     return FitSettings(str(table.get("data_dir", "")), tuple(free),
                        {k: float(v) for k, v in initial.items()}, n_it, float(tol), n_avg,
-                       {k: (float(v[0]), float(v[1])) for k, v in prior.items()})
+                       {k: (float(v[0]), float(v[1])) for k, v in prior.items()},
+                       {k: float(v) for k, v in consider.items()})
 
 
 def _parameter_table(table: dict, key: str, file: str, known, unknown: str) -> dict:

@@ -40,17 +40,22 @@ def load_part(cfg, part: str):
     return reduced, body, e, rho
 
 
-def density_scale(flexbody, material: str) -> float:
-    """The config's density factor of the part a material belongs to: the KT cover's
-    plate, skirt and joint layer, the KTA cover's, the stator's steel and armatures (the
-    screws keep theirs)."""
+def density_part(material: str) -> str | None:
+    """The part whose density factor a material follows: the KT cover's plate, skirt and
+    joint layer, the KTA cover's, the stator's steel and armatures (the screws: none)."""
     if material.startswith("KTA"):
-        return flexbody.kta_density_scale
+        return "kta"
     if material.startswith("KT"):
-        return flexbody.kt_density_scale
+        return "kt"
     if material in ("steel", "armature", "lamination shear"):
-        return flexbody.stator_density_scale
-    return 1.0
+        return "stator"
+    return None
+
+
+def density_scale(flexbody, material: str) -> float:
+    """The config's density factor of the part a material belongs to (1 for none)."""
+    part = density_part(material)
+    return 1.0 if part is None else getattr(flexbody, f"{part}_density_scale")
 
 
 @dataclass(frozen=True)
