@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import argparse
 import os
 import sys
 import tempfile
+import time
 from pathlib import Path
 from typing import Callable
 
@@ -50,3 +52,42 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def elapsed_logger() -> Callable[[str], None]:
+    """``log(msg)`` printing ``[  12.3 s] msg`` with the time since this call, flushed:
+    the progress line of every long job."""
+    t0 = time.perf_counter()
+    return lambda msg: print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", flush=True)
+
+
+def fresh_output_folder(path, outputs) -> Path:
+    """Create the folder ``path`` and remove the ``outputs`` a previous run left there, so
+    that no stale result looks current while a job runs (or after it fails)."""
+    out = Path(path)
+    out.mkdir(parents=True, exist_ok=True)
+    for name in outputs:
+        (out / name).unlink(missing_ok=True)
+    return out
+
+
+def job_parser(prog: str, doc: str, config_help: str, default_out: str):
+    """The argument parser a job on a measurement set starts from: CONFIG, ``--data``,
+    ``--out`` and ``--resume``."""
+    parser = argparse.ArgumentParser(prog=prog, description=doc,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("config", help=config_help)
+    parser.add_argument("--data", help="measurement set folder (default: fit.data_dir)")
+    parser.add_argument("--out", default=default_out, help=f"output folder (default "
+                                                           f"{default_out})")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue from the state saved in OUT")
+    return parser
+
+
+def data_dir_of(args, cfg) -> str:
+    """``--data``, else the config's ``fit.data_dir``; a clear error if neither is set."""
+    data_dir = args.data or (cfg.fit.data_dir if cfg.fit is not None else "")
+    if not data_dir:
+        raise UsageError(f"{args.config}: no measurement set: give --data DIR or fit.data_dir")
+    return data_dir

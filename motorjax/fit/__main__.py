@@ -13,24 +13,19 @@ stderr), 2 bad input.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
-import time
 from pathlib import Path
 
-from motorjax.cli import UsageError, atomic_write_bytes, run
+from motorjax.cli import (atomic_write_bytes, data_dir_of, elapsed_logger, fresh_output_folder,
+                          job_parser, run)
 
 OUTPUTS = ("fit.json", "report.md", "frf_overlay.png", "spectrum_overlay.png")
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m motorjax.fit", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("config", help="motor config TOML with a [fit] table")
-    parser.add_argument("--data", help="measurement set folder (default: fit.data_dir)")
-    parser.add_argument("--out", default="out/fit", help="output folder (default out/fit)")
-    parser.add_argument("--resume", action="store_true", help="continue from OUT's checkpoint")
+    parser = job_parser("python -m motorjax.fit", __doc__,
+                        "motor config TOML with a [fit] table", "out/fit")
     parser.add_argument("--thesis", action="store_true",
                         help="fit to the thesis' measured numbers (Tables 4.2–4.5, 1X level, "
                              "sideband spacing) instead of a measurement set; writes "
@@ -44,16 +39,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.thesis:
         return _thesis(cfg, Path(args.out))
     settings = cfg.fit or FitSettings()
-    data_dir = args.data or settings.data_dir
-    if not data_dir:
-        raise UsageError(f"{args.config}: no measurement set: give --data DIR or fit.data_dir")
-    data = read_set(data_dir)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    for name in OUTPUTS:                       # never leave a stale result looking current
-        (out / name).unlink(missing_ok=True)
-    t0 = time.perf_counter()
-    log = lambda msg: print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", flush=True)  # noqa: E731
+    data = read_set(data_dir_of(args, cfg))
+    out = fresh_output_folder(args.out, OUTPUTS)
+    log = elapsed_logger()
     from motorjax.fit.job import fit
     result = fit(cfg, data, settings=settings, out_dir=out, resume=args.resume, progress=log)
     write_outputs(out, result, cfg, data, log)
@@ -67,8 +55,7 @@ def main(argv: list[str] | None = None) -> int:
 def _thesis(cfg, out: Path) -> int:
     from motorjax.fit.thesis import fit_thesis, markdown
 
-    t0 = time.perf_counter()
-    log = lambda msg: print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", flush=True)  # noqa: E731
+    log = elapsed_logger()
     result = fit_thesis(cfg, progress=log)
     atomic_write_bytes(out / "thesis_fit.md", markdown(result).encode())
     atomic_write_bytes(out / "thesis_fit.json", json.dumps(result, indent=1).encode())

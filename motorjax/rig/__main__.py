@@ -11,12 +11,11 @@ from __future__ import annotations
 import argparse
 import io
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
-from motorjax.cli import atomic_write_bytes, run, use_all_cpu_cores
+from motorjax.cli import atomic_write_bytes, elapsed_logger, run, use_all_cpu_cores
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -30,8 +29,7 @@ def main(argv: list[str] | None = None) -> int:
     from motorjax.plots import campbell_png
     from motorjax.rig import measure
 
-    t0 = time.perf_counter()
-    log = lambda msg: print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", flush=True)  # noqa: E731
+    log = elapsed_logger()
     mset, campbell = measure(args.truth_config, seed=args.seed, progress=log)
     out = Path(args.out)
     write_set(out, mset, file_of=lambda r: f"{r.kind}_{r.part}.uff")

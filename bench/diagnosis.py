@@ -1,0 +1,226 @@
+"""Benchmark: does the diagnosis name an effect that was withheld from the model class?
+
+Run:  python bench/diagnosis.py [--quick] [--brute-force]     (case files: bench/results/diagnosis/)
+      python bench/diagnosis.py --summary-only
+
+Cases (all on the higher-fidelity truth configs/atlas_truth.toml, so nuisance mismatch
+is always present; the rig without its run-up):
+- every effect of the library × 3 magnitudes (barely detectable, typical, large; below,
+  with their sources) × 2 noise seeds: the truth carries the effect at that magnitude;
+  the model class is the main job's (configs/atlas_fit.toml) without the effect where
+  it is one of its three (joint compliance, lamination damping, sensor mass);
+- 8 null cases: the truth as shipped (its joints, lamination and sensor are in the
+  model class), 8 noise seeds.
+Each case is diagnosed with the screen choosing the refits (top 3) and, with
+``--brute-force``, once more refitting every candidate (the baseline: the same
+criterion without the screen). One JSON file per case: the benchmark resumes.
+``--quick``: one typical case of each effect class (a structural and a running one)
+and one null case, seed 0.
+
+Reported: top-1 and top-2 accuracy over the non-null cases, per effect and magnitude
+(the detectability threshold is the smallest magnitude named right in both seeds), the
+null false-positive rate, the median held-out shrink after adding the named effect,
+a confusion matrix (PNG), and the cost and accuracy against the brute force.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+import motorjax as mj
+from motorjax.cli import atomic_write_bytes
+from motorjax.diagnose import diagnose
+from motorjax.effects import NAMES, with_effect
+from motorjax.io import read_set, write_set
+from motorjax.rig import RigSettings, measure
+
+# the magnitudes (barely detectable, typical, large) of each effect, with their sources
+MAGNITUDES = {
+    "contact_angle": tuple({"delta_angle_rad": d} for d in (0.02, 0.08, 0.2)),
+    # a 6202's operating contact angle spans 0–15° (0.26 rad) with its clearance and
+    # axial load (Harris & Kotzalas, Rolling Bearing Analysis, 2007, Ch. 2)
+    "joint_compliance": tuple({"kt_compliance_m3_per_n": c, "kta_compliance_m3_per_n": c}
+                              for c in (2e-14, 2e-13, 1e-12)),
+    # machined Al–steel joints k = 1e12–1e13 N/m³ (Mayer & Gaul 2007): c = 1e-13–1e-12;
+    # 2e-14 is a joint five times stiffer than the stiffest of that range
+    "lamination_damping": tuple({"loss_factor": e} for e in (0.01, 0.05, 0.1)),
+    # laminated cores in bending η ≈ 0.01–0.1 (Wang & Lai, J. Sound Vib. 224, 1999)
+    "misalignment": tuple({"force_1x_n": 0.3 * f, "force_2x_n": f, "force_3x_n": 0.3 * f}
+                          for f in (0.4, 2.0, 8.0)),
+    # 3 %, 15 % and 60 % of the unbalance force at 10000 RPM (1.3e-5 kg·m × ω² = 14 N);
+    # 2X dominant, 1X and 3X weaker (Sekhar & Prabhu, J. Sound Vib. 185, 1995)
+    "outer_race_defect": tuple({"depth_m": d} for d in (0.5e-6, 1e-6, 2e-6)),
+    # the thesis' bumps of 0.001 and 0.002 mm (Section 5.3), and half the smaller
+    "race_waviness": tuple({"amplitude_m": a, "waves": 8} for a in (0.1e-6, 0.3e-6, 1e-6)),
+    # typical waviness 0.1–1 µm (Wardle 1988; Harsha 2006), 8 waves = the ball count
+    "rotor_em_forces": tuple({"reaction_share": 1.0, "pull_stiffness_n_per_m": 1e6,
+                         "eccentricity_m": e} for e in (25e-6, 50e-6, 100e-6)),
+    # Newton's third law (s = 1), k_u ≈ 1e6 N/m (the effect's estimate), static
+    # eccentricity 5–20 % of the 0.5 mm air gap (Dorrell, IEEE Trans. Ind. Appl. 47, 2011)
+    "sensor_mass": tuple({"mass_kg": m} for m in (0.001, 0.005, 0.02)),
+    # IEPE accelerometers weigh 1–20 g
+}
+LEVELS = ("barely", "typical", "large")
+SEEDS = (0, 1)
+NULL_SEEDS = tuple(range(100, 108))
+
+
+def cases(quick: bool) -> list[dict]:
+    out = []
+    if quick:
+        return [{"id": "joint_compliance-typical-0", "effect": "joint_compliance",
+                 "level": "typical", "seed": 0},
+                {"id": "outer_race_defect-typical-0", "effect": "outer_race_defect",
+                 "level": "typical", "seed": 0},
+                {"id": "null-100", "effect": None, "level": None, "seed": 100}]
+    for effect in NAMES:
+        for level in LEVELS:
+            for seed in SEEDS:
+                out.append({"id": f"{effect}-{level}-{seed}", "effect": effect,
+                            "level": level, "seed": seed})
+    return out + [{"id": f"null-{s}", "effect": None, "level": None, "seed": s}
+                  for s in NULL_SEEDS]
+
+
+def case_configs(case: dict, truth_cfg, fit_cfg):
+    """(truth config, model-class config) of a case (module docstring)."""
+    truth, model = truth_cfg, fit_cfg
+    if case["effect"] is not None:
+        params = MAGNITUDES[case["effect"]][LEVELS.index(case["level"])]
+        truth = with_effect(truth_cfg, case["effect"], **params)
+        if case["effect"] in fit_cfg.effects:
+            effects = {k: v for k, v in fit_cfg.effects.items() if k != case["effect"]}
+            free = tuple(n for n in fit_cfg.fit.free if not n.startswith(case["effect"] + "."))
+            model = dataclasses.replace(fit_cfg, effects=effects,
+                                        fit=dataclasses.replace(fit_cfg.fit, free=free))
+    return truth, model
+
+
+def run_case(case: dict, out: Path, scratch: Path, truth_cfg, fit_cfg, brute_force: bool,
+             log) -> dict:
+    path = out / f"case_{case['id']}.json"
+    record = json.loads(path.read_text()) if path.exists() else {**case}
+    truth, model = case_configs(case, truth_cfg, fit_cfg)
+    data_dir = scratch / f"rig_{case['id']}"
+    if not (data_dir / "manifest.toml").exists():
+        t0 = time.perf_counter()
+        mset, _ = measure(truth, seed=case["seed"], settings=RigSettings(runup_rpm=()),
+                          progress=lambda m: None)
+        write_set(data_dir, mset, file_of=lambda r: f"{r.kind}_{r.part}.uff")
+        record["rig_seconds"] = time.perf_counter() - t0
+    data = read_set(data_dir)
+    for label, top in (("screened", 3), ("brute_force", None)):
+        if label in record or (label == "brute_force" and not brute_force):
+            continue
+        t0 = time.perf_counter()
+        d = diagnose(model, data, top=top, out_dir=scratch / f"state_{case['id']}_{label}",
+                     resume=True, progress=lambda m: None)
+        ranking = [r["effect"] for r in d["ranking"]]
+        record[label] = {"verdict": d["verdict"], "ranking": ranking,
+                         "rows": d["ranking"], "gap": d["gap"],
+                         "seconds": time.perf_counter() - t0}
+        log(f"{case['id']} {label}: verdict {d['verdict']}, "
+            f"{record[label]['seconds']:.0f} s")
+        atomic_write_bytes(path, json.dumps(record, indent=1).encode())
+    return record
+
+
+def summarise(records: list[dict]) -> dict:
+    """Top-1/top-2 accuracy, null false-positive rate, median held-out shrink, per
+    effect and level, and against the brute force (module docstring)."""
+    withheld = [r for r in records if r["effect"] is not None and "screened" in r]
+    nulls = [r for r in records if r["effect"] is None and "screened" in r]
+    top1 = [r["screened"]["verdict"] == r["effect"] for r in withheld]
+    top2 = [r["effect"] in r["screened"]["ranking"][:2] for r in withheld]
+    shrink = [row["heldout_shrink"] for r in withheld for row in r["screened"]["rows"]
+              if row["effect"] == r["screened"]["verdict"] == r["effect"]
+              and row["heldout_shrink"] is not None]
+    by = {}
+    for r in withheld:
+        by.setdefault(r["effect"], {}).setdefault(r["level"], []).append(
+            r["screened"]["verdict"] == r["effect"])
+    threshold = {e: next((lv for lv in LEVELS if all(v.get(lv, [False]))), None)
+                 for e, v in by.items()}
+    brute = [r for r in records if "brute_force" in r and "screened" in r]
+    return {
+        "cases": len(withheld), "null_cases": len(nulls),
+        "top1": float(np.mean(top1)) if top1 else None,
+        "top2": float(np.mean(top2)) if top2 else None,
+        "null_false_positive_rate": float(np.mean([r["screened"]["verdict"] not in
+                                                   ("none", "unexplained") for r in nulls]))
+        if nulls else None,
+        "median_heldout_shrink": float(np.median(shrink)) if shrink else None,
+        "by_effect_and_level": {e: {lv: float(np.mean(x)) for lv, x in v.items()}
+                                for e, v in by.items()},
+        "detectability_threshold": threshold,
+        "brute_force": {
+            "cases": len(brute),
+            "same_verdict": float(np.mean([r["screened"]["verdict"] ==
+                                           r["brute_force"]["verdict"] for r in brute]))
+            if brute else None,
+            "cost_ratio": float(np.sum([r["screened"]["seconds"] for r in brute]) /
+                                np.sum([r["brute_force"]["seconds"] for r in brute]))
+            if brute else None}}
+
+
+def confusion_png(records: list[dict]) -> bytes:
+    from motorjax.plots import png_bytes, subplots
+
+    labels = [*NAMES, "none", "unexplained"]
+    truth = [*NAMES, "none"]
+    m = np.zeros((len(truth), len(labels)))
+    for r in records:
+        if "screened" in r:
+            m[truth.index(r["effect"] or "none"), labels.index(r["screened"]["verdict"])] += 1
+    fig, ax = subplots(figsize=(9, 6))
+    ax.imshow(m, cmap="Blues")
+    for i in range(m.shape[0]):
+        for j in range(m.shape[1]):
+            if m[i, j]:
+                ax.text(j, i, f"{m[i, j]:.0f}", ha="center", va="center", fontsize=8)
+    ax.set_xticks(range(len(labels)), labels, rotation=45, ha="right", fontsize=8)
+    ax.set_yticks(range(len(truth)), truth, fontsize=8)
+    ax.set_xlabel("verdict")
+    ax.set_ylabel("withheld effect")
+    ax.set_title("Gap diagnosis: withheld effect vs verdict")
+    fig.tight_layout()
+    return png_bytes(fig)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--brute-force", action="store_true",
+                        help="also refit every candidate (the baseline)")
+    parser.add_argument("--out", default="bench/results/diagnosis",
+                        help="the case files, summary and confusion matrix (committed)")
+    parser.add_argument("--scratch", default="bench/out/diagnosis",
+                        help="rig data and diagnosis states (regenerated when missing)")
+    parser.add_argument("--summary-only", action="store_true")
+    args = parser.parse_args()
+    out, scratch = Path(args.out), Path(args.scratch)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    log = lambda m: print(f"[{time.perf_counter() - t0:7.1f} s] {m}", flush=True)  # noqa: E731
+    if args.summary_only:
+        records = [json.loads(p.read_text()) for p in sorted(out.glob("case_*.json"))]
+    else:
+        truth_cfg = mj.load_config("configs/atlas_truth.toml")
+        fit_cfg = mj.load_config("configs/atlas_fit.toml")
+        records = [run_case(c, out, scratch, truth_cfg, fit_cfg, args.brute_force, log)
+                   for c in cases(args.quick)]
+    summary = summarise(records)
+    atomic_write_bytes(out / "summary.json", json.dumps(summary, indent=1).encode())
+    atomic_write_bytes(out / "confusion.png", confusion_png(records))
+    print(json.dumps(summary, indent=1))
+
+
+if __name__ == "__main__":
+    main()

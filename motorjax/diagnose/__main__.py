@@ -1,0 +1,57 @@
+"""``python -m motorjax.diagnose CONFIG --data DIR [--out DIR] [--candidates a,b] [--resume]``.
+
+Diagnoses the sim-to-real gap of CONFIG's model class on a measurement set: fits the
+model class (the updating job), localises the residual gap, screens every effect of
+the library the model class lacks (score test), refits the best three, ranks them by
+ΔQBIC with the gap on held-out records before and after, and gives the verdict: an
+effect name, ``none`` (the gap is at the noise level) or ``unexplained``
+(:mod:`motorjax.diagnose.job`). Progress on stdout; the state is saved after the base
+fit, every screen and every refit (``--resume`` continues). Writes, atomically and only
+when the diagnosis completes: ``OUT/diagnosis.json`` (``localization``, ``ranking``,
+``verdict``, …), ``OUT/report.md``, ``OUT/residual_map.png`` and ``OUT/ranking.png``.
+Exit status: 0 done, 2 bad input.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from motorjax.cli import (atomic_write_bytes, data_dir_of, elapsed_logger, fresh_output_folder,
+                          job_parser, run)
+
+OUTPUTS = ("diagnosis.json", "report.md", "residual_map.png", "ranking.png")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = job_parser("python -m motorjax.diagnose", __doc__,
+                        "motor config TOML: its model class and [fit] table", "out/diagnose")
+    parser.add_argument("--candidates", help="comma-separated effects to consider (default: "
+                                             "every effect the model class lacks)")
+    args = parser.parse_args(argv)
+    from motorjax.load import load_config
+    from motorjax.io import read_set
+
+    cfg = load_config(args.config)
+    data = read_set(data_dir_of(args, cfg))
+    only = [c.strip() for c in args.candidates.split(",") if c.strip()] if args.candidates \
+        else None
+    from motorjax.diagnose.job import candidates_of, diagnose
+    from motorjax.diagnose import report
+
+    candidates_of(cfg, only)                   # a bad --candidates fails before any output
+    out = fresh_output_folder(args.out, OUTPUTS)
+    log = elapsed_logger()
+    d = diagnose(cfg, data, candidates=only, out_dir=out, resume=args.resume, progress=log)
+    atomic_write_bytes(out / "residual_map.png", report.residual_map_png(
+        d["residual_map"], f"Gap of {Path(cfg.source).name} on {data.name} after its fit"))
+    atomic_write_bytes(out / "ranking.png", report.ranking_png(d))
+    atomic_write_bytes(out / "report.md", report.markdown(d).encode())
+    atomic_write_bytes(out / "diagnosis.json", json.dumps(d, indent=1).encode())
+    log(f"verdict: {d['verdict']}; wrote {out / 'diagnosis.json'} and {out / 'report.md'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run(main))

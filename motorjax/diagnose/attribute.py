@@ -1,0 +1,149 @@
+"""Refit a screened candidate, rank by a model-selection criterion, give the verdict.
+
+**Refit.** The candidate's effect is switched on and its screened parameters are freed
+beside the model class's, started where the screen put it; the stages from the one that
+fits the effect onwards run again from the base fit's values (:func:`refit`).
+
+**Criterion.** A quasi-likelihood BIC (Schwarz 1978; the quasi form divides the χ² by
+the base fit's overdispersion ĉ, Lebreton et al., Ecol. Monogr. 62, 1992):
+
+    ΔQBIC = Σ_s (‖r_s‖²_after − ‖r_s‖²_before) / ĉ_s + k ln n,
+
+ĉ_s = max(1, the base fit's reduced χ² of stage s), k the candidate's parameters, n the
+fit residuals. ΔQBIC < −10 is "very strong" evidence for the candidate (Kass & Raftery,
+JASA 90, 1995, Sec. 3.2).
+
+**Held-out gap.** G = ½‖r‖²/(m/2) over the held-out records (1 at the noise level); the
+shrink is the share of its excess over the noise that the candidate removes,
+(G_before − G_after)/(G_before − 1).
+
+**Verdict** (:func:`verdict`): the best-ranked candidate if its ΔQBIC < −10 and it
+shrinks the held-out gap; else ``"none"`` if the base fit is at the noise level on fit
+and held-out records (the updating job's test, ratio ≤ 2); else ``"unexplained"``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import jax.numpy as jnp
+import numpy as np
+
+from motorjax.diagnose.gap import blocks, noise_ratio, stage_residual
+from motorjax.diagnose.screen import BaseStage, Screen
+from motorjax.effects import EFFECTS, with_effect
+from motorjax.fit.job import NOISE_RATIO_LIMIT, STAGES, FitError, fit, jvals
+from motorjax.fit.model import FitModel
+from motorjax.fit.optimise import levenberg_marquardt
+from motorjax.fit.settings import FitSettings
+from motorjax.io import HELDOUT
+from motorjax.parameters import PARAMETERS
+
+EVIDENCE = -10.0              # ΔQBIC below this: very strong evidence (Kass & Raftery 1995)
+START_FLOOR = 1e-4            # an effect starts at least this × the top of its range
+
+
+@dataclass(frozen=True)
+class Gap:
+    """The gap of a model: fit-record cost per stage, the fit and held-out noise ratios
+    and the held-out records' blocks."""
+
+    stage_costs: dict          # stage → ½‖r‖² of its fit records
+    n_fit: int
+    fit_ratio: float | None
+    heldout_ratio: float | None
+
+    def to_json(self) -> dict:
+        return {"stage_costs": self.stage_costs, "n_fit": self.n_fit,
+                "fit_noise_ratio": self.fit_ratio, "heldout_noise_ratio": self.heldout_ratio}
+
+    @classmethod
+    def from_json(cls, d: dict) -> "Gap":
+        return cls(d["stage_costs"], d["n_fit"], d["fit_noise_ratio"], d["heldout_noise_ratio"])
+
+
+def gap_of(fm, data, values: dict, base: list[BaseStage], averages: int) -> Gap:
+    """The :class:`Gap` of ``fm`` at ``values``, with the stage residuals of ``base``'s
+    stages (the diagnosis' running features)."""
+    costs, n = {}, 0
+    for b in base:
+        fixed = jvals({k: v for k, v in values.items() if k not in b.free})
+        u = np.asarray([PARAMETERS[k].to_internal(values[k]) for k in b.free])
+        r = np.asarray(stage_residual(fm, b.name, data, list(b.free), fixed, averages)(
+            jnp.asarray(u)))
+        costs[b.name], n = 0.5 * float(r @ r), n + r.size
+    fit_ratio = sum(costs.values()) / (0.5 * n) if n else None
+    return Gap(costs, n, fit_ratio, noise_ratio(blocks(fm, data, values, HELDOUT, averages)))
+
+
+def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, averages: int,
+          max_iterations: int, progress=lambda m: None) -> tuple[dict, FitModel]:
+    """(values, FitModel) after refitting with the candidate's effect (module docstring).
+
+    A structural effect may move modes, so it goes through the updating job itself,
+    with its start search (:func:`motorjax.fit.fit`), over the stages from the one that
+    fits the effect onwards; a running effect is refitted in the running stage by
+    Levenberg–Marquardt on the diagnosis' running features (the defect lines
+    included, which the job does not fit)."""
+    cfg_c = with_effect(cfg, screened.effect)
+    fm = FitModel.from_config(cfg_c)
+    effect_stage = next(s.name for s in STAGES if screened.effect in s.effects)
+    order = [b.name for b in base]
+    if effect_stage not in order:
+        raise FitError(f"{screened.effect}: the data have no {effect_stage} records to fit it")
+    vals = dict(values)
+    for name in screened.names:          # the screen's step, inside the bounds
+        p = PARAMETERS[name]
+        lo = START_FLOOR * p.hi if p.transform == "log" else p.lo
+        margin = 1e-6 * (p.hi - lo)
+        vals[name] = float(np.clip(screened.step[name], lo + margin, p.hi - margin))
+    later = order[order.index(effect_stage):]
+    free = [n for b in base if b.name in later for n in b.free] + list(screened.names)
+    if EFFECTS[screened.effect].structural:
+        settings = dataclasses.replace(cfg.fit or FitSettings(), free=tuple(free),
+                                       initial={n: vals[n] for n in free},
+                                       max_iterations=max_iterations)
+        res = fit(cfg_c, data, settings=settings, progress=lambda m: progress(
+            f"refit {screened.effect}: {m}"))
+        vals.update({n: p["value"] for n, p in res.parameters.items()})
+        return vals, fm
+    fixed = jvals({k: v for k, v in vals.items() if k not in free})
+    res = stage_residual(fm, "running", data, free, fixed, averages)
+    u0 = np.asarray([PARAMETERS[n].to_internal(vals[n]) for n in free])
+    st, _ = levenberg_marquardt(res, u0, max_iterations=max_iterations, progress=lambda s:
+                                progress(f"refit {screened.effect}, running: iteration "
+                                         f"{s.iteration}, cost {s.cost:.6g}"))
+    vals.update({n: float(PARAMETERS[n].to_physical(st.u[i])) for i, n in enumerate(free)})
+    return vals, fm
+
+
+def delta_qbic(before: Gap, after: Gap, base: list[BaseStage], k: int) -> float:
+    """ΔQBIC of a refit against the base fit (module docstring)."""
+    c_hat = {b.name: b.scale2 for b in base}
+    return float(sum(2.0 * (after.stage_costs[s] - before.stage_costs[s]) / c_hat[s]
+                     for s in before.stage_costs) + k * np.log(before.n_fit))
+
+
+def heldout_shrink(before: Gap, after: Gap) -> float | None:
+    """(G_before − G_after)/(G_before − 1): the share of the held-out excess removed."""
+    if before.heldout_ratio is None or after.heldout_ratio is None or \
+            before.heldout_ratio <= 1.0:
+        return None
+    return (before.heldout_ratio - after.heldout_ratio) / (before.heldout_ratio - 1.0)
+
+
+def at_noise_level(gap: Gap) -> bool:
+    return all(r is None or r <= NOISE_RATIO_LIMIT for r in (gap.fit_ratio, gap.heldout_ratio))
+
+
+def verdict(base_gap: Gap, ranking: list[dict]) -> str:
+    """An effect name, "none" or "unexplained" (module docstring); ``ranking`` best
+    first, each with its ``delta_qbic`` and held-out gaps."""
+    refitted = [r for r in ranking if r.get("delta_qbic") is not None]
+    if refitted:
+        best = refitted[0]
+        if best["delta_qbic"] < EVIDENCE and best["heldout_after"] < best["heldout_before"]:
+            return best["effect"]
+    return "none" if at_noise_level(base_gap) else "unexplained"
+

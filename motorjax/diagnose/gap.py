@@ -1,0 +1,97 @@
+"""The gap between a model and a measurement set, as labelled standardised residuals.
+
+The diagnosis works on the residuals the updating job minimises, one block per record:
+
+* an FRF record: the ln-magnitude residual of each line 100–3200 Hz divided by its
+  standard error (model-error floor and H1 random error, :mod:`motorjax.fit.features`),
+  the model seen through the hammer test's exponential window;
+* a spectrum record: each feature's level error over the 1 dB level weight (orders
+  1X–19X, sidebands, resonance bands, the overall level, **and the bearing defect lines**
+  k·BPFO, k·BPFI, k = 1–3, which the updating job does not fit but a defect would move),
+  and the sideband-spacing error.
+
+So ½‖r‖² ≈ m/2 for a block whose model is right up to the noise (FRFs) or the level
+floor (spectra): the noise-level test of the updating job (:data:`motorjax.fit.job.NOISE_RATIO_LIMIT`).
+
+The stages of the score test and of the refits are the job's (components, assembly,
+running, :data:`motorjax.fit.job.STAGES`); :func:`stage_residual` builds a stage's
+residual with the diagnosis' running features.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from motorjax.fit.features import FRF_BAND_HZ, defect_lines_hz
+from motorjax.fit.job import (LEVEL_SIGMA_DB, RUNNING_RPM, SPACING_SIGMA_HZ, STAGES,
+                              RunningTarget, frf_pairs, frf_stage_residual, running_residual,
+                              spectrum_record)
+from motorjax.io import FIT, HAMMER_PARTS, MOTOR, SPECTRUM
+
+@dataclass(frozen=True)
+class Block:
+    """The standardised residuals of one record: ``labels[i]`` says what ``residual[i]``
+    is (the line's frequency [Hz] for an FRF, the feature's name for a spectrum)."""
+
+    record: str
+    role: str
+    kind: str              # "frf" | "spectrum"
+    part: str
+    rpm: float | None
+    labels: tuple
+    residual: np.ndarray   # standardised
+    error: np.ndarray      # model − measured: dB (FRF lines, levels), Hz (the spacing)
+    centres_hz: dict = field(default_factory=dict)   # the named extra lines [Hz]
+
+    @property
+    def cost(self) -> float:
+        return 0.5 * float(self.residual @ self.residual)
+
+
+def running_target(rec, fm) -> RunningTarget:
+    """The measured features of a spectrum record, with the defect lines of the model's
+    KT bearing (both bearings are 6202s) at the record's speed."""
+    return RunningTarget.from_record(rec, defect_lines_hz(fm.motor.bearings[1], rec.rpm / 60.0))
+
+
+def blocks(fm, data, values: dict, role: str, averages: int) -> list[Block]:
+    """Every FRF and spectrum record of ``role`` as a :class:`Block` at ``values``."""
+    out = []
+    for rec, coh in frf_pairs(data, HAMMER_PARTS, role):
+        r = np.asarray(frf_stage_residual(fm, [(rec, coh)], [], values, averages,
+                                          data.exponential_window_s)(np.zeros(0)))
+        f = np.asarray(rec.x)
+        band = (f >= FRF_BAND_HZ[0]) & (f <= FRF_BAND_HZ[1])
+        h = np.asarray(fm.hammer_frf(rec, values, data.exponential_window_s))
+        err = 20 * np.log10(np.abs(h[band]) / np.abs(np.asarray(rec.data)[band]))
+        out.append(Block(rec.id, role, "frf", rec.part, None, tuple(map(float, f[band])), r,
+                         err))
+    for rec in data.records:
+        if rec.kind == SPECTRUM and rec.part == MOTOR and rec.role == role:
+            target = running_target(rec, fm)
+            r = np.asarray(running_residual(fm, target, [], values)(np.zeros(0)))
+            labels = target.residual_labels()
+            scale = np.asarray([SPACING_SIGMA_HZ if k.startswith("sideband spacing")
+                                else LEVEL_SIGMA_DB for k in labels])
+            out.append(Block(rec.id, role, "spectrum", MOTOR, rec.rpm, tuple(labels), r,
+                             r * scale, dict(target.lines_hz)))
+    return out
+
+
+def noise_ratio(bs: list[Block]) -> float | None:
+    """½‖r‖² over the blocks / (m/2): 1 when the model is right up to the noise."""
+    m = sum(b.residual.size for b in bs)
+    return sum(b.cost for b in bs) / (0.5 * m) if m else None
+
+
+def stage_residual(fm, stage: str, data, names, fixed: dict, averages: int):
+    """u ↦ r of one stage's fit records (:data:`STAGES`) in the internal variables of
+    ``names``; the running stage with the defect lines among its features."""
+    if stage == "running":
+        rec = spectrum_record(data, RUNNING_RPM, FIT)
+        return running_residual(fm, running_target(rec, fm), names, fixed)
+    parts = next(s.parts for s in STAGES if s.name == stage)
+    return frf_stage_residual(fm, frf_pairs(data, parts, FIT), names, fixed, averages,
+                              data.exponential_window_s)

@@ -1,0 +1,158 @@
+"""The diagnosis job: fit the model class, localise the gap, screen, refit, rank, verdict.
+
+1. **Base fit**: the updating job (:func:`motorjax.fit.fit`) of the config's model class,
+   with its own checkpoint in ``OUT/base``.
+2. **Localisation** of the gap on fit and held-out records apart
+   (:mod:`motorjax.diagnose.localize`).
+3. **Screening** of every candidate of the effect library that the model class does not
+   have, at the fitted point (:mod:`motorjax.diagnose.screen`).
+4. **Refits** of the ``top`` best-screened candidates (all of them for ``top=None``: the
+   brute force the screen is measured against), ranked by ΔQBIC, with the gap on fit
+   and held-out records before and after; the verdict (:mod:`motorjax.diagnose.attribute`).
+
+The state is saved after the base fit, each screen and each refit
+(``OUT/.diagnose_state.json``, atomically): ``resume=True`` continues from it.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from motorjax.cli import atomic_write_bytes
+from motorjax.diagnose.attribute import Gap, delta_qbic, gap_of, heldout_shrink, refit, \
+    verdict
+from motorjax.diagnose.gap import blocks
+from motorjax.diagnose.localize import localize, mode_features, residual_map
+from motorjax.diagnose.screen import Screen, base_stages, screen
+from motorjax.effects import NAMES
+from motorjax.fit.job import FitError, fit, frf_pairs
+from motorjax.fit.model import FitModel
+from motorjax.fit.settings import FitSettings
+from motorjax.io import FIT, HAMMER_PARTS, HELDOUT
+
+TOP = 3                       # candidates refitted after the screen
+REFIT_ITERATIONS = 12         # per stage: the refit starts next to its minimum
+STATE = ".diagnose_state.json"
+
+
+def candidates_of(cfg, only=None) -> list[str]:
+    """The effects of the library the model class does not have (``only``: a subset)."""
+    out = [n for n in NAMES if n not in cfg.effects]
+    if only:
+        unknown = [n for n in only if n not in NAMES]
+        if unknown:
+            raise FitError(f"--candidates: unknown effect(s) {unknown}; expected some of "
+                           f"{list(NAMES)}")
+        inside = [n for n in only if n in cfg.effects]
+        if inside:
+            raise FitError(f"--candidates: {inside} already in the model class of "
+                           f"{cfg.source} (its [effects]); a candidate must be missing from it")
+        out = [n for n in out if n in only]
+    return out
+
+
+def diagnose(cfg, data, *, candidates=None, top: int | None = TOP, out_dir=None,
+             resume: bool = False, progress=print) -> dict:
+    """diagnosis.json's content (module docstring; contract in docs/diagnosis.md)."""
+    t0 = time.perf_counter()
+    settings = cfg.fit or FitSettings()
+    names = candidates_of(cfg, candidates)
+    out = Path(out_dir) if out_dir is not None else None
+    state_path = out / STATE if out is not None else None
+    state = json.loads(state_path.read_text()) if resume and state_path and \
+        state_path.exists() else {"base": None, "screens": {}, "refits": {}}
+
+    def save():
+        if state_path is not None:
+            atomic_write_bytes(state_path, json.dumps(state).encode())
+
+    if state["base"] is None:
+        progress("base fit of the model class")
+        res = fit(cfg, data, settings=settings, out_dir=None if out is None else out / "base",
+                  resume=resume and out is not None and (out / "base" / ".checkpoint.json").exists(),
+                  progress=progress)
+        state["base"] = res.to_json()
+        save()
+    base_fit = state["base"]
+    fm = FitModel.from_config(cfg)
+    values = fm.initial_values()
+    values.update({n: p["value"] for n, p in base_fit["parameters"].items()})
+    averages = settings.frf_averages
+    progress("base point: stage Jacobians and the gap")
+    base = base_stages(fm, data, values, base_fit["stages"], averages)
+    gap0 = gap_of(fm, data, values, base, averages)
+    by_role = {role: blocks(fm, data, values, role, averages) for role in (FIT, HELDOUT)}
+    located = {role: localize(bs) for role, bs in by_role.items()}
+    rmap = residual_map(by_role[FIT] + by_role[HELDOUT])
+    modes = mode_features(fm, data, values, frf_pairs(data, HAMMER_PARTS, FIT))
+    for name in names:
+        if name not in state["screens"]:
+            progress(f"screening {name}")
+            state["screens"][name] = screen(cfg, data, values, base, name, averages).to_json()
+            save()
+    screens = sorted(state["screens"].values(), key=lambda s: -s["screen_score"])
+    screens = [s for s in screens if s["effect"] in names]
+    chosen = [s for s in screens if s["screen_score"] > 0][:top]
+    for s in chosen:
+        if s["effect"] not in state["refits"]:
+            progress(f"refitting {s['effect']} (screen score {s['screen_score']:.4g})")
+            sc = Screen(s["effect"], tuple(s["parameters"]), s["screen_score"], s["p_value"],
+                        s["step"], tuple(s["secant"]), tuple(s["stages"]))
+            try:
+                vals, fm_c = refit(cfg, data, values, base, sc, averages, REFIT_ITERATIONS,
+                                   progress)
+            except FitError as exc:             # e.g. no records of the stage that fits it
+                state["refits"][s["effect"]] = {"error": str(exc)}
+            else:
+                gap1 = gap_of(fm_c, data, vals, base, averages)
+                state["refits"][s["effect"]] = {
+                    "parameters": {n: vals[n] for n in sc.names}, "gap": gap1.to_json(),
+                    "delta_qbic": delta_qbic(gap0, gap1, base, len(sc.names))}
+            save()
+    ranking = _ranking(screens, state["refits"], gap0)
+    return {"config": cfg.source, "data": data.name, "model_class": sorted(cfg.effects),
+            "candidates": names, "base_fit": {"converged": base_fit["converged"],
+                                              "messages": base_fit["messages"],
+                                              "parameters": base_fit["parameters"]},
+            "gap": gap0.to_json(),
+            "localization": located[FIT] + located[HELDOUT] + modes,
+            "ranking": ranking, "verdict": verdict(gap0, ranking),
+            "residual_map": {"frf": {"records": rmap["frf"][0],
+                                     "bands_hz": [list(b) for b in rmap["frf"][1]],
+                                     "gap_db": _nulls(rmap["frf"][2])},
+                             "orders": {"orders": list(rmap["orders"][0]),
+                                        "rpm": rmap["orders"][1],
+                                        "error_db": _nulls(rmap["orders"][2])}},
+            "seconds": time.perf_counter() - t0}
+
+
+def _ranking(screens: list, refits: dict, gap0) -> list[dict]:
+    """Refitted candidates by ΔQBIC, then the others by screen score."""
+    rows = []
+    for s in screens:
+        r = refits.get(s["effect"])
+        error = r.get("error") if r else None
+        r = None if error else r
+        after = r["gap"] if r else None
+        rows.append({
+            "effect": s["effect"], "screen_score": s["screen_score"], "p_value": s["p_value"],
+            "screen_step": s["step"], "secant": s["secant"],
+            "gap_before": gap0.fit_ratio, "gap_after": after and after["fit_noise_ratio"],
+            "heldout_before": gap0.heldout_ratio,
+            "heldout_after": after and after["heldout_noise_ratio"],
+            "heldout_shrink": None if not r else heldout_shrink(gap0, Gap.from_json(after)),
+            "delta_qbic": r and r["delta_qbic"], "parameters": r and r["parameters"],
+            "refit_error": error})
+    refitted = sorted((x for x in rows if x["delta_qbic"] is not None),
+                      key=lambda x: x["delta_qbic"])
+    return refitted + [x for x in rows if x["delta_qbic"] is None]
+
+
+
+def _nulls(a) -> list:
+    """A matrix as nested lists, NaN (no such line or record) as null."""
+    return [[None if not np.isfinite(x) else float(x) for x in row] for row in np.asarray(a)]

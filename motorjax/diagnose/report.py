@@ -1,0 +1,140 @@
+"""``report.md`` and the plots of a diagnosis: where the gap is, what causes it, how far
+it shrank on data the fit never saw."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from motorjax.plots import png_bytes, subplots
+
+TOP_FEATURES = 10             # features listed per role in the report
+
+
+def _fmt(v, spec=".3g") -> str:
+    return "–" if v is None else format(v, spec)
+
+
+def _where(f: dict) -> str:
+    if f["feature"] == "FRF band":
+        return f"{f['record']}, {f['band_hz'][0]:.0f}–{f['band_hz'][1]:.0f} Hz"
+    if f["feature"] == "mode":
+        return f"{f['record']}, mode {f['mode']} at {f['measured_hz']:.0f} Hz"
+    at = f" at {f['rpm']:.0f} RPM" if f.get("rpm") else ""
+    if "band_hz" in f:
+        return f"{f['feature']} {f['band_hz'][0]:.0f}–{f['band_hz'][1]:.0f} Hz{at}"
+    return f"{f['feature']}{at}"
+
+
+def summary(d: dict) -> str:
+    """The verdict in plain words: where, what, and how far it shrank held out."""
+    fit_feats = [f for f in d["localization"] if f["role"] == "fit" and f["share"]]
+    where = "; ".join(f"{_where(f)} ({100 * f['share']:.0f} % of the misfit)"
+                      for f in fit_feats[:3])
+    g = d["gap"]
+    level = (f"The fit records end at {g['fit_noise_ratio']:.2f}× the noise level and the "
+             f"held-out ones at {_fmt(g['heldout_noise_ratio'], '.2f')}× (1 = noise alone).")
+    v = d["verdict"]
+    if v == "none":
+        return (f"{level} The gap is at the noise level: no candidate effect is needed. "
+                f"Largest residual features: {where}.")
+    if v == "unexplained":
+        return (f"{level} The gap is real and lies mostly at: {where}. No candidate of the "
+                "library shrinks it on held-out data: an effect outside the library (a "
+                "geometry error, say) is the likelier cause.")
+    best = next(r for r in d["ranking"] if r["effect"] == v)
+    params = ", ".join(f"{k} = {x:.4g}" for k, x in best["parameters"].items())
+    return (f"{level} The gap lies mostly at: {where}. It is caused by **{v}** ({params}): "
+            f"adding it lowers the fit records to {best['gap_after']:.2f}× the noise level "
+            f"(ΔQBIC {best['delta_qbic']:.1f}) and the held-out records from "
+            f"{best['heldout_before']:.2f}× to {best['heldout_after']:.2f}×, "
+            f"{100 * best['heldout_shrink']:.0f} % of their excess over the noise.")
+
+
+def markdown(d: dict) -> str:
+    lines = [f"# Gap diagnosis: {d['config']} on {d['data']}", "",
+             f"Verdict: **{d['verdict']}**", "", summary(d), "",
+             f"Model class: effects {d['model_class'] or 'none'}; base fit converged: "
+             f"{d['base_fit']['converged']}. Candidates: {', '.join(d['candidates'])}.", ""]
+    for role, title in (("fit", "Fit records"), ("heldout", "Held-out records")):
+        feats = [f for f in d["localization"] if f["role"] == role and f["share"] is not None]
+        lines += [f"## Where the gap lies: {title.lower()} (share of ½‖r‖²)", "",
+                  "| feature | gap | share |", "|---|---|---|"]
+        lines += [f"| {_where(f)} | {f['gap']:+.2f} {f['unit']} | {100 * f['share']:.1f} % |"
+                  for f in feats[:TOP_FEATURES]]
+        lines.append("")
+    modes = [f for f in d["localization"] if f["feature"] == "mode"]
+    if modes:
+        lines += ["## Paired modes (LSCF, fit FRFs)", "",
+                  "| record | mode | measured Hz | model Hz | error % | ζ measured | ζ model |",
+                  "|---|---|---|---|---|---|---|"]
+        lines += [f"| {m['record']} | {m['mode']} | {m['measured_hz']:.0f} | "
+                  f"{_fmt(m['model_hz'], '.0f')} | {_fmt(m['gap'], '+.2f')} | "
+                  f"{m['measured_damping']:.4f} | {_fmt(m['model_damping'], '.4f')} |"
+                  for m in modes]
+        lines.append("")
+    lines += ["## Candidates (best first)", "",
+              "| effect | screen score | p | ΔQBIC | fit gap before → after | held-out before → "
+              "after | held-out shrink | fitted parameters |", "|---|---|---|---|---|---|---|---|"]
+    for r in d["ranking"]:
+        params = "–" if not r["parameters"] else ", ".join(
+            f"{k.split('.', 1)[1]} = {x:.3g}" for k, x in r["parameters"].items())
+        shrink = "–" if r["heldout_shrink"] is None else f"{100 * r['heldout_shrink']:.0f} %"
+        lines.append(f"| {r['effect']} | {r['screen_score']:.4g} | {r['p_value']:.2g} | "
+                     f"{_fmt(r['delta_qbic'], '.1f')} | {_fmt(r['gap_before'], '.2f')} → "
+                     f"{_fmt(r['gap_after'], '.2f')} | {_fmt(r['heldout_before'], '.2f')} → "
+                     f"{_fmt(r['heldout_after'], '.2f')} | {shrink} | {params} |")
+    lines += ["", "Gaps are ½‖r‖²/(m/2) of the standardised residuals (1 = the noise level; "
+              "spectral levels against a 1 dB level floor). Plots: `residual_map.png`, "
+              "`ranking.png`.", ""]
+    return "\n".join(lines)
+
+
+def residual_map_png(rmap: dict, title: str) -> bytes:
+    """The FRF bands' gap (records × bands, dB rms) and the order lines' level error
+    (orders × speeds, dB): diagnosis.json's ``residual_map``."""
+    as_array = lambda m: np.asarray([[np.nan if x is None else x for x in row] for row in m],
+                                    dtype=float)  # noqa: E731
+    ids, bands, gap = rmap["frf"]["records"], rmap["frf"]["bands_hz"], as_array(
+        rmap["frf"]["gap_db"])
+    orders, rpms, err = rmap["orders"]["orders"], rmap["orders"]["rpm"], as_array(
+        rmap["orders"]["error_db"])
+    fig, (a, b) = subplots(1, 2, figsize=(13, 0.5 * max(len(ids), 6) + 2.5))
+    if len(ids):
+        m = a.imshow(gap, aspect="auto", cmap="magma_r", vmin=0.0)
+        a.set_yticks(range(len(ids)), [i.replace("frf/", "") for i in ids], fontsize=7)
+        a.set_xticks(range(len(bands)), [f"{lo:.0f}" for lo, _ in bands], rotation=90, fontsize=7)
+        a.set_xlabel("FRF band from [Hz] (200 Hz wide)")
+        fig.colorbar(m, ax=a, label="|model − measured| rms [dB]")
+    a.set_title("FRF gap per record and band", fontsize=9)
+    if len(rpms):
+        lim = float(np.nanmax(np.abs(err))) if np.isfinite(err).any() else 1.0
+        m = b.imshow(err, aspect="auto", cmap="RdBu_r", vmin=-lim, vmax=lim, origin="lower")
+        b.set_yticks(range(len(orders)), [f"{k}X" for k in orders], fontsize=7)
+        b.set_xticks(range(len(rpms)), [f"{r:.0f}" for r in rpms])
+        b.set_xlabel("speed [RPM]")
+        fig.colorbar(m, ax=b, label="order level, model − measured [dB]")
+    b.set_title("Order lines per speed", fontsize=9)
+    fig.suptitle(title, fontsize=10)
+    return png_bytes(fig)
+
+
+def ranking_png(d: dict) -> bytes:
+    """Screen score (log) and held-out gap before/after per candidate."""
+    rows = d["ranking"]
+    fig, (a, b) = subplots(1, 2, figsize=(12, 0.45 * max(len(rows), 4) + 1.5))
+    y = np.arange(len(rows))[::-1]
+    a.barh(y, [max(r["screen_score"], 1e-3) for r in rows], color="C0")
+    a.set_xscale("log")
+    a.set_yticks(y, [r["effect"] for r in rows])
+    a.set_xlabel("screen score (predicted χ² decrease)")
+    a.set_title("Screening at the fitted point", fontsize=9)
+    before = [r["heldout_before"] or np.nan for r in rows]
+    after = [np.nan if r["heldout_after"] is None else r["heldout_after"] for r in rows]
+    b.barh(y + 0.2, before, height=0.4, color="C7", label="before")
+    b.barh(y - 0.2, after, height=0.4, color="C2", label="after refit")
+    b.axvline(1.0, color="k", lw=0.8, ls="--")
+    b.set_yticks(y, [r["effect"] for r in rows])
+    b.set_xlabel("held-out gap (× noise level)")
+    b.set_title(f"Held-out gap; verdict: {d['verdict']}", fontsize=9)
+    b.legend(fontsize=8)
+    return png_bytes(fig)

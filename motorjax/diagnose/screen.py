@@ -1,0 +1,171 @@
+"""Screening a candidate effect at the fitted point, with no refit: the score test.
+
+At the fit û of the model class, each stage s has residuals r_s (standardised,
+:mod:`motorjax.diagnose.gap`), the Jacobian J_s = ∂r_s/∂u of its free parameters and,
+for a candidate effect with parameters θ at their null value θ₀, J_θ,s = ∂r_s/∂θ. The
+linearised cost with θ added is ‖r − J_u δu − J_θ θ‖²; minimising over δu leaves the
+projections r⊥ = (I − P_u) r and J⊥ = (I − P_u) J_θ, P_u = J_u (J_uᵀJ_u)⁺ J_uᵀ (Rao's
+efficient score: Rao 1948; Breusch & Pagan 1980 for the Lagrange-multiplier form). The
+statistic is the predicted decrease of ‖r‖² in units of the noise variance,
+
+    LM = max over θ ∈ C of  Σ_s (‖r⊥_s‖² − ‖r⊥_s + J⊥_s θ‖²) / s²_s ,
+
+with s²_s = max(1, ‖r_s‖²/(m_s − n_s)) the stage's reduced χ² (an overdispersed base
+fit deflates every candidate alike). Unconstrained (C = ℝᵏ) it is the classical score
+statistic sᵀ I⁻¹ s, χ²_k under "no effect". Where the null sits on a bound (a depth, a
+compliance, a force: θ ≥ 0, the field's range starting at 0), C is that half-space: the
+one-sided test (Silvapulle & Sen, Constrained Statistical Inference, 2005, Ch. 4), and
+the p-value from χ²_k is conservative. C is also cut to the field's admissible range:
+a direction the data barely see would otherwise predict a step far outside it.
+
+**Effects that enter quadratically.** A force at a line where the model has none (a
+defect, a waviness) adds power ∝ θ², so ∂r/∂θ = 0 at the null and the score is blind.
+For such a field (‖∂r/∂θ‖ ≤ 10⁻³ of the secant's) the column is the secant
+(r(θ₀ + δ e_i) − r(θ₀))/δ at δ = 10⁻³ × the top of its range. For r = r₀ + b θ² the
+secant is b δ, and the statistic does not depend on δ: (bᵀr⊥)²/‖b⊥‖². The step the
+secant model predicts, θ*_lin, is then θ* = √(δ θ*_lin) on the quadratic.
+
+Cost: one forward-mode Jacobian of the candidate's k parameters per stage it acts on
+(J_u and r are the base fit's, shared by every candidate), plus one residual per
+secant field.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from scipy.optimize import lsq_linear
+from scipy.stats import chi2
+
+from motorjax.effects import EFFECTS, with_effect
+from motorjax.diagnose.gap import stage_residual
+from motorjax.fit.job import jvals
+from motorjax.fit.model import FitModel
+from motorjax.parameters import PARAMETERS
+
+SECANT_STEP = 1e-3        # δ as a fraction of the top of the field's range
+ZERO_SCORE = 1e-3         # ‖∂r/∂θ‖ below this × the secant's: the field enters quadratically
+
+
+@dataclass(frozen=True)
+class BaseStage:
+    """One stage of the base fit: its name, free parameters, û (internal), residual r
+    and Jacobian J_u at û."""
+
+    name: str
+    free: tuple
+    u: np.ndarray
+    r: np.ndarray
+    jac: np.ndarray
+
+    @property
+    def scale2(self) -> float:
+        """s² = max(1, reduced χ²) (module docstring)."""
+        dof = max(self.r.size - len(self.free), 1)
+        return max(1.0, float(self.r @ self.r) / dof)
+
+
+@dataclass(frozen=True)
+class Screen:
+    effect: str
+    names: tuple            # the effect's parameters ("EFFECT.FIELD"), its null fields
+    statistic: float        # LM (module docstring)
+    p_value: float          # χ²_k survival (conservative where one-sided)
+    step: dict              # θ* [SI]: where the linearised problem puts the effect
+    secant: tuple           # fields screened by the secant (quadratic entry)
+    stages: tuple           # the stages the effect acts on
+
+    def to_json(self) -> dict:
+        return {"effect": self.effect, "parameters": list(self.names),
+                "screen_score": self.statistic, "p_value": self.p_value,
+                "step": self.step, "secant": list(self.secant), "stages": list(self.stages)}
+
+
+def effect_stages(effect: str) -> tuple[str, ...]:
+    """The stages an effect acts on: a structural one changes the parts' FRFs and the
+    motor's housing (every stage), the others the running motor only."""
+    return ("components", "assembly", "running") if EFFECTS[effect].structural \
+        else ("running",)
+
+
+def screened_names(effect: str) -> tuple[str, ...]:
+    """The parameters the screen moves off the null: the effect's null fields (the
+    others, an angle or a width, have no effect at the null)."""
+    return tuple(f"{effect}.{f}" for f in EFFECTS[effect].null_fields)
+
+
+def base_stages(fm: FitModel, data, values: dict, stages: list, averages: int) -> list:
+    """:class:`BaseStage` of each stage of a fit's ``stages`` (fit.json's entries)."""
+    out = []
+    for st in stages:
+        free = tuple(st["free"])
+        u = np.asarray([PARAMETERS[n].to_internal(values[n]) for n in free])
+        fixed = jvals({k: v for k, v in values.items() if k not in free})
+        res = stage_residual(fm, st["stage"], data, list(free), fixed, averages)
+        out.append(BaseStage(st["stage"], free, u, np.asarray(res(jnp.asarray(u))),
+                             np.asarray(jax.jacfwd(res)(jnp.asarray(u)))))
+    return out
+
+
+def screen(cfg, data, values: dict, base: list, effect: str, averages: int) -> Screen:
+    """The score test of ``effect`` (not in ``cfg``'s model class) at the fitted
+    ``values`` (module docstring)."""
+    names = screened_names(effect)
+    fm = FitModel.from_config(with_effect(cfg, effect))
+    specs = [PARAMETERS[n] for n in names]
+    theta0 = np.asarray([p.read(fm.cfg) for p in specs])
+    delta = SECANT_STEP * np.asarray([p.hi for p in specs])
+    acting = [b for b in base if b.name in effect_stages(effect)]
+    rows, secant = [], set()
+    for b in acting:
+        fixed = {k: v for k, v in values.items() if k not in b.free}
+
+        def r_of(theta, b=b, fixed=fixed):
+            vals = jvals(fixed)
+            vals.update(dict(zip(names, theta)))
+            return stage_residual(fm, b.name, data, list(b.free), vals, averages)(
+                jnp.asarray(b.u))
+
+        j_theta = np.asarray(jax.jacfwd(r_of)(jnp.asarray(theta0)))
+        r0 = np.asarray(r_of(jnp.asarray(theta0)))
+        for i in range(len(names)):
+            step = theta0.copy()
+            step[i] += delta[i]
+            sec = (np.asarray(r_of(jnp.asarray(step))) - r0) / delta[i]
+            if np.linalg.norm(j_theta[:, i]) <= ZERO_SCORE * np.linalg.norm(sec):
+                j_theta[:, i] = sec
+                secant.add(names[i])
+        rows.append((r0, b.jac, j_theta, b.scale2))
+    # within the field's admissible range: θ₀ + θ ∈ [lo, hi]; a field whose range starts
+    # at its null (log transform, motorjax.parameters) or that enters quadratically (the
+    # secant's variable is θ²/δ) moves the residuals one way only
+    is_sec = np.asarray([p.name in secant for p in specs])
+    lo = np.asarray([0.0 if p.transform == "log" else p.lo for p in specs]) - theta0
+    hi = np.asarray([p.hi for p in specs]) - theta0
+    lo, hi = np.where(is_sec, 0.0, lo), np.where(is_sec, hi ** 2 / delta, hi)
+    theta_lin, statistic = score_statistic(rows, lo, hi) if rows else (np.zeros(len(names)), 0.0)
+    step = {n: float(np.sqrt(delta[i] * max(theta_lin[i], 0.0)) if n in secant
+                     else theta0[i] + theta_lin[i]) for i, n in enumerate(names)}
+    return Screen(effect, names, statistic, float(chi2.sf(statistic, len(names))), step,
+                  tuple(sorted(secant)), tuple(b.name for b in acting))
+
+
+def score_statistic(stages, lo, hi) -> tuple[np.ndarray, float]:
+    """(θ*, LM) of the module docstring for stages [(r, J_u, J_θ, s²)] and the box
+    lo ≤ θ ≤ hi: the projections on the complement of each stage's J_u, scaled by 1/s,
+    stacked, and the bounded least squares θ* = argmin ‖r⊥ + J⊥ θ‖² (columns scaled to
+    unit norm for the solver); LM = ‖r⊥‖² − ‖r⊥ + J⊥ θ*‖²."""
+    rows_r, rows_j = [], []
+    for r0, j_u, j_theta, s2 in stages:
+        proj = j_u @ np.linalg.pinv(j_u) if j_u.size else np.zeros((r0.size, r0.size))
+        rows_r.append((r0 - proj @ r0) / np.sqrt(s2))
+        rows_j.append((j_theta - proj @ j_theta) / np.sqrt(s2))
+    r, j = np.concatenate(rows_r), np.concatenate(rows_j)
+    norm = np.linalg.norm(j, axis=0)
+    norm[norm == 0] = 1.0
+    sol = lsq_linear(j / norm, -r, bounds=(lo * norm, hi * norm), method="bvls")
+    theta = sol.x / norm
+    return theta, float(r @ r - np.sum((r + j @ theta) ** 2))

@@ -1,0 +1,131 @@
+"""Gap diagnosis (issue 14): the score statistic, localisation, and the verdicts.
+
+The score statistic is checked against the refit it predicts: on a linear problem the
+Lagrange-multiplier and likelihood-ratio statistics are the same number (Buse, The
+American Statistician 36, 1982), bound or not."""
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from motorjax import load_config
+from motorjax.diagnose import diagnose, report
+from motorjax.diagnose.screen import score_statistic
+from motorjax.io import MeasurementSet, read_set
+from motorjax.rig import HAMMER_TESTS, hammer_record
+from motorjax.rig.acquisition import window_time_constant_s
+
+
+@pytest.mark.parametrize("sign", [-1.0, 1.0])
+def test_the_score_statistic_is_the_refits_decrease_on_a_linear_problem(sign):
+    """Two stages sharing θ ≥ 0; u partialled out per stage. With the effect pointing
+    the way the residual wants (sign −1) LM equals the refit's χ² decrease; pointing
+    the other way the one-sided bound binds and both are 0."""
+    rng = np.random.default_rng(1)
+    stages = []
+    for m in (40, 60):
+        j_u = rng.normal(size=(m, 3))
+        j_theta = rng.normal(size=(m, 1))
+        r0 = rng.normal(size=m) + sign * 0.8 * j_theta[:, 0]     # the effect's imprint
+        r0 -= j_u @ np.linalg.lstsq(j_u, r0, rcond=None)[0]      # at the base fit's minimum
+        stages.append((r0, j_u, j_theta, 1.7))
+    theta, lm = score_statistic(stages, np.zeros(1), np.full(1, 10.0))
+    # the refit: θ shared, u per stage; brute force over θ on [0, 10]
+    grid = np.linspace(0.0, 10.0, 100001)
+    total = np.zeros_like(grid)
+    before = 0.0
+    for r0, j_u, j_theta, s2 in stages:
+        res = r0[:, None] + j_theta * grid[None, :]
+        u = np.linalg.lstsq(j_u, -res, rcond=None)[0]
+        total += np.sum((res + j_u @ u) ** 2, axis=0) / s2
+        before += float(r0 @ r0) / s2
+    k = int(np.argmin(total))
+    assert lm == pytest.approx(before - total[k], rel=1e-6, abs=1e-9)
+    assert theta[0] == pytest.approx(grid[k], abs=2e-4)
+    if sign > 0:
+        assert lm == pytest.approx(0.0, abs=1e-12) and theta[0] == 0.0
+    else:
+        assert lm > 10.0
+
+
+# ------------------------------------------------------------- end to end, slow tier
+
+ROOT = Path(__file__).resolve().parent.parent
+TRUTH = ROOT / "configs" / "atlas_truth.toml"
+FIT_CONFIG = ROOT / "configs" / "atlas_fit.toml"
+
+
+def _hammer_set(cfg, parts, seed) -> MeasurementSet:
+    """The rig's hammer tests of ``parts`` (fit and held-out records) on truth ``cfg``."""
+    records = []
+    for part, resp, ref, role in HAMMER_TESTS:
+        if part in parts:
+            records.extend(hammer_record(cfg, part, resp, ref, role, seed))
+    nodes = read_set(ROOT / "data" / "atlas_rig").nodes
+    return MeasurementSet(f"{'+'.join(parts)} seed {seed}", tuple(records), nodes, True, "",
+                          window_time_constant_s())
+
+
+def _model_class(without: str | None, free):
+    cfg = load_config(FIT_CONFIG)
+    effects = {k: v for k, v in cfg.effects.items() if k != without}
+    return dataclasses.replace(cfg, effects=effects,
+                               fit=dataclasses.replace(cfg.fit, free=tuple(free)))
+
+
+@pytest.mark.slow
+def test_a_withheld_joint_compliance_is_named_and_shrinks_the_held_out_gap(tmp_path):
+    """The assembly hammer tests of the higher-fidelity truth (compliant joints, 2e-13
+    m³/N); the model class is the main job's without joint_compliance. The diagnosis
+    localises the gap on the assembly FRFs, names joint_compliance and shrinks the
+    held-out KTA drive point's gap; the outputs follow the contract."""
+    data = _hammer_set(load_config(TRUTH), ("assembly",), seed=5)
+    cfg = _model_class("joint_compliance", ["damping_ratio", "lamination_damping.loss_factor"])
+    d = diagnose(cfg, data, out_dir=tmp_path, progress=lambda *_: None)
+    assert d["verdict"] == "joint_compliance"
+    best = d["ranking"][0]
+    assert best["effect"] == "joint_compliance" and best["delta_qbic"] < -10
+    assert best["heldout_shrink"] > 0.7
+    assert d["gap"]["fit_noise_ratio"] > 2.0                     # a real gap before
+    top = [f for f in d["localization"] if f["role"] == "fit" and f["share"]][0]
+    assert top["part"] == "assembly" and top["feature"] == "FRF band"
+    for key in ("localization", "ranking", "verdict"):
+        assert key in d
+    for row in d["ranking"]:
+        assert {"effect", "screen_score", "gap_before", "gap_after", "heldout_before",
+                "heldout_after", "parameters"} <= set(row)
+    json.dumps(d, allow_nan=False)
+    text = report.markdown(d)
+    assert "Verdict: **joint_compliance**" in text and "held-out" in text
+    for png in (report.residual_map_png(d["residual_map"], "test"), report.ranking_png(d)):
+        assert png[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.slow
+def test_a_null_case_gets_the_verdict_none():
+    """The stator hammer tests of the truth against the main job's model class (sensor
+    mass and lamination damping in it): at the noise level, and none of the candidates
+    (the joints, absent from a free stator, and the running effects, which hammer tests
+    do not see) changes these data, so none is needed."""
+    data = _hammer_set(load_config(TRUTH), ("stator",), seed=6)
+    cfg = _model_class(None, ["armature_modulus_pa", "steel_modulus_pa", "damping_ratio"])
+    d = diagnose(cfg, data, progress=lambda *_: None)
+    assert d["gap"]["fit_noise_ratio"] <= 2.0 and d["gap"]["heldout_noise_ratio"] <= 2.0
+    assert d["verdict"] == "none"
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["--candidates", "no_such_effect"], "--candidates: unknown effect"),
+    (["--candidates", "sensor_mass"], "already in the model class"),
+    (["--data", "no/such/folder"], "no/such/folder")])
+def test_bad_diagnose_input_is_a_one_line_error(argv, match, tmp_path):
+    from helpers import run_cli
+    from motorjax.diagnose.__main__ import main
+
+    data = [] if "--data" in argv else ["--data", str(ROOT / "data" / "atlas_rig")]
+    code, _, err = run_cli(main, FIT_CONFIG, *data, *argv, "--out", tmp_path / "out")
+    assert code == 2 and match in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists()                   # nothing written
