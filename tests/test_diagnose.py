@@ -129,3 +129,21 @@ def test_bad_diagnose_input_is_a_one_line_error(argv, match, tmp_path):
     code, _, err = run_cli(main, FIT_CONFIG, *data, *argv, "--out", tmp_path / "out")
     assert code == 2 and match in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "out").exists()                   # nothing written
+
+
+def test_the_verdict_needs_strong_evidence_and_a_held_out_shrink():
+    """ΔQBIC < −10 (Kass & Raftery's "very strong") and a smaller held-out gap name the
+    effect; a candidate that fits better but predicts held-out data worse does not: then
+    "none" at the noise level, else "unexplained". Without held-out records the
+    criterion decides alone."""
+    from motorjax.diagnose.attribute import Gap, verdict
+
+    at_noise, above = Gap({"s": 1.0}, 10, 1.5, 1.4), Gap({"s": 1.0}, 10, 6.0, 5.0)
+    row = lambda dq, before, after: {"effect": "joint_compliance", "delta_qbic": dq,  # noqa: E731
+                                     "heldout_before": before, "heldout_after": after}
+    assert verdict(above, [row(-50.0, 5.0, 1.5)]) == "joint_compliance"
+    assert verdict(above, [row(-50.0, 5.0, 5.5)]) == "unexplained"
+    assert verdict(at_noise, [row(-50.0, 1.4, 1.6)]) == "none"
+    assert verdict(above, [row(-5.0, 5.0, 1.5)]) == "unexplained"      # evidence too weak
+    assert verdict(above, [row(-50.0, None, None)]) == "joint_compliance"
+    assert verdict(at_noise, []) == "none"

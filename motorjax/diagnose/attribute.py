@@ -143,7 +143,10 @@ def verdict(base_gap: Gap, ranking: list[dict]) -> str:
     refitted = [r for r in ranking if r.get("delta_qbic") is not None]
     if refitted:
         best = refitted[0]
-        if best["delta_qbic"] < EVIDENCE and best["heldout_after"] < best["heldout_before"]:
+        # without held-out records the evidence is the criterion's alone
+        held = best["heldout_before"] is None or best["heldout_after"] is None or \
+            best["heldout_after"] < best["heldout_before"]
+        if best["delta_qbic"] < EVIDENCE and held:
             return best["effect"]
     return "none" if at_noise_level(base_gap) else "unexplained"
 
