@@ -63,9 +63,11 @@ class Gap:
         return cls(d["stage_costs"], d["n_fit"], d["fit_noise_ratio"], d["heldout_noise_ratio"])
 
 
-def gap_of(fm, data, values: dict, base: list[BaseStage], averages: int) -> Gap:
+def gap_of(fm, data, values: dict, base: list[BaseStage], averages: int,
+           heldout_blocks=None) -> Gap:
     """The :class:`Gap` of ``fm`` at ``values``, with the stage residuals of ``base``'s
-    stages (the diagnosis' running features)."""
+    stages (the diagnosis' running features); ``heldout_blocks``: the held-out records'
+    blocks at ``values`` if already computed."""
     costs, n = {}, 0
     for b in base:
         fixed = jvals({k: v for k, v in values.items() if k not in b.free})
@@ -74,7 +76,9 @@ def gap_of(fm, data, values: dict, base: list[BaseStage], averages: int) -> Gap:
             jnp.asarray(u)))
         costs[b.name], n = 0.5 * float(r @ r), n + r.size
     fit_ratio = sum(costs.values()) / (0.5 * n) if n else None
-    return Gap(costs, n, fit_ratio, noise_ratio(blocks(fm, data, values, HELDOUT, averages)))
+    held = heldout_blocks if heldout_blocks is not None else blocks(fm, data, values, HELDOUT,
+                                                                     averages)
+    return Gap(costs, n, fit_ratio, noise_ratio(held))
 
 
 def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, averages: int,

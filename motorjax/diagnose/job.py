@@ -84,8 +84,8 @@ def diagnose(cfg, data, *, candidates=None, top: int | None = TOP, out_dir=None,
     averages = settings.frf_averages
     progress("base point: stage Jacobians and the gap")
     base = base_stages(fm, data, values, base_fit["stages"], averages)
-    gap0 = gap_of(fm, data, values, base, averages)
     by_role = {role: blocks(fm, data, values, role, averages) for role in (FIT, HELDOUT)}
+    gap0 = gap_of(fm, data, values, base, averages, by_role[HELDOUT])
     located = {role: localize(bs) for role, bs in by_role.items()}
     rmap = residual_map(by_role[FIT] + by_role[HELDOUT])
     modes = mode_features(fm, data, values, frf_pairs(data, HAMMER_PARTS, FIT))
@@ -100,8 +100,7 @@ def diagnose(cfg, data, *, candidates=None, top: int | None = TOP, out_dir=None,
     for s in chosen:
         if s["effect"] not in state["refits"]:
             progress(f"refitting {s['effect']} (screen score {s['screen_score']:.4g})")
-            sc = Screen(s["effect"], tuple(s["parameters"]), s["screen_score"], s["p_value"],
-                        s["step"], tuple(s["secant"]), tuple(s["stages"]))
+            sc = Screen.from_json(s)
             try:
                 vals, fm_c = refit(cfg, data, values, base, sc, averages, REFIT_ITERATIONS,
                                    progress)

@@ -83,6 +83,11 @@ class Screen:
                 "screen_score": self.statistic, "p_value": self.p_value,
                 "step": self.step, "secant": list(self.secant), "stages": list(self.stages)}
 
+    @classmethod
+    def from_json(cls, d: dict) -> "Screen":
+        return cls(d["effect"], tuple(d["parameters"]), d["screen_score"], d["p_value"],
+                   d["step"], tuple(d["secant"]), tuple(d["stages"]))
+
 
 def effect_stages(effect: str) -> tuple[str, ...]:
     """The stages an effect acts on: a structural one changes the parts' FRFs and the
