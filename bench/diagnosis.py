@@ -1,6 +1,7 @@
 """Benchmark: does the diagnosis name an effect that was withheld from the model class?
 
-Run:  python bench/diagnosis.py [--quick] [--brute-force]     (case files: bench/results/diagnosis/)
+Run:  python bench/diagnosis.py [--quick] [--brute-force] [--shard I/N] [--only ID,ID]
+                                                    (case files: bench/results/diagnosis/)
       python bench/diagnosis.py --summary-only
 
 Cases (all on the higher-fidelity truth configs/atlas_truth.toml, so nuisance mismatch
@@ -120,7 +121,7 @@ def run_case(case: dict, out: Path, scratch: Path, truth_cfg, fit_cfg, brute_for
             continue
         t0 = time.perf_counter()
         d = diagnose(model, data, top=top, out_dir=scratch / f"state_{case['id']}_{label}",
-                     resume=True, progress=lambda m: None)
+                     resume=True, progress=lambda m: log(f"{case['id']} {label}: {m}"))
         ranking = [r["effect"] for r in d["ranking"]]
         record[label] = {"verdict": d["verdict"], "ranking": ranking,
                          "rows": d["ranking"], "gap": d["gap"],
@@ -204,6 +205,10 @@ def main():
     parser.add_argument("--scratch", default="bench/out/diagnosis",
                         help="rig data and diagnosis states (regenerated when missing)")
     parser.add_argument("--summary-only", action="store_true")
+    parser.add_argument("--shard", default="0/1",
+                        help="I/N: run the cases k with k mod N = I (N processes side by side "
+                             "use N cores; each case is one file, so shards share --out)")
+    parser.add_argument("--only", help="comma-separated case ids to run (default: all)")
     args = parser.parse_args()
     out, scratch = Path(args.out), Path(args.scratch)
     out.mkdir(parents=True, exist_ok=True)
@@ -214,8 +219,12 @@ def main():
     else:
         truth_cfg = mj.load_config("configs/atlas_truth.toml")
         fit_cfg = mj.load_config("configs/atlas_fit.toml")
-        records = [run_case(c, out, scratch, truth_cfg, fit_cfg, args.brute_force, log)
-                   for c in cases(args.quick)]
+        shard, n_shards = (int(x) for x in args.shard.split("/"))
+        chosen = [c for c in cases(args.quick)
+                  if not args.only or c["id"] in args.only.split(",")]
+        for c in chosen[shard::n_shards]:
+            run_case(c, out, scratch, truth_cfg, fit_cfg, args.brute_force, log)
+        records = [json.loads(p.read_text()) for p in sorted(out.glob("case_*.json"))]
     summary = summarise(records)
     atomic_write_bytes(out / "summary.json", json.dumps(summary, indent=1).encode())
     atomic_write_bytes(out / "confusion.png", confusion_png(records))

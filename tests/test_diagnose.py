@@ -120,12 +120,15 @@ def test_a_null_case_gets_the_verdict_none():
 @pytest.mark.parametrize("argv, match", [
     (["--candidates", "no_such_effect"], "--candidates: unknown effect"),
     (["--candidates", "sensor_mass"], "already in the model class"),
-    (["--data", "no/such/folder"], "no/such/folder")])
+    (["--data", "no/such/folder"], "no/such/folder"),
+    (["--thesis", "--resume"], "--thesis takes no --data or --resume"),
+    (["--thesis", "--candidates", "no_such"], "not candidates of --thesis")])
 def test_bad_diagnose_input_is_a_one_line_error(argv, match, tmp_path):
     from helpers import run_cli
     from motorjax.diagnose.__main__ import main
 
-    data = [] if "--data" in argv else ["--data", str(ROOT / "data" / "atlas_rig")]
+    data = [] if {"--data", "--thesis"} & set(argv) else \
+        ["--data", str(ROOT / "data" / "atlas_rig")]
     code, _, err = run_cli(main, FIT_CONFIG, *data, *argv, "--out", tmp_path / "out")
     assert code == 2 and match in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "out").exists()                   # nothing written

@@ -1,4 +1,5 @@
-"""``python -m motorjax.diagnose CONFIG --data DIR [--out DIR] [--candidates a,b] [--resume]``.
+"""``python -m motorjax.diagnose CONFIG --data DIR [--out DIR] [--candidates a,b] [--resume]``
+or ``python -m motorjax.diagnose CONFIG --thesis [--out DIR]``.
 
 Diagnoses the sim-to-real gap of CONFIG's model class on a measurement set: fits the
 model class (the updating job), localises the residual gap, screens every effect of
@@ -9,6 +10,11 @@ effect name, ``none`` (the gap is at the noise level) or ``unexplained``
 fit, every screen and every refit (``--resume`` continues). Writes, atomically and only
 when the diagnosis completes: ``OUT/diagnosis.json`` (``localization``, ``ranking``,
 ``verdict``, …), ``OUT/report.md``, ``OUT/residual_map.png`` and ``OUT/ranking.png``.
+
+``--thesis`` diagnoses the gap on the thesis' own measured numbers instead (Tables
+4.2–4.5 and the sidebands of Fig. 5.4; :mod:`motorjax.diagnose.thesis`) and writes
+``OUT/diagnosis.json``, ``OUT/report.md``, ``OUT/assembly_modes.png``,
+``OUT/sidebands.png`` and ``OUT/ranking.png``.
 Exit status: 0 done, 2 bad input.
 """
 
@@ -22,6 +28,8 @@ from motorjax.cli import (atomic_write_bytes, data_dir_of, elapsed_logger, fresh
                           job_parser, run)
 
 OUTPUTS = ("diagnosis.json", "report.md", "residual_map.png", "ranking.png")
+THESIS_OUTPUTS = ("diagnosis.json", "report.md", "assembly_modes.png", "ranking.png",
+                  "sidebands.png")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -29,11 +37,16 @@ def main(argv: list[str] | None = None) -> int:
                         "motor config TOML: its model class and [fit] table", "out/diagnose")
     parser.add_argument("--candidates", help="comma-separated effects to consider (default: "
                                              "every effect the model class lacks)")
+    parser.add_argument("--thesis", action="store_true",
+                        help="diagnose the gap on the thesis' measured numbers (Tables "
+                             "4.2–4.5, the sidebands of Fig. 5.4) instead of a measurement set")
     args = parser.parse_args(argv)
     from motorjax.load import load_config
     from motorjax.io import read_set
 
     cfg = load_config(args.config)
+    if args.thesis:
+        return _thesis(cfg, args)
     data = read_set(data_dir_of(args, cfg))
     only = [c.strip() for c in args.candidates.split(",") if c.strip()] if args.candidates \
         else None
@@ -48,6 +61,32 @@ def main(argv: list[str] | None = None) -> int:
         d["residual_map"], f"Gap of {Path(cfg.source).name} on {data.name} after its fit"))
     atomic_write_bytes(out / "ranking.png", report.ranking_png(d))
     atomic_write_bytes(out / "report.md", report.markdown(d).encode())
+    atomic_write_bytes(out / "diagnosis.json", json.dumps(d, indent=1).encode())
+    log(f"verdict: {d['verdict']}; wrote {out / 'diagnosis.json'} and {out / 'report.md'}")
+    return 0
+
+
+def _thesis(cfg, args) -> int:
+    from motorjax.cli import UsageError
+    from motorjax.diagnose import report, thesis_report
+    from motorjax.diagnose.thesis import diagnose_thesis, thesis_candidates
+
+    if args.data or args.resume:
+        raise UsageError("--thesis takes no --data or --resume: its data are the thesis' "
+                         "tables (docs/diagnosis.md)")
+    only = [c.strip() for c in args.candidates.split(",") if c.strip()] \
+        if args.candidates else None
+    try:
+        thesis_candidates(cfg, only)         # a bad --candidates fails before any output
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+    out = fresh_output_folder(args.out, THESIS_OUTPUTS)
+    log = elapsed_logger()
+    d = diagnose_thesis(cfg, candidates=only, progress=log)
+    atomic_write_bytes(out / "assembly_modes.png", thesis_report.modes_png(d))
+    atomic_write_bytes(out / "ranking.png", report.ranking_png(d))
+    atomic_write_bytes(out / "sidebands.png", thesis_report.sidebands_png(d))
+    atomic_write_bytes(out / "report.md", thesis_report.markdown(d).encode())
     atomic_write_bytes(out / "diagnosis.json", json.dumps(d, indent=1).encode())
     log(f"verdict: {d['verdict']}; wrote {out / 'diagnosis.json'} and {out / 'report.md'}")
     return 0

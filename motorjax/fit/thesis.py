@@ -40,23 +40,34 @@ def reference_path(config_source) -> Path:
     return Path(config_source).resolve().parent.parent / "data" / "atlas_reference.toml"
 
 
-def fit_thesis(cfg, reference=None, progress=print) -> dict:
+def load_reference(cfg, reference=None) -> tuple[Path, dict]:
+    """(path, content) of the thesis figures (default: the config's data/atlas_reference.toml)."""
     ref_path = Path(reference) if reference else reference_path(cfg.source)
     with open(ref_path, "rb") as fh:
-        ref = tomllib.load(fh)
-    modal, ss = ref["modal"], ref["steady_state_10000rpm"]
-    out = {"components": {}, "reference": str(ref_path)}
-    moduli = config_moduli(cfg)
+        return ref_path, tomllib.load(fh)
+
+
+def calibrated_components(cfg, modal: dict, progress=print) -> tuple[dict, dict]:
+    """(moduli by material [Pa], {part: table rows}) after calibrating KT, KTA and the
+    stator each to its table (stage 1 of the module docstring)."""
+    moduli, tables = config_moduli(cfg), {}
     for part in ("KT", "KTA", "stator"):
         _, body, e, rho = load_part(cfg, part)
         cal = calibrate_part(body, e, rho, part, modal[f"{part.lower()}_measured_hz"],
                              modal["stator_out_of_plane_hz"] if part == "stator" else None)
         moduli.update({m: cal.modulus[m] for m in FREE_MATERIALS[part]})
         measured = np.asarray(cal.sources) == "measured"
-        out["components"][part] = _table_rows(cal.measured_hz[measured],
-                                              cal.model_hz_after[measured],
-                                              np.asarray(cal.pairing)[measured])
+        tables[part] = _table_rows(cal.measured_hz[measured], cal.model_hz_after[measured],
+                                   np.asarray(cal.pairing)[measured])
         progress(f"{part}: max error {np.max(np.abs(cal.error_percent[measured])):.2f} %")
+    return moduli, tables
+
+
+def fit_thesis(cfg, reference=None, progress=print) -> dict:
+    ref_path, ref = load_reference(cfg, reference)
+    modal, ss = ref["modal"], ref["steady_state_10000rpm"]
+    moduli, components = calibrated_components(cfg, modal, progress)
+    out = {"components": components, "reference": str(ref_path)}
     _, body, e, rho = load_part(cfg, "assembly")          # as tested: empty bores
     e = jnp.asarray([moduli.get(m.replace(" joint", " skirt"), float(e[i]))
                      for i, m in enumerate(body.materials)])
