@@ -10,7 +10,8 @@ from motorjax.plots import png_bytes, subplots
 TOP_FEATURES = 10             # features listed per role in the report
 
 
-def _fmt(v, spec=".3g") -> str:
+def optional(v, spec=".3g") -> str:
+    """``v`` formatted, or "–" for None (a value a row does not have)."""
     return "–" if v is None else format(v, spec)
 
 
@@ -32,7 +33,7 @@ def summary(d: dict) -> str:
                       for f in fit_feats[:3])
     g = d["gap"]
     level = (f"The fit records end at {g['fit_noise_ratio']:.2f}× the noise level and the "
-             f"held-out ones at {_fmt(g['heldout_noise_ratio'], '.2f')}× (1 = noise alone).")
+             f"held-out ones at {optional(g['heldout_noise_ratio'], '.2f')}× (1 = noise alone).")
     v = d["verdict"]
     if v == "none":
         return (f"{level} The gap is at the noise level: no candidate effect is needed. "
@@ -68,8 +69,8 @@ def markdown(d: dict) -> str:
                   "| record | mode | measured Hz | model Hz | error % | ζ measured | ζ model |",
                   "|---|---|---|---|---|---|---|"]
         lines += [f"| {m['record']} | {m['mode']} | {m['measured_hz']:.0f} | "
-                  f"{_fmt(m['model_hz'], '.0f')} | {_fmt(m['gap'], '+.2f')} | "
-                  f"{m['measured_damping']:.4f} | {_fmt(m['model_damping'], '.4f')} |"
+                  f"{optional(m['model_hz'], '.0f')} | {optional(m['gap'], '+.2f')} | "
+                  f"{m['measured_damping']:.4f} | {optional(m['model_damping'], '.4f')} |"
                   for m in modes]
         lines.append("")
     lines += ["## Candidates (best first)", "",
@@ -80,9 +81,9 @@ def markdown(d: dict) -> str:
             f"{k.split('.', 1)[1]} = {x:.3g}" for k, x in r["parameters"].items())
         shrink = "–" if r["heldout_shrink"] is None else f"{100 * r['heldout_shrink']:.0f} %"
         lines.append(f"| {r['effect']} | {r['screen_score']:.4g} | {r['p_value']:.2g} | "
-                     f"{_fmt(r['delta_qbic'], '.1f')} | {_fmt(r['gap_before'], '.2f')} → "
-                     f"{_fmt(r['gap_after'], '.2f')} | {_fmt(r['heldout_before'], '.2f')} → "
-                     f"{_fmt(r['heldout_after'], '.2f')} | {shrink} | {params} |")
+                     f"{optional(r['delta_qbic'], '.1f')} | {optional(r['gap_before'], '.2f')} → "
+                     f"{optional(r['gap_after'], '.2f')} | {optional(r['heldout_before'], '.2f')} → "
+                     f"{optional(r['heldout_after'], '.2f')} | {shrink} | {params} |")
     lines += ["", "Gaps are ½‖r‖²/(m/2) of the standardised residuals (1 = the noise level; "
               "spectral levels against a 1 dB level floor). Plots: `residual_map.png`, "
               "`ranking.png`.", ""]

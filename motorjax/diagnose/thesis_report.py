@@ -5,11 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from motorjax.diagnose.report import optional
 from motorjax.plots import png_bytes, subplots
-
-
-def _fmt(v, spec=".3g") -> str:
-    return "–" if v is None else format(v, spec)
 
 
 def _assembly(d: dict) -> list[dict]:
@@ -63,9 +60,9 @@ def markdown(d: dict) -> str:
                            for k, x in r["parameters"].items()) or "–"
         modes = "/".join(f"{x:.0f}" for x in r.get("modes_after_hz", [])) or "–"
         lines.append(f"| {r['effect']} | {r['screen_score']:.4g} | "
-                     f"{_fmt(r['delta_qbic'], '.1f')} | {_fmt(r['gap_before'])} → "
-                     f"{_fmt(r['gap_after'])} | {_fmt(r['heldout_before'])} → "
-                     f"{_fmt(r['heldout_after'])} | {params} | {modes} |")
+                     f"{optional(r['delta_qbic'], '.1f')} | {optional(r['gap_before'])} → "
+                     f"{optional(r['gap_after'])} | {optional(r['heldout_before'])} → "
+                     f"{optional(r['heldout_after'])} | {params} | {modes} |")
     lines += ["", "A score of 0: the effect does not move natural frequencies, or only the "
               "wrong way (the one-sided test).", "",
               "Screen scores on the calibrated components (their own moduli projected out):", ""]
