@@ -37,6 +37,7 @@ from typing import Callable
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from motorjax.effects import EFFECTS, numeric_fields
 from motorjax.excitation import AMPLITUDE_KEYS
@@ -206,6 +207,12 @@ def _effect_parameters(effect: str) -> tuple[Parameter, ...]:
 PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
     *MODEL_PARAMETERS, *(p for effect in EFFECTS for p in _effect_parameters(effect)))}
 """Every parameter of the model and of the effect library, by name."""
+
+
+def internal_values(names, values: dict) -> np.ndarray:
+    """u: the internal variables of the parameters ``names`` at their physical ``values``
+    (:meth:`Parameter.to_internal`)."""
+    return np.asarray([PARAMETERS[n].to_internal(values[n]) for n in names])
 
 
 def parameter_table(effects) -> dict[str, Parameter]:

@@ -38,7 +38,7 @@ from motorjax.fit.model import FitModel
 from motorjax.fit.optimise import levenberg_marquardt
 from motorjax.fit.settings import FitSettings
 from motorjax.io import HELDOUT
-from motorjax.parameters import PARAMETERS
+from motorjax.parameters import PARAMETERS, internal_values
 
 EVIDENCE = -10.0              # ΔQBIC below this: very strong evidence (Kass & Raftery 1995)
 START_FLOOR = 1e-4            # an effect starts at least this × the top of its range
@@ -71,7 +71,7 @@ def gap_of(fm, data, values: dict, base: list[BaseStage], averages: int,
     costs, n = {}, 0
     for b in base:
         fixed = jvals({k: v for k, v in values.items() if k not in b.free})
-        u = np.asarray([PARAMETERS[k].to_internal(values[k]) for k in b.free])
+        u = internal_values(b.free, values)
         r = np.asarray(stage_residual(fm, b.name, data, list(b.free), fixed, averages)(
             jnp.asarray(u)))
         costs[b.name], n = 0.5 * float(r @ r), n + r.size
@@ -114,7 +114,7 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
         return vals, fm
     fixed = jvals({k: v for k, v in vals.items() if k not in free})
     res = stage_residual(fm, "running", data, free, fixed, averages)
-    u0 = np.asarray([PARAMETERS[n].to_internal(vals[n]) for n in free])
+    u0 = internal_values(free, vals)
     st, _ = levenberg_marquardt(res, u0, max_iterations=max_iterations, progress=lambda s:
                                 progress(f"refit {screened.effect}, running: iteration "
                                          f"{s.iteration}, cost {s.cost:.6g}"))

@@ -44,7 +44,7 @@ from motorjax.effects import EFFECTS, with_effect
 from motorjax.diagnose.gap import stage_residual
 from motorjax.fit.job import jvals
 from motorjax.fit.model import FitModel
-from motorjax.parameters import PARAMETERS
+from motorjax.parameters import PARAMETERS, internal_values
 
 SECANT_STEP = 1e-3        # δ as a fraction of the top of the field's range
 ZERO_SCORE = 1e-3         # ‖∂r/∂θ‖ below this × the secant's: the field enters quadratically
@@ -107,7 +107,7 @@ def base_stages(fm: FitModel, data, values: dict, stages: list, averages: int) -
     out = []
     for st in stages:
         free = tuple(st["free"])
-        u = np.asarray([PARAMETERS[n].to_internal(values[n]) for n in free])
+        u = internal_values(free, values)
         fixed = jvals({k: v for k, v in values.items() if k not in free})
         res = stage_residual(fm, st["stage"], data, list(free), fixed, averages)
         out.append(BaseStage(st["stage"], free, u, np.asarray(res(jnp.asarray(u))),

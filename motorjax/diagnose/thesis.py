@@ -61,7 +61,7 @@ from motorjax.fit.model import FitModel
 from motorjax.fit.thesis import THESIS_ERRORS, calibrated_components, load_reference
 from motorjax.flexbody.calibration import pair_first_modes
 from motorjax.flexbody.nodes import ACCELEROMETER
-from motorjax.parameters import MODULI, PARAMETERS, config_values
+from motorjax.parameters import MODULI, PARAMETERS, config_values, internal_values
 from motorjax.simulate import record_lengths, static_equilibrium, steady_state
 
 FIT_MODES = (0, 1)                 # assembly modes 1–2: the fit records
@@ -105,7 +105,7 @@ def part_hz(fm: FitModel, part: str, values: dict):
 
 
 def _internal(names, values) -> jnp.ndarray:
-    return jnp.asarray([PARAMETERS[n].to_internal(values[n]) for n in names])
+    return jnp.asarray(internal_values(names, values))
 
 
 def _physical(names, u) -> dict:

@@ -57,7 +57,8 @@ from motorjax.fit.search import multi_starts
 from motorjax.fit.optimise import LMState, levenberg_marquardt
 from motorjax.fit.settings import FitSettings
 from motorjax.io import COHERENCE, FIT, FRF, HAMMER_PARTS, MOTOR, ROLES, SPECTRUM
-from motorjax.parameters import MODULI, PARAMETERS, effect_of, parameter_table
+from motorjax.parameters import MODULI, PARAMETERS, effect_of, internal_values, \
+    parameter_table
 from motorjax.simulate import record_lengths, static_equilibrium, steady_state
 
 
@@ -419,7 +420,7 @@ def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSe
         grid_parts = {part: frf_stage_residual(fm, [q for q in pairs if q[0].part == part], free,
                                                fixed, settings.frf_averages, tau)
                       for part in spec.parts if any(q[0].part == part for q in pairs)}
-    u0 = np.asarray([PARAMETERS[n].to_internal(values[n]) for n in free])
+    u0 = internal_values(free, values)
     starts = [u0]
     can_move = any(n in spec.grid for n in free)
     if can_move and search_starts:
@@ -436,8 +437,7 @@ def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSe
         problem.consider_residual = with_prior(
             frf_stage_residual(fm, pairs, names, rest, settings.frf_averages, tau), free,
             settings.prior)
-        problem.consider_u = np.asarray([PARAMETERS[n].to_internal(values[n])
-                                         for n in problem.consider])
+        problem.consider_u = internal_values(problem.consider, values)
         problem.consider_std_u = np.asarray(
             [settings.consider[n] for n in problem.consider]) / np.abs(
             _du_dp(problem.consider, problem.consider_u))
