@@ -121,7 +121,7 @@ class Table:
     measured_hz: np.ndarray
     free: tuple
     sigma: float
-    fixed_pairing: tuple | None = None     # a calibrated component: its calibration's
+    fixed_pairing: tuple | None = None     # a calibrated component: its calibration's pairing
 
     def residual(self, fm, values: dict, theta_names, pairing, modes=None):
         meas = self.measured_hz if modes is None else self.measured_hz[list(modes)]
