@@ -103,7 +103,9 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
         margin = 1e-6 * (p.hi - lo)
         vals[name] = float(np.clip(screened.step[name], lo + margin, p.hi - margin))
     later = order[order.index(effect_stage):]
-    free = [n for b in base if b.name in later for n in b.free] + list(screened.names)
+    # each name once: a parameter free in several stages (the damping ratio) is one column
+    free = list(dict.fromkeys([n for b in base if b.name in later for n in b.free]
+                              + list(screened.names)))
     if EFFECTS[screened.effect].structural:
         settings = dataclasses.replace(cfg.fit or FitSettings(), free=tuple(free),
                                        initial={n: vals[n] for n in free},

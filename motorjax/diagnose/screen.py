@@ -25,9 +25,18 @@ For such a field (‖∂r/∂θ‖ ≤ 10⁻³ of the secant's) the column is th
 secant is b δ, and the statistic does not depend on δ: (bᵀr⊥)²/‖b⊥‖². The step the
 secant model predicts, θ*_lin, is then θ* = √(δ θ*_lin) on the quadratic.
 
+**Derivatives that hold only at the null.** A field whose exact derivative does not
+predict that same secant, ‖∂r/∂θ − secant‖ > 25 % of ‖secant‖, is screened on the secant
+as a chord (linear in θ). This is the joint compliance on the welded assembly: its
+axisymmetric mode pairs are split by the mesh by less than a line width, the pair's
+rotation has a derivative ∝ 1/Δλ that is exact at θ₀, and it saturates within 10⁻³ of
+the field's range (:func:`motorjax.flexbody.parametric.eigh_broadened`). On the shipped
+data the derivative was 10 × the chord there and had the opposite sign after the
+projection: it said "stiffer", while every finite compliance lowers the cost.
+
 Cost: one forward-mode Jacobian of the candidate's k parameters per stage it acts on
 (J_u and r are the base fit's, shared by every candidate), plus one residual per
-secant field.
+field for its secant.
 """
 
 from __future__ import annotations
@@ -48,6 +57,7 @@ from motorjax.parameters import PARAMETERS, internal_values
 
 SECANT_STEP = 1e-3        # δ as a fraction of the top of the field's range
 ZERO_SCORE = 1e-3         # ‖∂r/∂θ‖ below this × the secant's: the field enters quadratically
+CHORD_MISMATCH = 0.25     # ‖∂r/∂θ − secant‖ above this × ‖secant‖: screened on the chord
 
 
 @dataclass(frozen=True)
@@ -77,16 +87,18 @@ class Screen:
     step: dict              # θ* [SI]: where the linearised problem puts the effect
     secant: tuple           # fields screened by the secant (quadratic entry)
     stages: tuple           # the stages the effect acts on
+    chord: tuple = ()       # fields screened by the chord (derivative valid at θ₀ only)
 
     def to_json(self) -> dict:
         return {"effect": self.effect, "parameters": list(self.names),
                 "screen_score": self.statistic, "p_value": self.p_value,
-                "step": self.step, "secant": list(self.secant), "stages": list(self.stages)}
+                "step": self.step, "secant": list(self.secant), "chord": list(self.chord),
+                "stages": list(self.stages)}
 
     @classmethod
     def from_json(cls, d: dict) -> "Screen":
         return cls(d["effect"], tuple(d["parameters"]), d["screen_score"], d["p_value"],
-                   d["step"], tuple(d["secant"]), tuple(d["stages"]))
+                   d["step"], tuple(d["secant"]), tuple(d["stages"]), tuple(d["chord"]))
 
 
 def effect_stages(effect: str) -> tuple[str, ...]:
@@ -124,7 +136,7 @@ def screen(cfg, data, values: dict, base: list, effect: str, averages: int) -> S
     theta0 = np.asarray([p.read(fm.cfg) for p in specs])
     delta = SECANT_STEP * np.asarray([p.hi for p in specs])
     acting = [b for b in base if b.name in effect_stages(effect)]
-    rows, secant = [], set()
+    rows, secant, chord = [], set(), set()
     for b in acting:
         fixed = {k: v for k, v in values.items() if k not in b.free}
 
@@ -134,7 +146,7 @@ def screen(cfg, data, values: dict, base: list, effect: str, averages: int) -> S
             return stage_residual(fm, b.name, data, list(b.free), vals, averages)(
                 jnp.asarray(b.u))
 
-        j_theta = np.asarray(jax.jacfwd(r_of)(jnp.asarray(theta0)))
+        j_theta = np.array(jax.jacfwd(r_of)(jnp.asarray(theta0)))   # writable: secant columns
         r0 = np.asarray(r_of(jnp.asarray(theta0)))
         for i in range(len(names)):
             step = theta0.copy()
@@ -143,10 +155,14 @@ def screen(cfg, data, values: dict, base: list, effect: str, averages: int) -> S
             if np.linalg.norm(j_theta[:, i]) <= ZERO_SCORE * np.linalg.norm(sec):
                 j_theta[:, i] = sec
                 secant.add(names[i])
+            elif np.linalg.norm(j_theta[:, i] - sec) > CHORD_MISMATCH * np.linalg.norm(sec):
+                j_theta[:, i] = sec
+                chord.add(names[i])
         rows.append((r0, b.jac, j_theta, b.scale2))
     # within the field's admissible range: θ₀ + θ ∈ [lo, hi]; a field whose range starts
     # at its null (log transform, motorjax.parameters) or that enters quadratically (the
     # secant's variable is θ²/δ) moves the residuals one way only
+    secant -= chord                  # quadratic in one stage, a chord in another: chord
     is_sec = np.asarray([p.name in secant for p in specs])
     lo = np.asarray([0.0 if p.transform == "log" else p.lo for p in specs]) - theta0
     hi = np.asarray([p.hi for p in specs]) - theta0
@@ -155,7 +171,7 @@ def screen(cfg, data, values: dict, base: list, effect: str, averages: int) -> S
     step = {n: float(np.sqrt(delta[i] * max(theta_lin[i], 0.0)) if n in secant
                      else theta0[i] + theta_lin[i]) for i, n in enumerate(names)}
     return Screen(effect, names, statistic, float(chi2.sf(statistic, len(names))), step,
-                  tuple(sorted(secant)), tuple(b.name for b in acting))
+                  tuple(sorted(secant)), tuple(b.name for b in acting), tuple(sorted(chord)))
 
 
 def score_statistic(stages, lo, hi) -> tuple[np.ndarray, float]:
