@@ -14,7 +14,8 @@ is always present; the rig without its run-up):
   model class), 8 noise seeds.
 Each case is diagnosed with the screen choosing the refits (top 3) and, with
 ``--brute-force``, once more refitting every candidate (the baseline: the same
-criterion without the screen). One JSON file per case: the benchmark resumes.
+criterion without the screen). One step of the forward selection (``steps=1``): one
+effect is withheld, and the first step's verdict is what is scored. One JSON file per case: the benchmark resumes.
 ``--quick``: one typical case of each effect class (a structural and a running one)
 and one null case, seed 0.
 
@@ -120,7 +121,8 @@ def run_case(case: dict, out: Path, scratch: Path, truth_cfg, fit_cfg, brute_for
         if label in record or (label == "brute_force" and not brute_force):
             continue
         t0 = time.perf_counter()
-        d = diagnose(model, data, top=top, out_dir=scratch / f"state_{case['id']}_{label}",
+        d = diagnose(model, data, top=top, steps=1,
+                     out_dir=scratch / f"state_{case['id']}_{label}",
                      resume=True, progress=lambda m: log(f"{case['id']} {label}: {m}"))
         ranking = [r["effect"] for r in d["ranking"]]
         record[label] = {"verdict": d["verdict"], "ranking": ranking,

@@ -150,3 +150,39 @@ def test_the_verdict_needs_strong_evidence_and_a_held_out_shrink():
     assert verdict(above, [row(-5.0, 5.0, 1.5)]) == "unexplained"      # evidence too weak
     assert verdict(above, [row(-50.0, None, None)]) == "joint_compliance"
     assert verdict(at_noise, []) == "none"
+
+
+def test_forward_selection_puts_each_added_effect_first_in_its_order():
+    """Step 1 names the sensor mass, step 2 (with it in the class) the joints, step 3
+    finds nothing more: the verdict is step 1's, ``selected`` lists both in order and
+    the ranking starts with their rows (each from its own step), then the last step's
+    others; the selected effect joins the model class free, started at its refit."""
+    from motorjax.diagnose.job import combined, with_selected
+
+    def step(verdict, effects, model_class):
+        rows = [{"effect": e, "delta_qbic": -100.0 + i} for i, e in enumerate(effects)]
+        return {"verdict": verdict, "ranking": rows, "model_class": model_class,
+                "candidates": effects, "gap": {"fit_noise_ratio": 3.0,
+                                               "heldout_noise_ratio": 2.5},
+                "localization": [], "refit_values": {}, "refit_gaps": {}}
+
+    chain = [step("sensor_mass", ["sensor_mass", "joint_compliance", "misalignment"], []),
+             step("joint_compliance", ["joint_compliance", "misalignment"], ["sensor_mass"]),
+             step("none", ["misalignment", "race_waviness"], ["joint_compliance",
+                                                                "sensor_mass"])]
+    d = combined(chain)
+    assert d["verdict"] == "sensor_mass"
+    assert d["selected"] == ["sensor_mass", "joint_compliance"]
+    assert [r["effect"] for r in d["ranking"]] == ["sensor_mass", "joint_compliance",
+                                                   "misalignment", "race_waviness"]
+    assert d["ranking"][1] is chain[1]["ranking"][0]
+    assert [s["verdict"] for s in d["steps"]] == ["sensor_mass", "joint_compliance", "none"]
+    assert "refit_values" not in d and "refit_gaps" not in d
+
+    cfg = load_config(Path(__file__).resolve().parent.parent / "configs" / "atlas.toml")
+    nxt = with_selected(cfg, "sensor_mass", {"sensor_mass.mass_kg": 0.004,
+                                             "damping_ratio": 0.015, "unbalance_kg_m": 1e-5})
+    assert nxt.effects["sensor_mass"].mass_kg == 0.004
+    assert nxt.fit.free[-1] == "sensor_mass.mass_kg" and nxt.fit.free[:-1] == cfg.fit.free
+    assert nxt.fit.initial["sensor_mass.mass_kg"] == 0.004
+    assert nxt.fit.initial["damping_ratio"] == 0.015

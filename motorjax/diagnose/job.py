@@ -10,12 +10,25 @@
    brute force the screen is measured against), ranked by ΔQBIC, with the gap on fit
    and held-out records before and after; the verdict (:mod:`motorjax.diagnose.attribute`).
 
+5. **Forward selection** (``steps`` > 1). Several effects may be missing at once, and a
+   large one masks the others: the shipped data lack the joints' compliance, the
+   lamination damping and the sensor mass, and at the welded class's fit the assembly's
+   modes are so far off that damping cannot be judged (the lamination's score was 0).
+   So when the verdict names an effect and the refit with it is still above the noise
+   level, that effect joins the model class at its refitted values and steps 1–4 run
+   again on the candidates left (a local base fit from there, no start search), up to
+   ``steps`` effects: forward stepwise selection (Efroymson, in Mathematical Methods
+   for Digital Computers, 1960). The verdict is the first step's, the largest cause;
+   ``selected`` lists every effect added, in order, and the ranking starts with them.
+
 The state is saved after the base fit, each screen and each refit
-(``OUT/.diagnose_state.json``, atomically): ``resume=True`` continues from it.
+(``OUT/.diagnose_state.json``, atomically; step k ≥ 2 in ``OUT/step_k``):
+``resume=True`` continues from it.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from pathlib import Path
@@ -23,18 +36,19 @@ from pathlib import Path
 import numpy as np
 
 from motorjax.cli import atomic_write_bytes
-from motorjax.diagnose.attribute import Gap, delta_qbic, gap_of, heldout_shrink, refit, \
-    verdict
+from motorjax.diagnose.attribute import Gap, at_noise_level, delta_qbic, gap_of, \
+    heldout_shrink, refit, verdict
 from motorjax.diagnose.gap import blocks
 from motorjax.diagnose.localize import localize, mode_features, residual_map
 from motorjax.diagnose.screen import Screen, base_stages, screen
-from motorjax.effects import NAMES
+from motorjax.effects import NAMES, with_effect
 from motorjax.fit.job import FitError, fit, frf_pairs
 from motorjax.fit.model import FitModel
 from motorjax.fit.settings import FitSettings
 from motorjax.io import FIT, HAMMER_PARTS, HELDOUT
 
 TOP = 3                       # candidates refitted after the screen
+STEPS = 3                     # effects added one at a time at most (forward selection)
 REFIT_ITERATIONS = 12         # per stage: the refit starts next to its minimum
 STATE = ".diagnose_state.json"
 
@@ -56,12 +70,62 @@ def candidates_of(cfg, only=None) -> list[str]:
 
 
 def diagnose(cfg, data, *, candidates=None, top: int | None = TOP, out_dir=None,
-             resume: bool = False, progress=print) -> dict:
-    """diagnosis.json's content (module docstring; contract in docs/diagnosis.md)."""
+             resume: bool = False, progress=print, steps: int = STEPS) -> dict:
+    """diagnosis.json's content (module docstring; contract in docs/diagnosis.md):
+    ``steps`` effects at most are added one at a time (1: the first verdict alone)."""
     t0 = time.perf_counter()
-    settings = cfg.fit or FitSettings()
     names = candidates_of(cfg, candidates)
     out = Path(out_dir) if out_dir is not None else None
+    chain = [_step(cfg, data, names, top, out, resume, progress, search=True)]
+    while len(chain) < steps:
+        last = chain[-1]
+        best = next((r for r in last["ranking"] if r["effect"] == last["verdict"]), None)
+        names = [n for n in names if best is None or n != best["effect"]]
+        if best is None or not names or at_noise_level(Gap.from_json(last["refit_gaps"][
+                best["effect"]])):
+            break
+        cfg = with_selected(cfg, best["effect"], last["refit_values"][best["effect"]])
+        k = len(chain) + 1
+        progress(f"step {k}: {best['effect']} joins the model class; diagnosing what is left")
+        chain.append(_step(cfg, data, names, top, None if out is None else out / f"step_{k}",
+                           resume, lambda m, k=k: progress(f"step {k}: {m}"), search=False))
+    return dict(combined(chain), seconds=time.perf_counter() - t0)
+
+
+def with_selected(cfg, effect: str, values: dict):
+    """``cfg``'s model class with ``effect`` switched on, its fields free, and every free
+    parameter starting at the refitted ``values``."""
+    fields = {n.split(".", 1)[1]: v for n, v in values.items() if n.startswith(effect + ".")}
+    settings = cfg.fit or FitSettings()
+    free = tuple(dict.fromkeys((*settings.free, *(f"{effect}.{f}" for f in fields))))
+    out = with_effect(cfg, effect, **fields)
+    return dataclasses.replace(out, fit=dataclasses.replace(
+        settings, free=free, initial={**settings.initial, **{n: values[n] for n in free
+                                                             if n in values}}))
+
+
+def combined(chain: list[dict]) -> dict:
+    """One diagnosis from the steps of the forward selection: the first step's gap,
+    localisation and verdict; ``selected`` the effects added; the ranking the selected
+    effects' rows (each from its step) then the last step's other rows."""
+    first, last = chain[0], chain[-1]
+    selected = [c["verdict"] for c in chain if c["verdict"] in NAMES]
+    rows = [next(r for r in c["ranking"] if r["effect"] == c["verdict"])
+            for c in chain if c["verdict"] in NAMES]
+    rows += [r for r in last["ranking"] if r["effect"] not in selected]
+    out = {k: v for k, v in first.items() if k not in ("refit_values", "refit_gaps")}
+    out.update(ranking=rows, selected=selected, steps=[
+        {"model_class": c["model_class"], "candidates": c["candidates"],
+         "verdict": c["verdict"], "gap": c["gap"], "ranking": c["ranking"]} for c in chain])
+    return out
+
+
+def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
+          search: bool) -> dict:
+    """Steps 1–4 of the module docstring on ``cfg``'s model class."""
+    settings = cfg.fit or FitSettings()
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
     state_path = out / STATE if out is not None else None
     state = json.loads(state_path.read_text()) if resume and state_path and \
         state_path.exists() else {"base": None, "screens": {}, "refits": {}}
@@ -74,7 +138,7 @@ def diagnose(cfg, data, *, candidates=None, top: int | None = TOP, out_dir=None,
         progress("base fit of the model class")
         res = fit(cfg, data, settings=settings, out_dir=None if out is None else out / "base",
                   resume=resume and out is not None and (out / "base" / ".checkpoint.json").exists(),
-                  progress=progress)
+                  search=search, progress=progress)
         state["base"] = res.to_json()
         save()
     base_fit = state["base"]
@@ -110,7 +174,8 @@ def diagnose(cfg, data, *, candidates=None, top: int | None = TOP, out_dir=None,
                 gap1 = gap_of(fm_c, data, vals, base, averages)
                 state["refits"][s["effect"]] = {
                     "parameters": {n: vals[n] for n in sc.names}, "gap": gap1.to_json(),
-                    "delta_qbic": delta_qbic(gap0, gap1, base, len(sc.names))}
+                    "delta_qbic": delta_qbic(gap0, gap1, base, len(sc.names)),
+                    "values": {n: float(v) for n, v in vals.items()}}
             save()
     ranking = _ranking(screens, state["refits"], gap0)
     return {"config": cfg.source, "data": data.name, "model_class": sorted(cfg.effects),
@@ -126,7 +191,8 @@ def diagnose(cfg, data, *, candidates=None, top: int | None = TOP, out_dir=None,
                              "orders": {"orders": list(rmap["orders"][0]),
                                         "rpm": rmap["orders"][1],
                                         "error_db": _nulls(rmap["orders"][2])}},
-            "seconds": time.perf_counter() - t0}
+            "refit_values": {e: r["values"] for e, r in state["refits"].items() if "values" in r},
+            "refit_gaps": {e: r["gap"] for e, r in state["refits"].items() if "gap" in r}}
 
 
 def _ranking(screens: list, refits: dict, gap0) -> list[dict]:

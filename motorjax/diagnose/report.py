@@ -73,6 +73,16 @@ def markdown(d: dict) -> str:
                   f"{m['measured_damping']:.4f} | {optional(m['model_damping'], '.4f')} |"
                   for m in modes]
         lines.append("")
+    if len(d.get("steps", ())) > 1 or len(d.get("selected", ())) > 1:
+        lines += ["## Forward selection: one effect at a time", "",
+                  "| step | model class | verdict | fit gap | held-out gap |", "|---|---|---|---|---|"]
+        lines += [f"| {k} | {', '.join(st['model_class']) or 'none'} | {st['verdict']} | "
+                  f"{optional(st['gap']['fit_noise_ratio'], '.2f')} | "
+                  f"{optional(st['gap']['heldout_noise_ratio'], '.2f')} |"
+                  for k, st in enumerate(d["steps"], start=1)]
+        lines += ["", f"Effects added, in order: {', '.join(d['selected']) or 'none'}. Each "
+                  "step's gaps are its base fit's, with the effects of the steps before it.",
+                  ""]
     lines += ["## Candidates (best first)", "",
               "| effect | screen score | p | ΔQBIC | fit gap before → after | held-out before → "
               "after | held-out shrink | fitted parameters |", "|---|---|---|---|---|---|---|---|"]
