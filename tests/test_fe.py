@@ -64,18 +64,60 @@ def test_square_stator_corners_split_the_n2_pair():
     assert first_two(HousingGeometry()) > 1.3
 
 
+def _skfem_forms(nu, laminated):
+    """The three forms as scikit-fem BilinearForms (the reference for unit_matrices)."""
+    from skfem import BilinearForm
+    from skfem.helpers import ddot, dot, eye, sym_grad, trace
+
+    lam, mu = nu / ((1 + nu) * (1 - 2 * nu)), 1.0 / (2 * (1 + nu))
+    cut = mu if laminated else 0.0
+    shear = lambda e_u, e_v: 4 * (e_u[0, 2] * e_v[0, 2] + e_u[1, 2] * e_v[1, 2])  # noqa: E731
+
+    @BilinearForm
+    def stiffness(u, v, w):
+        e_u, e_v = sym_grad(u), sym_grad(v)
+        return ddot(2 * mu * e_u + lam * eye(trace(e_u), 3), e_v) - cut * shear(e_u, e_v)
+
+    @BilinearForm
+    def transverse_shear(u, v, w):
+        return shear(sym_grad(u), sym_grad(v))
+
+    @BilinearForm
+    def mass(u, v, w):
+        return dot(u, v)
+    return stiffness, transverse_shear, mass
+
+
+def _steel_basis(n_cells=None):
+    from skfem import Basis, ElementHex2, ElementVector
+
+    from motorjax.flexbody.fe import INTORDER
+
+    mesh, cell_mat = part_mesh(build_lattice(HousingGeometry()), "stator")
+    cells = np.flatnonzero(cell_mat == "steel")[:n_cells]
+    return Basis(mesh, ElementVector(ElementHex2()), elements=cells, intorder=INTORDER)
+
+
+@pytest.mark.parametrize("laminated", [False, True])
+def test_the_batched_element_matrices_are_scikit_fems_bilinear_forms(laminated):
+    """unit_matrices against scikit-fem's BilinearForm assembly of the same forms, on 40
+    cells of the stack: equal to rounding (1e-12 of the largest entry)."""
+    from motorjax.flexbody.fe import unit_matrices
+
+    sub = _steel_basis(40)
+    k, k_shear, m = unit_matrices(sub, 0.30, laminated)
+    ref_k, ref_shear, ref_m = (f.assemble(sub) for f in _skfem_forms(0.30, laminated))
+    for got, ref in ((k, ref_k), (m, ref_m)) + (((k_shear, ref_shear),) if laminated else ()):
+        assert abs(got - ref).max() < 1e-12 * abs(ref).max()
+    assert (k_shear is None) == (not laminated)
+
+
 @pytest.mark.slow
 def test_laminated_stack_at_the_isotropic_shear_modulus_is_the_solid():
     """K_steel(E) + K_shear(G_t = E/(2(1+ν))) is the isotropic steel's stiffness."""
-    from skfem import Basis, ElementHex2, ElementVector
+    from motorjax.flexbody.fe import unit_matrices
 
-    from motorjax.flexbody.fe import INTORDER, element_forms
-
-    lat = build_lattice(HousingGeometry())
-    mesh, cell_mat = part_mesh(lat, "stator")
-    sub = Basis(mesh, ElementVector(ElementHex2()), elements=np.flatnonzero(cell_mat == "steel"),
-                intorder=INTORDER)
-    solid = element_forms()[0](0.30, False).assemble(sub)
+    solid = unit_matrices(_steel_basis(), 0.30, False)[0]
     fe = assemble(HousingGeometry(), "stator")
     e = 200e9
     k = e * fe.stiffness["steel"] + e / 2.6 * fe.stiffness[LAMINATED["steel"]]

@@ -252,34 +252,55 @@ def part_mesh(lattice: Lattice, part: str):
     return MeshHex(p, t), material
 
 
-def element_forms():
-    """(stiffness(ν, laminated), transverse_shear, mass) bilinear forms for unit moduli."""
-    from skfem import BilinearForm
-    from skfem.helpers import dot, ddot, sym_grad, eye, trace
+ELEMENT_CHUNK = 256      # cells per batch of the element matrices (memory ~ 60 MB)
 
-    def shear_xz_yz(e_u, e_v):
-        return 4 * (e_u[0, 2] * e_v[0, 2] + e_u[1, 2] * e_v[1, 2])
 
-    def stiffness(nu, laminated=False):
-        lam = nu / ((1 + nu) * (1 - 2 * nu))          # Lamé parameters for E = 1
-        mu = 1.0 / (2 * (1 + nu))
-        cut = mu if laminated else 0.0                # the G_t part goes to its own form
+def unit_matrices(sub, nu: float, laminated: bool):
+    """(K for E = 1, K_shear for G_t = 1 or None, M for ρ = 1) of the cells of the
+    scikit-fem basis ``sub``, as sparse CSR matrices over all the mesh's DOFs.
 
-        @BilinearForm
-        def form(u, v, w):
-            e_u, e_v = sym_grad(u), sym_grad(v)
-            return ddot(2 * mu * e_u + lam * eye(trace(e_u), 3), e_v) - cut * shear_xz_yz(e_u, e_v)
-        return form
+    Element matrices by quadrature, for the basis functions φ_i with ε_i = sym ∇φ_i:
 
-    @BilinearForm
-    def transverse_shear(u, v, w):                    # for G_t = 1 Pa
-        return shear_xz_yz(sym_grad(u), sym_grad(v))
+        K_ij = ∫ 2μ̂ ε_i:ε_j + λ̂ tr ε_i tr ε_j − c · 4 (ε_i,xz ε_j,xz + ε_i,yz ε_j,yz) dV,
+        K_shear,ij = ∫ 4 (ε_i,xz ε_j,xz + ε_i,yz ε_j,yz) dV,   M_ij = ∫ φ_i·φ_j dV,
 
-    @BilinearForm
-    def mass(u, v, w):
-        return dot(u, v)
+    c = μ̂ for the laminated stack, 0 otherwise (module docstring), the strain energy
+    of linear elasticity (e.g. Hughes, The Finite Element Method, 2000, Sec. 2.7; the
+    form of scikit-fem's ``models.elasticity.linear_elasticity``). Each is one batched
+    product Bᵀ W B over the cells rather than a form call per pair (i, j), which scikit-
+    fem's ``BilinearForm`` makes (6561 pairs for a vector Hex2); the result is the same
+    to rounding (tests/test_fe.py)."""
+    from scipy.sparse import coo_matrix
 
-    return stiffness, transverse_shear, mass
+    lam = nu / ((1 + nu) * (1 - 2 * nu))          # Lamé parameters for E = 1
+    mu = 1.0 / (2 * (1 + nu))
+    cut = mu if laminated else 0.0
+    n_fun, n_cells = sub.element_dofs.shape
+    blocks = {"k": [], "shear": [], "m": []}
+    for lo in range(0, n_cells, ELEMENT_CHUNK):
+        cells = slice(lo, min(lo + ELEMENT_CHUNK, n_cells))
+        grad = np.stack([sub.basis[i][0].grad[:, :, cells] for i in range(n_fun)])
+        value = np.stack([np.asarray(sub.basis[i][0])[:, cells] for i in range(n_fun)])
+        w = sub.dx[cells]                                          # (cells, q)
+        eps = 0.5 * (grad + grad.transpose(0, 2, 1, 3, 4))         # (i, 3, 3, cells, q)
+        trace = eps[:, 0, 0] + eps[:, 1, 1] + eps[:, 2, 2]
+        shear = 2.0 * eps[:, (0, 1), 2]                            # (i, 2, cells, q)
+
+        def gram(f):      # Σ_q w f_i·f_j per cell, f: (i, components, cells, q)
+            f = f.reshape(n_fun, -1, *w.shape).transpose(2, 0, 1, 3)    # (cells, i, c, q)
+            fw = (f * w[:, None, None, :]).reshape(f.shape[0], n_fun, -1)
+            return fw @ f.reshape(f.shape[0], n_fun, -1).transpose(0, 2, 1)
+        g_shear = gram(shear)
+        blocks["k"].append(2 * mu * gram(eps) + lam * gram(trace[:, None]) - cut * g_shear)
+        blocks["shear"].append(g_shear)
+        blocks["m"].append(gram(value))
+    rows = np.broadcast_to(sub.element_dofs.T[:, :, None], (n_cells, n_fun, n_fun)).ravel()
+    cols = np.broadcast_to(sub.element_dofs.T[:, None, :], (n_cells, n_fun, n_fun)).ravel()
+
+    def sparse(name):
+        data = np.concatenate(blocks[name]).ravel()
+        return coo_matrix((data, (rows, cols)), shape=(sub.N, sub.N)).tocsr()
+    return sparse("k"), sparse("shear") if laminated else None, sparse("m")
 
 
 @dataclass(frozen=True)
@@ -311,18 +332,17 @@ def assemble(geometry: HousingGeometry, part: str, materials: dict | None = None
     mesh, cell_mat = part_mesh(lattice, part)
     element = ElementVector(ElementHex2())
     basis = Basis(mesh, element, intorder=INTORDER)
-    stiffness_form, shear_form, mass_form = element_forms()
     ks, ms, vols = {}, {}, {}
     ux = _translation(basis, 0)
     for mat in sorted(set(cell_mat)):
         cells = np.flatnonzero(cell_mat == mat)
         sub = Basis(mesh, element, elements=cells, intorder=INTORDER)
-        ks[mat] = stiffness_form(materials[mat].poisson_ratio, mat in LAMINATED).assemble(sub)
-        m = mass_form.assemble(sub)
+        ks[mat], k_shear, m = unit_matrices(sub, materials[mat].poisson_ratio,
+                                            mat in LAMINATED)
         ms[mat] = m
         vols[mat] = float(ux @ (m @ ux))
         if mat in LAMINATED:
-            ks[LAMINATED[mat]] = shear_form.assemble(sub)
+            ks[LAMINATED[mat]] = k_shear
             ms[LAMINATED[mat]] = 0.0 * m
             vols[LAMINATED[mat]] = 0.0
     if "screw" in ks:
