@@ -124,22 +124,33 @@ def test_frf_loss_gradient_wrt_effect_parameters_matches_finite_differences(data
 
 @pytest.mark.slow
 def test_running_loss_gradient_matches_finite_differences_and_is_finite_at_zero_clearance(cfg, data):
+    """The forward-mode derivative J·d of the running residual (what the fit's jacfwd
+    builds column by column) against a central difference along one random direction d,
+    as ``jax.test_util.check_grads`` does: every column is checked at once (a wrong
+    column moves J·d unless d's weights cancel it exactly) for one tangent instead of
+    five; then at zero clearance J·d is finite, so every column is."""
     # a non-structural effect's field too (re-applied to the motor at each evaluation)
     fm = FitModel.from_config(mj.with_effect(cfg, "misalignment", force_2x_n=0.5))
     values = fm.initial_values()
     target = RunningTarget.from_record(spectrum_record(data, RUNNING_RPM, "fit"))
-
-    def residual_for(names):
-        fixed = {k: jnp.asarray(v) for k, v in values.items() if k not in names}
-        return running_residual(fm, target, names, fixed)
-
-    names = ["unbalance_kg_m", "tangential_6x_n", "radial_8x_n", "misalignment.force_2x_n"]
+    names = ["unbalance_kg_m", "tangential_6x_n", "radial_8x_n", "misalignment.force_2x_n",
+             "clearance_m"]
+    fixed = {k: jnp.asarray(v) for k, v in values.items() if k not in names}
+    residual = jax.jit(running_residual(fm, target, names, fixed))
     u0 = np.asarray([PARAMETERS[n].to_internal(values[n] * 1.2) for n in names])
-    _fd_check(residual_for(names), u0)
+    d = np.random.default_rng(0).uniform(0.5, 1.0, len(names)) * np.array([1, -1, 1, -1, 1])
+    jvp = jax.jit(lambda u: jax.jvp(residual, (u,), (jnp.asarray(d),))[1])
+    h = 1e-5
+    fd = (np.asarray(residual(jnp.asarray(u0 + h * d)))
+          - np.asarray(residual(jnp.asarray(u0 - h * d)))) / (2 * h)
+    g_ad = np.asarray(jvp(jnp.asarray(u0)))
+    assert np.all(np.isfinite(g_ad))
+    big = np.abs(fd) > 0.05 * np.abs(fd).max()
+    np.testing.assert_allclose(g_ad[big], fd[big], rtol=0.02)
     # the clearance bound 0 is reached only as u → −∞; there the Jacobian stays finite
-    names = ["unbalance_kg_m", "clearance_m"]
-    u_edge = np.asarray([PARAMETERS[names[0]].to_internal(values[names[0]]), -30.0])
-    assert np.all(np.isfinite(np.asarray(jax.jacfwd(residual_for(names))(jnp.asarray(u_edge)))))
+    u_edge = u0.copy()
+    u_edge[-1] = -30.0
+    assert np.all(np.isfinite(np.asarray(jvp(jnp.asarray(u_edge)))))
 
 
 def _components_only(cfg, max_iterations=6):

@@ -65,17 +65,20 @@ def test_default_configuration_is_not_chaotic(model, y0):
 
 @pytest.mark.slow
 def test_fast_path_agrees_with_scipy_dop853(model, y0):
-    """Shaft orders 1X–19X of the fixed-step RK4 path vs solve_ivp DOP853 (tight tol)."""
+    """Shaft orders 1X–19X of the fixed-step RK4 path vs solve_ivp DOP853 (tight tol) over
+    the record, both from the RK4 path's state at the end of the settling (what is left
+    of the transient is then the same for both)."""
     settle, record = 0.2, 0.25
     n_settle, n_samples = record_lengths(model, settle, record)
     fast, _ = integrate_fixed(model, y0, RPM, n_settle, n_samples)
+    _, y_settled = integrate_fixed(model, y0, RPM, n_settle, 0)
     s = model.settings
     ts = np.asarray(sample_times(model, n_settle, n_samples))
     args = {"omega": RPM * 2 * np.pi / 60}
     vf = jax.jit(lambda t, y: model.vector_field(t, y, args))
     acc = jax.jit(jax.vmap(lambda t, y: model.accelerometer(t, y, args)))
-    sol = solve_ivp(lambda t, y: np.asarray(vf(t, y)), (0.0, ts[-1]), np.asarray(y0),
-                    method="DOP853", t_eval=ts, rtol=1e-11, atol=1e-15)
+    sol = solve_ivp(lambda t, y: np.asarray(vf(t, y)), (n_settle / s.step_hz, ts[-1]),
+                    np.asarray(y_settled), method="DOP853", t_eval=ts, rtol=1e-11, atol=1e-15)
     assert sol.success
     ref = np.asarray(acc(jnp.asarray(ts), jnp.asarray(sol.y.T)))
     db_fast, db_ref = _order_db(model, fast), _order_db(model, ref)
