@@ -186,3 +186,26 @@ def test_forward_selection_puts_each_added_effect_first_in_its_order():
     assert nxt.fit.free[-1] == "sensor_mass.mass_kg" and nxt.fit.free[:-1] == cfg.fit.free
     assert nxt.fit.initial["sensor_mass.mass_kg"] == 0.004
     assert nxt.fit.initial["damping_ratio"] == 0.015
+
+
+def test_the_overdispersion_is_the_best_fitting_models_so_a_removed_model_error_counts():
+    """ĉ_s comes from the best-fitting model compared (Burnham & Anderson 2002): a stage
+    the base fit misses by model form (reduced χ² 100) is judged at the candidate's
+    reduced χ² (2), so removing that error is strong evidence; judged at the base fit's
+    own ĉ the same refit would look like noise. Floored at 1."""
+    from motorjax.diagnose.attribute import Gap, common_overdispersion, delta_qbic
+    from motorjax.diagnose.screen import BaseStage
+
+    m = 1000
+    base = [BaseStage(s, ("a",), np.zeros(1), np.zeros(m), np.zeros((m, 1)))
+            for s in ("components", "assembly")]
+    before = Gap({"components": 0.5 * 0.8 * (m - 1), "assembly": 0.5 * 100 * (m - 1)},
+                 2 * m, 50.0, 3.0)
+    after = Gap({"components": 0.5 * 0.8 * (m - 1), "assembly": 0.5 * 2 * (m - 1)},
+                2 * m, 1.4, 1.2)
+    c_hat = common_overdispersion(base, [before, after])
+    assert c_hat == pytest.approx({"components": 1.0, "assembly": 2.0})
+    assert delta_qbic(before, after, c_hat, 1) == pytest.approx(-98 * (m - 1) / 2
+                                                                + np.log(2 * m))
+    own = {"components": 1.0, "assembly": 100.0}     # the base fit's own ĉ
+    assert delta_qbic(before, after, own, 1) > 10 * delta_qbic(before, after, c_hat, 1)

@@ -5,13 +5,19 @@ beside the model class's, started where the screen put it; the stages from the o
 fits the effect onwards run again from the base fit's values (:func:`refit`).
 
 **Criterion.** A quasi-likelihood BIC (Schwarz 1978; the quasi form divides the χ² by
-the base fit's overdispersion ĉ, Lebreton et al., Ecol. Monogr. 62, 1992):
+an overdispersion ĉ, Lebreton et al., Ecol. Monogr. 62, 1992):
 
     ΔQBIC = Σ_s (‖r_s‖²_after − ‖r_s‖²_before) / ĉ_s + k ln n,
 
-ĉ_s = max(1, the base fit's reduced χ² of stage s), k the candidate's parameters, n the
-fit residuals. ΔQBIC < −10 is "very strong" evidence for the candidate (Kass & Raftery,
-JASA 90, 1995, Sec. 3.2).
+k the candidate's parameters, n the fit residuals. ΔQBIC < −10 is "very strong"
+evidence for the candidate (Kass & Raftery, JASA 90, 1995, Sec. 3.2). ĉ must be the
+same for every model compared and come from the most general one (Burnham & Anderson,
+Model Selection and Multimodel Inference, 2002, Sec. 6.2). That model, the class with
+every candidate, is not fitted, so ĉ_s = max(1, the smallest reduced χ² of stage s
+among the base fit and the refits), the closest to it (:func:`common_overdispersion`).
+Taking the base fit's own ĉ instead counts the very model-form error a candidate removes
+as noise: on the shipped data the welded class's assembly stage sat at ĉ = 168, and
+the joint compliance, which brings it from 522 069 to 29 863, scored ΔQBIC = +19.
 
 **Held-out gap.** G = ½‖r‖²/(m/2) over the held-out records (1 at the noise level); the
 shrink is the share of its excess over the noise that the candidate removes,
@@ -124,9 +130,15 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
     return vals, fm
 
 
-def delta_qbic(before: Gap, after: Gap, base: list[BaseStage], k: int) -> float:
-    """ΔQBIC of a refit against the base fit (module docstring)."""
-    c_hat = {b.name: b.scale2 for b in base}
+def common_overdispersion(base: list[BaseStage], gaps: list[Gap]) -> dict:
+    """ĉ_s = max(1, min over ``gaps`` (the base fit's and the refits') of ‖r_s‖²/(m_s −
+    n_s)), with the base fit's residual count m_s and free parameters n_s per stage."""
+    return {b.name: max(1.0, min(2.0 * g.stage_costs[b.name] for g in gaps)
+                        / max(b.r.size - len(b.free), 1)) for b in base}
+
+
+def delta_qbic(before: Gap, after: Gap, c_hat: dict, k: int) -> float:
+    """ΔQBIC of a refit against the base fit (module docstring), ĉ by stage."""
     return float(sum(2.0 * (after.stage_costs[s] - before.stage_costs[s]) / c_hat[s]
                      for s in before.stage_costs) + k * np.log(before.n_fit))
 

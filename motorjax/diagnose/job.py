@@ -36,8 +36,8 @@ from pathlib import Path
 import numpy as np
 
 from motorjax.cli import atomic_write_bytes
-from motorjax.diagnose.attribute import Gap, at_noise_level, delta_qbic, gap_of, \
-    heldout_shrink, refit, verdict
+from motorjax.diagnose.attribute import Gap, at_noise_level, common_overdispersion, \
+    delta_qbic, gap_of, heldout_shrink, refit, verdict
 from motorjax.diagnose.gap import blocks
 from motorjax.diagnose.localize import localize, mode_features, residual_map
 from motorjax.diagnose.screen import Screen, base_stages, screen
@@ -174,15 +174,18 @@ def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
                 gap1 = gap_of(fm_c, data, vals, base, averages)
                 state["refits"][s["effect"]] = {
                     "parameters": {n: vals[n] for n in sc.names}, "gap": gap1.to_json(),
-                    "delta_qbic": delta_qbic(gap0, gap1, base, len(sc.names)),
                     "values": {n: float(v) for n, v in vals.items()}}
             save()
-    ranking = _ranking(screens, state["refits"], gap0)
+    done = {e: r for e, r in state["refits"].items() if "gap" in r}
+    c_hat = common_overdispersion(base, [gap0] + [Gap.from_json(r["gap"]) for r in done.values()])
+    qbic = {e: delta_qbic(gap0, Gap.from_json(r["gap"]), c_hat, len(r["parameters"]))
+            for e, r in done.items()}
+    ranking = _ranking(screens, state["refits"], qbic, gap0)
     return {"config": cfg.source, "data": data.name, "model_class": sorted(cfg.effects),
             "candidates": names, "base_fit": {"converged": base_fit["converged"],
                                               "messages": base_fit["messages"],
                                               "parameters": base_fit["parameters"]},
-            "gap": gap0.to_json(),
+            "gap": gap0.to_json(), "overdispersion": c_hat,
             "localization": located[FIT] + located[HELDOUT] + modes,
             "ranking": ranking, "verdict": verdict(gap0, ranking),
             "residual_map": {"frf": {"records": rmap["frf"][0],
@@ -195,8 +198,9 @@ def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
             "refit_gaps": {e: r["gap"] for e, r in state["refits"].items() if "gap" in r}}
 
 
-def _ranking(screens: list, refits: dict, gap0) -> list[dict]:
-    """Refitted candidates by ΔQBIC, then the others by screen score."""
+def _ranking(screens: list, refits: dict, qbic: dict, gap0) -> list[dict]:
+    """Refitted candidates by ΔQBIC (``qbic``: effect → ΔQBIC), then the others by
+    screen score."""
     rows = []
     for s in screens:
         r = refits.get(s["effect"])
@@ -210,7 +214,7 @@ def _ranking(screens: list, refits: dict, gap0) -> list[dict]:
             "heldout_before": gap0.heldout_ratio,
             "heldout_after": after and after["heldout_noise_ratio"],
             "heldout_shrink": None if not r else heldout_shrink(gap0, Gap.from_json(after)),
-            "delta_qbic": r and r["delta_qbic"], "parameters": r and r["parameters"],
+            "delta_qbic": qbic.get(s["effect"]), "parameters": r and r["parameters"],
             "refit_error": error})
     refitted = sorted((x for x in rows if x["delta_qbic"] is not None),
                       key=lambda x: x["delta_qbic"])
