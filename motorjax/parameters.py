@@ -81,14 +81,19 @@ class Parameter:
             return jnp.clip(p, self.lo, self.hi)        # exp(log hi) may round above hi
         return self.lo + (self.hi - self.lo) * s
 
-    def to_internal(self, p: float) -> float:
-        if not (self.lo < p < self.hi):
+    def to_internal(self, p: float, closed: bool = False) -> float:
+        """u with to_physical(u) = p; ``closed``: p may sit on a bound (a fitted value,
+        which to_physical clips there), else it must lie strictly inside (a start)."""
+        if not (self.lo <= p <= self.hi if closed else self.lo < p < self.hi):
             raise ValueError(f"parameter {self.name}: initial value {p:g} {self.unit} is not "
                              f"inside its bounds ({self.lo:g}, {self.hi:g})")
         if self.transform == "log":
             s = (math.log(p) - math.log(self.lo)) / (math.log(self.hi) - math.log(self.lo))
         else:
             s = (p - self.lo) / (self.hi - self.lo)
+        # p on a bound or within rounding of one (a fit that ended there): s is 0 or 1
+        # (or just past it) and u = ±34.5 maps back to p to rounding
+        s = min(max(s, ROUNDING), 1.0 - ROUNDING)
         return math.log(s / (1.0 - s))
 
     def at_bound(self, p: float, rel: float = 1e-3) -> bool:
@@ -99,6 +104,9 @@ class Parameter:
 
 
 # ---------------------------------------------------------------- where values live
+
+ROUNDING = 1e-15           # the internal variable's s stays this far inside (0, 1)
+
 
 def _flexbody(field_name: str) -> Callable:
     return lambda cfg: getattr(cfg.flexbody, field_name)
@@ -210,9 +218,9 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
 
 
 def internal_values(names, values: dict) -> np.ndarray:
-    """u: the internal variables of the parameters ``names`` at their physical ``values``
-    (:meth:`Parameter.to_internal`)."""
-    return np.asarray([PARAMETERS[n].to_internal(values[n]) for n in names])
+    """u: the internal variables of the parameters ``names`` at their physical ``values``,
+    fitted ones, which may sit on a bound (:meth:`Parameter.to_internal`)."""
+    return np.asarray([PARAMETERS[n].to_internal(values[n], closed=True) for n in names])
 
 
 def parameter_table(effects) -> dict[str, Parameter]:

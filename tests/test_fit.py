@@ -56,8 +56,13 @@ def test_transforms_round_trip_and_keep_inside_bounds():
         for u in (-40.0, 40.0):
             v = float(p.to_physical(jnp.asarray(u)))
             assert p.lo <= v <= p.hi and p.at_bound(v)
+            # a fitted value on its bound has an internal variable that maps back to it
+            back = float(p.to_physical(jnp.asarray(p.to_internal(v, closed=True))))
+            assert back == pytest.approx(v, rel=1e-12, abs=1e-15 * abs(p.hi))
         with pytest.raises(ValueError, match=p.name):
             p.to_internal(p.hi * 2 if p.hi > 0 else 1.0)
+        with pytest.raises(ValueError, match=p.name):        # a start must lie inside
+            p.to_internal(p.hi)
 
 
 def test_lscf_identifies_the_modes_of_a_two_mode_frf_through_a_window():
