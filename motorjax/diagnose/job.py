@@ -9,6 +9,9 @@
 4. **Refits** of the ``top`` best-screened candidates (all of them for ``top=None``: the
    brute force the screen is measured against), ranked by ΔQBIC, with the gap on fit
    and held-out records before and after; the verdict (:mod:`motorjax.diagnose.attribute`).
+   A candidate is refitted only if its screen score reaches the χ² decrease the verdict
+   needs, k ln n − EVIDENCE (:func:`needed_decrease`): the score is that decrease to
+   first order, and a refit that cannot be named costs minutes (a running one 5–10).
 
 5. **Forward selection** (``steps`` > 1). Several effects may be missing at once, and a
    large one masks the others: the shipped data lack the joints' compliance, the
@@ -36,8 +39,8 @@ from pathlib import Path
 import numpy as np
 
 from motorjax.cli import atomic_write_bytes
-from motorjax.diagnose.attribute import Gap, at_noise_level, common_overdispersion, \
-    delta_qbic, gap_of, heldout_shrink, refit, verdict
+from motorjax.diagnose.attribute import EVIDENCE, Gap, at_noise_level, \
+    common_overdispersion, delta_qbic, gap_of, heldout_shrink, refit, verdict
 from motorjax.diagnose.gap import blocks
 from motorjax.diagnose.localize import localize, mode_features, residual_map
 from motorjax.diagnose.screen import Screen, base_stages, screen
@@ -160,7 +163,9 @@ def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
             save()
     screens = sorted(state["screens"].values(), key=lambda s: -s["screen_score"])
     screens = [s for s in screens if s["effect"] in names]
-    chosen = [s for s in screens if s["screen_score"] > 0][:top]
+    chosen = [s for s in screens if s["screen_score"] > 0] if top is None else \
+        [s for s in screens if s["screen_score"] >= needed_decrease(len(s["parameters"]),
+                                                                     gap0.n_fit)][:top]
     for s in chosen:
         if s["effect"] not in state["refits"]:
             progress(f"refitting {s['effect']} (screen score {s['screen_score']:.4g})")
@@ -196,6 +201,13 @@ def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
                                         "error_db": _nulls(rmap["orders"][2])}},
             "refit_values": {e: r["values"] for e, r in state["refits"].items() if "values" in r},
             "refit_gaps": {e: r["gap"] for e, r in state["refits"].items() if "gap" in r}}
+
+
+def needed_decrease(k: int, n: int) -> float:
+    """The χ² decrease (in noise units) a candidate of k parameters needs for ΔQBIC <
+    EVIDENCE on n fit residuals: k ln n − EVIDENCE. A candidate whose screen predicts
+    less is not refitted (module docstring)."""
+    return k * float(np.log(n)) - EVIDENCE
 
 
 def _ranking(screens: list, refits: dict, qbic: dict, gap0) -> list[dict]:
