@@ -121,6 +121,7 @@ def test_a_null_case_gets_the_verdict_none():
     (["--candidates", "no_such_effect"], "--candidates: unknown effect"),
     (["--candidates", "sensor_mass"], "already in the model class"),
     (["--data", "no/such/folder"], "no/such/folder"),
+    (["--steps", "0"], "--steps 0: expected a whole number ≥ 1"),
     (["--thesis", "--resume"], "--thesis takes no --data or --resume"),
     (["--thesis", "--candidates", "no_such"], "not candidates of --thesis")])
 def test_bad_diagnose_input_is_a_one_line_error(argv, match, tmp_path):

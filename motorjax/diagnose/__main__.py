@@ -24,8 +24,8 @@ import json
 import sys
 from pathlib import Path
 
-from motorjax.cli import (atomic_write_bytes, data_dir_of, elapsed_logger, fresh_output_folder,
-                          job_parser, run)
+from motorjax.cli import (UsageError, atomic_write_bytes, data_dir_of, elapsed_logger,
+                          fresh_output_folder, job_parser, run)
 
 OUTPUTS = ("diagnosis.json", "report.md", "residual_map.png", "ranking.png")
 THESIS_OUTPUTS = ("diagnosis.json", "report.md", "assembly_modes.png", "ranking.png",
@@ -37,6 +37,9 @@ def main(argv: list[str] | None = None) -> int:
                         "motor config TOML: its model class and [fit] table", "out/diagnose")
     parser.add_argument("--candidates", help="comma-separated effects to consider (default: "
                                              "every effect the model class lacks)")
+    parser.add_argument("--steps", type=int, default=None,
+                        help="effects the forward selection adds at most (default 3; 1: the "
+                             "first verdict alone)")
     parser.add_argument("--thesis", action="store_true",
                         help="diagnose the gap on the thesis' measured numbers (Tables "
                              "4.2–4.5, the sidebands of Fig. 5.4) instead of a measurement set")
@@ -50,13 +53,17 @@ def main(argv: list[str] | None = None) -> int:
     data = read_set(data_dir_of(args, cfg))
     only = [c.strip() for c in args.candidates.split(",") if c.strip()] if args.candidates \
         else None
-    from motorjax.diagnose.job import candidates_of, diagnose
+    from motorjax.diagnose.job import STEPS, candidates_of, diagnose
     from motorjax.diagnose import report
 
     candidates_of(cfg, only)                   # a bad --candidates fails before any output
+    steps = STEPS if args.steps is None else args.steps
+    if steps < 1:
+        raise UsageError(f"--steps {steps}: expected a whole number ≥ 1")
     out = fresh_output_folder(args.out, OUTPUTS)
     log = elapsed_logger()
-    d = diagnose(cfg, data, candidates=only, out_dir=out, resume=args.resume, progress=log)
+    d = diagnose(cfg, data, candidates=only, out_dir=out, resume=args.resume, progress=log,
+                 steps=steps)
     atomic_write_bytes(out / "residual_map.png", report.residual_map_png(
         d["residual_map"], f"Gap of {Path(cfg.source).name} on {data.name} after its fit"))
     atomic_write_bytes(out / "ranking.png", report.ranking_png(d))
@@ -67,7 +74,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _thesis(cfg, args) -> int:
-    from motorjax.cli import UsageError
     from motorjax.diagnose import report, thesis_report
     from motorjax.diagnose.thesis import diagnose_thesis, thesis_candidates
 
