@@ -1,6 +1,7 @@
 """Benchmark: does the main job recover truths it was not developed on?
 
 Run:  python bench/fit_recovery.py [--cases 12] [--shard I/N] [--summary-only]
+      (N shards side by side: start each on its own core, taskset -c I; bench/side_by_side.py)
 
 For each case k (seeded), a truth is drawn within the declared prior ranges about
 configs/atlas.toml's values:

@@ -166,13 +166,13 @@ def _components_only(cfg, max_iterations=6):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("search", [False, pytest.param(True, marks=pytest.mark.slow)])
-def test_an_interrupted_job_resumes_to_the_same_parameters(cfg, frf_data, tmp_path, search):
-    """Killed in its first local fit, resumed from the checkpoint: the same result (with
-    the start search: three starts, the checkpoint records which one ran; on the KT
-    cover's moduli, whose grid is the cheapest)."""
-    data = frf_data
-    settings = _components_only(cfg) if not search else FitSettings(
+def test_an_interrupted_job_resumes_to_the_same_parameters(cfg, frf_data, tmp_path):
+    """Killed in its first local fit, resumed from the checkpoint: the same result. With
+    the start search, so that the checkpoint must also record which of the three starts
+    ran (a fit without the search is the one-start case of the same loop); on the KT
+    cover's moduli, whose grid is the cheapest."""
+    data, search = frf_data, True
+    settings = FitSettings(
         free=("kt_modulus_pa", "kt_skirt_modulus_pa", "damping_ratio"),
         initial={"kt_modulus_pa": 3.52e10, "kt_skirt_modulus_pa": 5.13e9}, max_iterations=6)
     full = fit(cfg, data, settings=settings, out_dir=tmp_path / "full", search=search,

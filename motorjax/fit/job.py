@@ -353,7 +353,9 @@ def _covariance(j, r_cost, n_res, names, u, model_cov_u=None):
     d = _du_dp(names, u)
     with np.errstate(invalid="ignore", divide="ignore"):
         cov_p = cov_u * np.outer(d, d)
-        std = np.sqrt(np.abs(np.diag(cov_p)))
+        # both stds as √diag·|dp/du|, so that std ≥ std_noise holds in floating point
+        # too (diag(model_cov_u) ≥ 0; √(diag·d²) rounded differently, 1 ulp below)
+        std = np.sqrt(np.abs(np.diag(cov_u))) * np.abs(d)
         corr = cov_p / np.outer(std, std)
         std_noise = np.sqrt(np.abs(np.diag(cov_noise))) * np.abs(d)
     return std, corr, std_noise
