@@ -2,6 +2,9 @@
 
 Run:  python bench/diagnosis.py [--quick] [--brute-force] [--shard I/N] [--only ID,ID]
                                                     (case files: bench/results/diagnosis/)
+      taskset -c I python bench/diagnosis.py --shard I/N     (N shards on N cores: each
+                                                    started on its own core, 4.5× faster
+                                                    than unpinned; bench/side_by_side.py)
       python bench/diagnosis.py --summary-only
 
 Cases (all on the higher-fidelity truth configs/atlas_truth.toml, so nuisance mismatch
@@ -29,7 +32,9 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import hashlib
 import json
+import shutil
 import time
 from pathlib import Path
 
@@ -74,20 +79,27 @@ NULL_SEEDS = tuple(range(100, 108))
 
 
 def cases(quick: bool) -> list[dict]:
-    out = []
+    """The cases, in the order they run: a first pass (every effect at its typical
+    magnitude, seed 0, and half the null cases) gives every figure of the summary
+    early; then the other magnitudes, the other null cases and the second seed."""
     if quick:
         return [{"id": "joint_compliance-typical-0", "effect": "joint_compliance",
                  "level": "typical", "seed": 0},
                 {"id": "outer_race_defect-typical-0", "effect": "outer_race_defect",
                  "level": "typical", "seed": 0},
                 {"id": "null-100", "effect": None, "level": None, "seed": 100}]
-    for effect in NAMES:
-        for level in LEVELS:
-            for seed in SEEDS:
-                out.append({"id": f"{effect}-{level}-{seed}", "effect": effect,
-                            "level": level, "seed": seed})
-    return out + [{"id": f"null-{s}", "effect": None, "level": None, "seed": s}
-                  for s in NULL_SEEDS]
+
+    def withheld(levels, seed):
+        return [{"id": f"{e}-{lv}-{seed}", "effect": e, "level": lv, "seed": seed}
+                for lv in levels for e in NAMES]
+
+    def null(seeds):
+        return [{"id": f"null-{s}", "effect": None, "level": None, "seed": s} for s in seeds]
+
+    half = len(NULL_SEEDS) // 2
+    return (withheld(["typical"], SEEDS[0]) + null(NULL_SEEDS[:half])
+            + withheld(["large", "barely"], SEEDS[0]) + null(NULL_SEEDS[half:])
+            + [c for seed in SEEDS[1:] for c in withheld(LEVELS, seed)])
 
 
 def case_configs(case: dict, truth_cfg, fit_cfg):
@@ -104,6 +116,43 @@ def case_configs(case: dict, truth_cfg, fit_cfg):
     return truth, model
 
 
+def frf_stages_key(model, data_dir: Path) -> str:
+    """What the base fit's FRF stages depend on: the model class (its config, fit
+    settings included), the FRF and coherence files' bytes and the library's source.
+    A running effect leaves the truth's FRFs as they are, and each record's noise is
+    seeded by the rig's seed and the record's name (motorjax.rig.stream), so the 15
+    running-effect cases of a seed share one key."""
+    h = hashlib.sha256(repr(model).encode())
+    for f in sorted(data_dir.glob("*.uff")):
+        if f.name.startswith(("frf_", "coherence_")):
+            h.update(f.name.encode() + f.read_bytes())
+    for f in sorted(Path(mj.__file__).parent.rglob("*.py")):
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def share_frf_stages(key: str, scratch: Path, state_dir: Path, log):
+    """(before the diagnosis, the progress hook): the base fit's FRF stages are run once
+    per key. Their end state, fit's checkpoint at the start of the running stage, is
+    kept in ``scratch/frf_stages``; a case with the same key starts its base fit from
+    it (fit's own resume), which is the same computation, made once."""
+    kept = scratch / "frf_stages" / f"{key}.json"
+    ckpt = state_dir / "base" / ".checkpoint.json"
+    if kept.exists() and not ckpt.exists():
+        ckpt.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(kept, ckpt)
+        log(f"base fit: the FRF stages of key {key} were fitted before; resuming after them")
+
+    def hook(message: str):
+        if message.startswith("running: fitting") and not kept.exists() and ckpt.exists():
+            state = json.loads(ckpt.read_text())
+            if state["lm"] is None and not state["finals"] and \
+                    [s["stage"] for s in state["stages"]] == ["components", "assembly"]:
+                kept.parent.mkdir(parents=True, exist_ok=True)
+                atomic_write_bytes(kept, ckpt.read_bytes())
+    return hook
+
+
 def run_case(case: dict, out: Path, scratch: Path, truth_cfg, fit_cfg, brute_force: bool,
              log) -> dict:
     path = out / f"case_{case['id']}.json"
@@ -117,17 +166,23 @@ def run_case(case: dict, out: Path, scratch: Path, truth_cfg, fit_cfg, brute_for
         write_set(data_dir, mset, file_of=lambda r: f"{r.kind}_{r.part}.uff")
         record["rig_seconds"] = time.perf_counter() - t0
     data = read_set(data_dir)
+    key = frf_stages_key(model, data_dir)
     for label, top in (("screened", 3), ("brute_force", None)):
         if label in record or (label == "brute_force" and not brute_force):
             continue
         t0 = time.perf_counter()
-        d = diagnose(model, data, top=top, steps=1,
-                     out_dir=scratch / f"state_{case['id']}_{label}",
-                     resume=True, progress=lambda m: log(f"{case['id']} {label}: {m}"))
+        state_dir = scratch / f"state_{case['id']}_{label}"
+        hook = share_frf_stages(key, scratch, state_dir, log)
+
+        def progress(m, label=label, hook=hook):
+            hook(m)
+            log(f"{case['id']} {label}: {m}")
+        d = diagnose(model, data, top=top, steps=1, out_dir=state_dir, resume=True,
+                     progress=progress)
         ranking = [r["effect"] for r in d["ranking"]]
         record[label] = {"verdict": d["verdict"], "ranking": ranking,
                          "rows": d["ranking"], "gap": d["gap"],
-                         "seconds": time.perf_counter() - t0}
+                         "seconds": time.perf_counter() - t0, "frf_stages_key": key}
         log(f"{case['id']} {label}: verdict {d['verdict']}, "
             f"{record[label]['seconds']:.0f} s")
         atomic_write_bytes(path, json.dumps(record, indent=1).encode())
@@ -192,7 +247,6 @@ def confusion_png(records: list[dict]) -> bytes:
     ax.set_xlabel("verdict")
     ax.set_ylabel("withheld effect")
     ax.set_title("Gap diagnosis: withheld effect vs verdict")
-    fig.tight_layout()
     return png_bytes(fig)
 
 
