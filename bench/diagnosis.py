@@ -2,9 +2,10 @@
 
 Run:  python bench/diagnosis.py [--quick] [--brute-force] [--shard I/N] [--only ID,ID]
                                                     (case files: bench/results/diagnosis/)
-      taskset -c I python bench/diagnosis.py --shard I/N     (N shards on N cores: each
-                                                    started on its own core, 4.5× faster
-                                                    than unpinned; bench/side_by_side.py)
+      taskset -c I python bench/diagnosis.py --shard I/N     (N shards on N cores, each
+                                                    started on its own core: unpinned,
+                                                    each ran 6–16× slower than alone,
+                                                    pinned 1.35×; bench/side_by_side.py)
       python bench/diagnosis.py --summary-only
 
 Cases (all on the higher-fidelity truth configs/atlas_truth.toml, so nuisance mismatch
