@@ -25,11 +25,10 @@ TIMEOUT_S = 600.0          # a child still running then is reported as inf
 
 
 def child(pin: int | None) -> None:
-    import jax.numpy as jnp
+    import numpy as np
     if pin is not None:                  # after numpy's import, before JAX's backend
         cores = sorted(os.sched_getaffinity(0))
         os.sched_setaffinity(0, {cores[pin % len(cores)]})
-    import numpy as np
 
     import motorjax as mj
     from motorjax.fit.job import frf_pairs, frf_stage_residual, jvals
@@ -49,9 +48,7 @@ def child(pin: int | None) -> None:
     grid_costs(residual, grid[:64])                        # compile outside the timing
     t0 = time.perf_counter()
     grid_costs(residual, grid)
-    print(json.dumps({"seconds": time.perf_counter() - t0, "threads":
-                      len(os.listdir("/proc/self/task")), "points": len(grid),
-                      "u0": float(jnp.sum(jnp.asarray(grid[0])))}))
+    print(json.dumps({"seconds": time.perf_counter() - t0}))
 
 
 def timed(pins: list, started_on=None) -> list[dict]:

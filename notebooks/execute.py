@@ -89,8 +89,7 @@ def main(argv=None) -> int:
     parser.add_argument("--check", action="store_true", help="exit 1 on any problem")
     parser.add_argument("--out", help="write the executed copies here (default: in place)")
     args = parser.parse_args(argv)
-    paths = [HERE / (n if n.endswith(".ipynb") else f"{Path(n).stem}.ipynb")
-             for n in args.names] or sorted(HERE.glob("[0-9]*.ipynb"))
+    paths = [HERE / f"{Path(n).stem}.ipynb" for n in args.names] or sorted(HERE.glob("[0-9]*.ipynb"))
     missing = [str(p) for p in paths if not p.exists()]
     if missing:
         print(f"error: no such notebook: {', '.join(missing)}", file=sys.stderr)

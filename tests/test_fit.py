@@ -171,11 +171,11 @@ def test_an_interrupted_job_resumes_to_the_same_parameters(cfg, frf_data, tmp_pa
     the start search, so that the checkpoint must also record which of the three starts
     ran (a fit without the search is the one-start case of the same loop); on the KT
     cover's moduli, whose grid is the cheapest."""
-    data, search = frf_data, True
+    data = frf_data
     settings = FitSettings(
         free=("kt_modulus_pa", "kt_skirt_modulus_pa", "damping_ratio"),
         initial={"kt_modulus_pa": 3.52e10, "kt_skirt_modulus_pa": 5.13e9}, max_iterations=6)
-    full = fit(cfg, data, settings=settings, out_dir=tmp_path / "full", search=search,
+    full = fit(cfg, data, settings=settings, out_dir=tmp_path / "full", search=True,
                progress=lambda *_: None)
 
     class Killed(Exception):
@@ -187,10 +187,10 @@ def test_an_interrupted_job_resumes_to_the_same_parameters(cfg, frf_data, tmp_pa
             raise Killed
     (tmp_path / "cut").mkdir()
     with pytest.raises(Killed):
-        fit(cfg, data, settings=settings, out_dir=tmp_path / "cut", search=search, progress=dying)
+        fit(cfg, data, settings=settings, out_dir=tmp_path / "cut", search=True, progress=dying)
     ckpt = json.loads((tmp_path / "cut" / ".checkpoint.json").read_text())
     assert ckpt["lm"]["iteration"] >= 1
-    resumed = fit(cfg, data, settings=settings, out_dir=tmp_path / "cut", resume=True, search=search,
+    resumed = fit(cfg, data, settings=settings, out_dir=tmp_path / "cut", resume=True, search=True,
                   progress=lambda *_: None)
     for name, p in full.parameters.items():
         assert resumed.parameters[name]["value"] == pytest.approx(p["value"], rel=1e-10)
