@@ -45,6 +45,7 @@ import motorjax as mj
 from motorjax.cli import atomic_write_bytes
 from motorjax.diagnose import diagnose
 from motorjax.effects import NAMES, with_effect
+from motorjax.fit.job import STAGES
 from motorjax.io import read_set, write_set
 from motorjax.rig import RigSettings, measure
 
@@ -117,6 +118,9 @@ def case_configs(case: dict, truth_cfg, fit_cfg):
     return truth, model
 
 
+FRF_STAGES = [s.name for s in STAGES if s.name != "running"]    # the fit's FRF stages, in order
+
+
 def frf_stages_key(model, data_dir: Path) -> str:
     """What the base fit's FRF stages depend on: the model class (its config, fit
     settings included), the FRF and coherence files' bytes and the library's source.
@@ -148,7 +152,7 @@ def share_frf_stages(key: str, scratch: Path, state_dir: Path, log):
         if message.startswith("running: fitting") and not kept.exists() and ckpt.exists():
             state = json.loads(ckpt.read_text())
             if state["lm"] is None and not state["finals"] and \
-                    [s["stage"] for s in state["stages"]] == ["components", "assembly"]:
+                    [s["stage"] for s in state["stages"]] == FRF_STAGES:
                 kept.parent.mkdir(parents=True, exist_ok=True)
                 atomic_write_bytes(kept, ckpt.read_bytes())
     return hook
