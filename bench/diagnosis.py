@@ -44,6 +44,7 @@ import numpy as np
 import motorjax as mj
 from motorjax.cli import atomic_write_bytes
 from motorjax.diagnose import diagnose
+from motorjax.diagnose.job import STATE
 from motorjax.effects import NAMES, with_effect
 from motorjax.fit.job import STAGES
 from motorjax.io import read_set, write_set
@@ -177,6 +178,7 @@ def run_case(case: dict, out: Path, scratch: Path, truth_cfg, fit_cfg, brute_for
             continue
         t0 = time.perf_counter()
         state_dir = scratch / f"state_{case['id']}_{label}"
+        resumed = any((state_dir / f).exists() for f in (STATE, "base/.checkpoint.json"))
         hook = share_frf_stages(key, scratch, state_dir, log)
 
         def progress(m, label=label, hook=hook):
@@ -187,7 +189,8 @@ def run_case(case: dict, out: Path, scratch: Path, truth_cfg, fit_cfg, brute_for
         ranking = [r["effect"] for r in d["ranking"]]
         record[label] = {"verdict": d["verdict"], "ranking": ranking,
                          "rows": d["ranking"], "gap": d["gap"],
-                         "seconds": time.perf_counter() - t0, "frf_stages_key": key}
+                         "seconds": time.perf_counter() - t0, "frf_stages_key": key,
+                         "resumed": resumed}     # seconds of a resumed run: not its cost
         log(f"{case['id']} {label}: verdict {d['verdict']}, "
             f"{record[label]['seconds']:.0f} s")
         atomic_write_bytes(path, json.dumps(record, indent=1).encode())
@@ -211,6 +214,8 @@ def summarise(records: list[dict]) -> dict:
     threshold = {e: next((lv for lv in LEVELS if all(v.get(lv, [False]))), None)
                  for e, v in by.items()}
     brute = [r for r in records if "brute_force" in r and "screened" in r]
+    seconds = [r["screened"]["seconds"] for r in withheld + nulls
+               if not r["screened"].get("resumed", True)]
     return {
         "cases": len(withheld), "null_cases": len(nulls),
         "top1": float(np.mean(top1)) if top1 else None,
@@ -222,6 +227,7 @@ def summarise(records: list[dict]) -> dict:
         "by_effect_and_level": {e: {lv: float(np.mean(x)) for lv, x in v.items()}
                                 for e, v in by.items()},
         "detectability_threshold": threshold,
+        "median_seconds": float(np.median(seconds)) if seconds else None,
         "brute_force": {
             "cases": len(brute),
             "same_verdict": float(np.mean([r["screened"]["verdict"] ==

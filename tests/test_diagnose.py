@@ -31,17 +31,15 @@ def test_the_score_statistic_is_the_refits_decrease_on_a_linear_problem(sign):
         j_theta = rng.normal(size=(m, 1))
         r0 = rng.normal(size=m) + sign * 0.8 * j_theta[:, 0]     # the effect's imprint
         r0 -= j_u @ np.linalg.lstsq(j_u, r0, rcond=None)[0]      # at the base fit's minimum
-        stages.append((r0, j_u, j_theta, 1.7))
+        stages.append((r0, j_u, j_theta, np.inf))              # in noise units: s² = 1
     theta, lm = score_statistic(stages, np.zeros(1), np.full(1, 10.0))
     # the refit: θ shared, u per stage; brute force over θ on [0, 10]
     grid = np.linspace(0.0, 10.0, 100001)
     total = np.zeros_like(grid)
     before = 0.0
-    for r0, j_u, j_theta, s2 in stages:
-        res = r0[:, None] + j_theta * grid[None, :]
-        u = np.linalg.lstsq(j_u, -res, rcond=None)[0]
-        total += np.sum((res + j_u @ u) ** 2, axis=0) / s2
-        before += float(r0 @ r0) / s2
+    for r0, j_u, j_theta, _ in stages:
+        total += _refit_cost(r0, j_u, j_theta, grid)
+        before += float(r0 @ r0)
     k = int(np.argmin(total))
     assert lm == pytest.approx(before - total[k], rel=1e-6, abs=1e-9)
     assert theta[0] == pytest.approx(grid[k], abs=2e-4)
@@ -49,6 +47,57 @@ def test_the_score_statistic_is_the_refits_decrease_on_a_linear_problem(sign):
         assert lm == pytest.approx(0.0, abs=1e-12) and theta[0] == 0.0
     else:
         assert lm > 10.0
+
+
+def _refit_cost(r0, j_u, j_theta, grid):
+    """min over u of ‖r0 + J_θ θ + J_u u‖² at each θ of ``grid`` (one column J_θ)."""
+    res = r0[:, None] + j_theta * grid[None, :]
+    u = np.linalg.lstsq(j_u, -res, rcond=None)[0]
+    return np.sum((res + j_u @ u) ** 2, axis=0)
+
+
+def _overdispersed_stage(rng, m, sigma, imprint):
+    """(r, J_u, J_θ, m − n) of a stage at its base fit's minimum: noise of std
+    ``sigma`` (in units of the assumed noise) and an effect's imprint −``imprint`` J_θ."""
+    j_u = rng.normal(size=(m, 3))
+    j_theta = rng.normal(size=(m, 1))
+    r0 = sigma * rng.normal(size=m) - imprint * j_theta[:, 0]
+    r0 -= j_u @ np.linalg.lstsq(j_u, r0, rcond=None)[0]
+    return r0, j_u, j_theta, m - 3
+
+
+def test_the_score_is_in_units_of_the_dispersion_the_refit_reaches():
+    """One stage, noise 3 × the assumed (reduced χ² ≈ 9 after the refit) and an effect
+    that leaves the base fit far above that: LM is the refit's χ² decrease over the
+    refit's reduced χ², the ĉ its ΔQBIC divides by, not over the base fit's, which
+    counts the effect's own misfit as noise."""
+    r0, j_u, j_theta, dof = _overdispersed_stage(np.random.default_rng(2), 60, 3.0, 6.0)
+    theta, lm = score_statistic([(r0, j_u, j_theta, dof)], np.zeros(1), np.full(1, 10.0))
+    grid = np.linspace(0.0, 10.0, 100001)
+    after = _refit_cost(r0, j_u, j_theta, grid)
+    k = int(np.argmin(after))
+    before = float(r0 @ r0)
+    assert after[k] / dof > 4.0 and before / dof > 3.0 * after[k] / dof
+    assert theta[0] == pytest.approx(grid[k], abs=2e-4)
+    assert lm == pytest.approx((before - after[k]) / (after[k] / dof), rel=1e-6)
+
+
+def test_the_dispersions_and_the_step_are_consistent_across_stages():
+    """Two stages, one overdispersed and one at the noise level, sharing θ: at the
+    returned θ* each stage's s² is its refit's reduced χ² (floored at 1), and θ*
+    minimises the cost weighted by those s² (a fixed point, checked by brute force)."""
+    rng = np.random.default_rng(3)
+    stages = [_overdispersed_stage(rng, 50, 2.5, 3.0), _overdispersed_stage(rng, 80, 1.0, 0.5)]
+    theta, lm = score_statistic(stages, np.zeros(1), np.full(1, 10.0))
+    grid = np.linspace(0.0, 10.0, 100001)
+    costs = [_refit_cost(r0, j_u, j_t, grid) for r0, j_u, j_t, _ in stages]
+    at = int(np.argmin(np.abs(grid - theta[0])))
+    s2 = [max(1.0, c[at] / dof) for c, (*_, dof) in zip(costs, stages)]
+    assert s2[0] > 4.0 and s2[1] == pytest.approx(1.0, abs=0.3)
+    weighted = sum(c / w for c, w in zip(costs, s2))
+    assert grid[int(np.argmin(weighted))] == pytest.approx(theta[0], abs=1e-3)
+    before = sum(float(st[0] @ st[0]) / w for st, w in zip(stages, s2))
+    assert lm == pytest.approx(before - weighted.min(), rel=1e-4)
 
 
 # ------------------------------------------------------------- end to end, slow tier

@@ -10,8 +10,16 @@ statistic is the predicted decrease of ‖r‖² in units of the noise variance,
 
     LM = max over θ ∈ C of  Σ_s (‖r⊥_s‖² − ‖r⊥_s + J⊥_s θ‖²) / s²_s ,
 
-with s²_s = max(1, ‖r_s‖²/(m_s − n_s)) the stage's reduced χ² (an overdispersed base
-fit deflates every candidate alike). Unconstrained (C = ℝᵏ) it is the classical score
+in units of the stage's dispersion under the alternative, s²_s = max(1, ‖r⊥_s +
+J⊥_s θ*‖²/(m_s − n_s)): the reduced χ² the refit is predicted to reach, the ĉ_s the
+refit's ΔQBIC divides by (:func:`motorjax.diagnose.attribute.common_overdispersion`).
+θ* depends on the weights 1/s²_s, so s² starts at the base fit's reduced χ² and is
+lowered to the alternative's until it stops moving (:func:`alternative_dispersion`).
+The base fit's own reduced χ² would count the very misfit the effect explains as
+noise: on a truth with a misaligned rotor, the running stage sat at 35.1 (m = 30,
+n = 6) and the misalignment, which removes 681 of its 842 noise units, scored 19.4,
+under the 39.0 its three parameters need; under the alternative (s² = 7.7) it is 88.5.
+Under "no effect" the two dispersions agree to O(k/m). Unconstrained (C = ℝᵏ) it is the classical score
 statistic sᵀ I⁻¹ s, χ²_k under "no effect". Where the null sits on a bound (a depth, a
 compliance, a force: θ ≥ 0, the field's range starting at 0), C is that half-space: the
 one-sided test (Silvapulle & Sen, Constrained Statistical Inference, 2005, Ch. 4), and
@@ -72,10 +80,9 @@ class BaseStage:
     jac: np.ndarray
 
     @property
-    def scale2(self) -> float:
-        """s² = max(1, reduced χ²) (module docstring)."""
-        dof = max(self.r.size - len(self.free), 1)
-        return max(1.0, float(self.r @ self.r) / dof)
+    def dof(self) -> int:
+        """m − n: the residuals less the free parameters (at least 1)."""
+        return max(self.r.size - len(self.free), 1)
 
 
 @dataclass(frozen=True)
@@ -158,7 +165,7 @@ def screen(cfg, data, values: dict, base: list, effect: str, averages: int) -> S
             elif np.linalg.norm(j_theta[:, i] - sec) > CHORD_MISMATCH * np.linalg.norm(sec):
                 j_theta[:, i] = sec
                 chord.add(names[i])
-        rows.append((r0, b.jac, j_theta, b.scale2))
+        rows.append((r0, b.jac, j_theta, b.dof))
     # within the field's admissible range: θ₀ + θ ∈ [lo, hi]; a field whose range starts
     # at its null (log transform, motorjax.parameters) or that enters quadratically (the
     # secant's variable is θ²/δ) moves the residuals one way only
@@ -174,19 +181,43 @@ def screen(cfg, data, values: dict, base: list, effect: str, averages: int) -> S
                   tuple(sorted(secant)), tuple(b.name for b in acting), tuple(sorted(chord)))
 
 
+DISPERSION_TOL = 1e-6      # relative change of s² at which its iteration stops
+DISPERSION_ITERATIONS = 50
+
+
 def score_statistic(stages, lo, hi) -> tuple[np.ndarray, float]:
-    """(θ*, LM) of the module docstring for stages [(r, J_u, J_θ, s²)] and the box
-    lo ≤ θ ≤ hi: the projections on the complement of each stage's J_u, scaled by 1/s,
-    stacked, and the bounded least squares θ* = argmin ‖r⊥ + J⊥ θ‖² (columns scaled to
-    unit norm for the solver); LM = ‖r⊥‖² − ‖r⊥ + J⊥ θ*‖²."""
-    rows_r, rows_j = [], []
-    for r0, j_u, j_theta, s2 in stages:
+    """(θ*, LM) of the module docstring for stages [(r, J_u, J_θ, m − n)] and the box
+    lo ≤ θ ≤ hi, at the dispersions under the alternative (:func:`alternative_dispersion`;
+    m − n = ∞: the residuals are in noise units already, s² = 1)."""
+    projected = []
+    for r0, j_u, j_theta, dof in stages:
         proj = j_u @ np.linalg.pinv(j_u) if j_u.size else np.zeros((r0.size, r0.size))
-        rows_r.append((r0 - proj @ r0) / np.sqrt(s2))
-        rows_j.append((j_theta - proj @ j_theta) / np.sqrt(s2))
-    r, j = np.concatenate(rows_r), np.concatenate(rows_j)
+        projected.append((r0 - proj @ r0, j_theta - proj @ j_theta, dof))
+    s2 = np.asarray([max(1.0, float(r @ r) / dof) for r, _, dof in projected])
+    for _ in range(DISPERSION_ITERATIONS):
+        theta = _bounded_step(projected, s2, lo, hi)
+        new = np.minimum(s2, alternative_dispersion(projected, theta))
+        if np.all(s2 - new <= DISPERSION_TOL * s2):
+            break
+        s2 = new
+    theta = _bounded_step(projected, s2, lo, hi)
+    return theta, float(sum((r @ r - np.sum((r + j @ theta) ** 2)) / c
+                            for (r, j, _), c in zip(projected, s2)))
+
+
+def alternative_dispersion(projected, theta) -> np.ndarray:
+    """s²_s = max(1, ‖r⊥_s + J⊥_s θ‖²/(m_s − n_s)) for ``projected`` [(r⊥, J⊥, m − n)]:
+    the reduced χ² the linearised refit reaches at θ. Iterated from the base fit's
+    reduced χ² and never raised, s² decreases to a fixed point (it is bounded by 1)."""
+    return np.asarray([max(1.0, float(np.sum((r + j @ theta) ** 2)) / dof)
+                       for r, j, dof in projected])
+
+
+def _bounded_step(projected, s2, lo, hi) -> np.ndarray:
+    """θ* = argmin Σ_s ‖r⊥_s + J⊥_s θ‖²/s²_s over lo ≤ θ ≤ hi (columns scaled to unit
+    norm for the solver)."""
+    r = np.concatenate([r / np.sqrt(c) for (r, _, _), c in zip(projected, s2)])
+    j = np.concatenate([j / np.sqrt(c) for (_, j, _), c in zip(projected, s2)])
     norm = np.linalg.norm(j, axis=0)
     norm[norm == 0] = 1.0
-    sol = lsq_linear(j / norm, -r, bounds=(lo * norm, hi * norm), method="bvls")
-    theta = sol.x / norm
-    return theta, float(r @ r - np.sum((r + j @ theta) ** 2))
+    return lsq_linear(j / norm, -r, bounds=(lo * norm, hi * norm), method="bvls").x / norm

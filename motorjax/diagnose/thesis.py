@@ -153,7 +153,7 @@ def _score(fm, table: Table, values: dict, names, modes=None) -> tuple[float, di
     lo = np.asarray([0.0 if PARAMETERS[n].transform == "log" else PARAMETERS[n].lo
                      for n in names]) - np.asarray(theta0)
     hi = np.asarray([PARAMETERS[n].hi for n in names]) - np.asarray(theta0)
-    step, stat = score_statistic([(r0, j_u, j_theta, 1.0)], lo, hi)
+    step, stat = score_statistic([(r0, j_u, j_theta, np.inf)], lo, hi)
     return stat, {n: float(theta0[i] + step[i]) for i, n in enumerate(names)}
 
 
