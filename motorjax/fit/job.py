@@ -54,7 +54,7 @@ from motorjax.fit.modal import distinct_damping, mean_damping_error, median_damp
     record_modes
 from motorjax.fit.model import FitModel
 from motorjax.fit.search import multi_starts
-from motorjax.fit.optimise import LMState, levenberg_marquardt
+from motorjax.fit.optimise import LMState, compiled, levenberg_marquardt
 from motorjax.fit.settings import FitSettings
 from motorjax.io import COHERENCE, FIT, FRF, HAMMER_PARTS, MOTOR, ROLES, SPECTRUM
 from motorjax.parameters import MODULI, PARAMETERS, effect_of, internal_values, \
@@ -387,6 +387,10 @@ class StageProblem:
     consider_residual: object = None               # [u, θ] ↦ r, θ the considered ones
     consider_u: np.ndarray | None = None           # θ (internal variables)
     consider_std_u: np.ndarray | None = None       # their std (internal variables)
+    functions: tuple = field(init=False)           # compiled(residual), shared by the starts
+
+    def __post_init__(self):
+        self.functions = compiled(self.residual)
 
 
 def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSettings,
@@ -455,12 +459,12 @@ def _stage_record(stage: StageProblem, free, state) -> dict:
     u = np.asarray(st.u)
     jac = stage.jacobians.get(k_best)
     if jac is None:
-        jac = np.asarray(jax.jacfwd(stage.residual)(jnp.asarray(u)))
+        jac = np.asarray(stage.functions[1](jnp.asarray(u)))
     fitted = {n: float(PARAMETERS[n].to_physical(u[i])) for i, n in enumerate(free)}
     model_cov, model_error = np.zeros((len(free), len(free))), {}
     d = _du_dp(free, u)
     if stage.consider:
-        j_full = np.asarray(jax.jacfwd(stage.consider_residual)(
+        j_full = np.asarray(jax.jit(jax.jacfwd(stage.consider_residual))(
             jnp.concatenate([jnp.asarray(u), jnp.asarray(stage.consider_u)])))
         model_cov += consider_covariance(jac, j_full[:, len(free):], stage.consider_std_u)
         model_error["consider"] = {n: float(np.sqrt(max(model_cov[i, i], 0.0)) * abs(d[i]))
@@ -572,7 +576,7 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
             st, jac = levenberg_marquardt(stage.residual, stage.starts[state["start"]],
                                           max_iterations=settings.max_iterations,
                                           tol=settings.tolerance, resume=lm, checkpoint=save,
-                                          progress=report)
+                                          progress=report, functions=stage.functions)
             stage.jacobians[state["start"]] = np.asarray(jac)
             state["finals"].append(st.to_json())
             state["start"], state["lm"] = state["start"] + 1, None

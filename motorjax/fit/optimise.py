@@ -40,12 +40,20 @@ class LMState:
         return cls(**d)
 
 
+def compiled(residual) -> tuple:
+    """(jit(r), jit(∂r/∂u)): build them once for a problem fitted from several starts
+    and pass them to :func:`levenberg_marquardt` each time; every new ``jax.jacfwd``
+    wrapper is traced and compiled again (6 s per start for the main job's components
+    stage, 15 s for its running stage's Jacobian)."""
+    return jax.jit(residual), jax.jit(jax.jacfwd(residual))
+
+
 def levenberg_marquardt(residual, u0, *, max_iterations: int = 25, tol: float = 1e-6,
                         resume: LMState | None = None, checkpoint=None, progress=None,
-                        max_retries: int = 8) -> tuple[LMState, np.ndarray]:
-    """Run LM on ``residual(u) -> r``; returns (final state, Jacobian at the solution)."""
-    res_fn = jax.jit(residual)
-    jac_fn = jax.jit(jax.jacfwd(residual))
+                        max_retries: int = 8, functions=None) -> tuple[LMState, np.ndarray]:
+    """Run LM on ``residual(u) -> r``; returns (final state, Jacobian at the solution).
+    ``functions``: :func:`compiled` of ``residual``, if already built."""
+    res_fn, jac_fn = functions if functions is not None else compiled(residual)
     st = resume if resume is not None else LMState(u=[float(x) for x in np.asarray(u0)])
     u = np.asarray(st.u, dtype=float)
     r = np.asarray(res_fn(jnp.asarray(u)))

@@ -91,17 +91,18 @@ def multi_starts(part_residuals: dict, names, u0, values: dict, grid_names, k: i
     Returns (starts, summary): each part's grid parameters, its grid size and best cost."""
     per_part, summary = [], {}
     for part, residual in part_residuals.items():
-        jac = np.asarray(jax.jacfwd(residual)(jnp.asarray(u0)))
+        # compiled: eagerly, op by op, this Jacobian took 4× as long (9 s for KT's)
+        jac = np.asarray(jax.jit(jax.jacfwd(residual))(jnp.asarray(u0)))
         indices = [i for i, n in enumerate(names) if n in grid_names and np.any(jac[:, i])]
         if not indices:
             continue
         grid = part_grid(names, indices, u0, values)
-        costs = grid_costs(residual, grid)
+        *costs, start_cost = grid_costs(residual, np.vstack([grid, u0]))   # the start: last row
+        costs = np.asarray(costs)
         best = best_distinct(grid, costs, indices, k)
         per_part.append((indices, best))
         summary[part] = {"parameters": [names[i] for i in indices], "grid_points": len(grid),
-                         "best_cost": float(np.min(costs)), "start_cost": float(
-                             0.5 * np.sum(np.asarray(residual(jnp.asarray(u0))) ** 2))}
+                         "best_cost": float(np.min(costs)), "start_cost": float(start_cost)}
         if progress is not None:
             progress(f"grid search {part}: {len(grid)} points over "
                      f"{[names[i] for i in indices]}, best cost {np.min(costs):.6g}")
