@@ -21,8 +21,9 @@ execute = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(execute)
 
 
-def test_there_are_notebooks():
-    assert len(NOTEBOOKS) >= 2
+def test_there_are_the_four_workflows():
+    assert [p.stem for p in NOTEBOOKS] == ["01_simulate", "02_flexbody_calibration",
+                                           "03_model_updating", "04_gap_diagnosis"]
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
