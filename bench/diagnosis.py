@@ -6,6 +6,9 @@ Run:  python bench/diagnosis.py [--quick] [--brute-force] [--shard I/N] [--only 
                                                     started on its own core: unpinned,
                                                     each ran 6–16× slower than alone,
                                                     pinned 1.35×; bench/side_by_side.py)
+      python bench/diagnosis.py --workers 2      (one case per task over a Dask
+                                                    LocalCluster; --scheduler ADDRESS: a
+                                                    running cluster; docs/scale-out.md)
       python bench/diagnosis.py --summary-only
 
 Cases (all on the higher-fidelity truth configs/atlas_truth.toml, so nuisance mismatch
@@ -197,6 +200,25 @@ def run_case(case: dict, out: Path, scratch: Path, truth_cfg, fit_cfg, brute_for
     return record
 
 
+def run_over_dask(chosen: list, out: Path, scratch: Path, truth_cfg, fit_cfg, args, log):
+    """Each case one task (its case file is its result, written by the worker: a lost
+    worker costs its case, which Dask runs again and which resumes from its state)."""
+    from dask.distributed import as_completed
+
+    from motorjax.scale_out import RETRIES, dask_client
+
+    todo = [c for c in chosen if not (out / f"case_{c['id']}.json").exists() or
+            "screened" not in json.loads((out / f"case_{c['id']}.json").read_text())]
+    with dask_client(args.scheduler, args.workers) as client:
+        log(f"{len(todo)} cases over {len(client.scheduler_info()['workers'])} Dask worker(s)")
+        futures = {client.submit(run_case, c, out.resolve(), scratch.resolve(), truth_cfg,
+                                 fit_cfg, args.brute_force, print, key=f"case-{c['id']}",
+                                 retries=RETRIES, pure=False): c["id"] for c in todo}
+        for future in as_completed(futures):
+            record = future.result()
+            log(f"{futures[future]}: verdict {record['screened']['verdict']}")
+
+
 def summarise(records: list[dict]) -> dict:
     """Top-1/top-2 accuracy, null false-positive rate, median held-out shrink, per
     effect and level, and against the brute force (module docstring)."""
@@ -276,6 +298,9 @@ def main():
                         help="I/N: run the cases k with k mod N = I (N processes side by side "
                              "use N cores; each case is one file, so shards share --out)")
     parser.add_argument("--only", help="comma-separated case ids to run (default: all)")
+    parser.add_argument("--workers", type=int, help="one case per task over a Dask "
+                        "LocalCluster of N single-threaded workers (motorjax.scale_out)")
+    parser.add_argument("--scheduler", help="one case per task on the Dask cluster there")
     args = parser.parse_args()
     out, scratch = Path(args.out), Path(args.scratch)
     out.mkdir(parents=True, exist_ok=True)
@@ -289,8 +314,12 @@ def main():
         shard, n_shards = (int(x) for x in args.shard.split("/"))
         chosen = [c for c in cases(args.quick)
                   if not args.only or c["id"] in args.only.split(",")]
-        for c in chosen[shard::n_shards]:
-            run_case(c, out, scratch, truth_cfg, fit_cfg, args.brute_force, log)
+        mine = chosen[shard::n_shards]
+        if args.workers or args.scheduler:
+            run_over_dask(mine, out, scratch, truth_cfg, fit_cfg, args, log)
+        else:
+            for c in mine:
+                run_case(c, out, scratch, truth_cfg, fit_cfg, args.brute_force, log)
         records = [json.loads(p.read_text()) for p in sorted(out.glob("case_*.json"))]
     summary = summarise(records)
     atomic_write_bytes(out / "summary.json", json.dumps(summary, indent=1).encode())

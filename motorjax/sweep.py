@@ -5,12 +5,18 @@ START = STOP gives one speed) as one vmapped batch sharded over the CPU cores, a
 writes ``OUT/campbell.npz`` (arrays ``rpm`` [RPM], ``freq_hz`` [Hz], ``amplitude_db``
 [dB re 1 m/s² peak, Hann window], ``ok`` [bool per RPM]) and ``OUT/campbell.png``.
 Progress is printed after each chunk of speeds.
+
+``--workers N`` runs the chunks over a Dask LocalCluster of N worker processes,
+``--scheduler ADDRESS`` (or ``$MOTORJAX_SCHEDULER``) on a running Dask cluster
+(:mod:`motorjax.scale_out`, docs/scale-out.md); the chunks are saved in ``OUT/chunks``
+as they arrive, so a rerun after an interruption skips the chunks already done.
 """
 
 from __future__ import annotations
 
 import argparse
 import io
+import os
 import sys
 import time
 from pathlib import Path
@@ -18,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from motorjax.cli import UsageError, atomic_write_bytes, run, use_all_cpu_cores
+from motorjax.scale_out import SCHEDULER_ENV
 
 
 def parse_rpm_range(text: str) -> np.ndarray:
@@ -60,9 +67,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rpm", required=True, help="START:STOP:STEP in RPM, STOP included")
     parser.add_argument("--out", default="out/sweep", help="output folder (default out/sweep)")
     parser.add_argument("--chunk", type=int, default=None,
-                        help="speeds per batch (default: 2 per CPU device, at least 8)")
+                        help="speeds per batch (default: 2 per CPU device, at least 8); over "
+                             "Dask, per task")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="run over a Dask LocalCluster of N single-threaded worker "
+                             "processes; each chunk is saved in OUT/chunks as it arrives, "
+                             "and a rerun skips the chunks already there")
+    parser.add_argument("--scheduler", default=None,
+                        help=f"address of a running Dask scheduler (default "
+                             f"${SCHEDULER_ENV}): run there, as --workers does locally")
     args = parser.parse_args(argv)
     rpms = parse_rpm_range(args.rpm)
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers {args.workers}: expected a whole number ≥ 1")
+    over_dask = args.workers is not None or bool(args.scheduler or os.environ.get(SCHEDULER_ENV))
 
     import jax
 
@@ -79,10 +97,24 @@ def main(argv: list[str] | None = None) -> int:
           f"CPU device(s), {model.settings.settle_s + model.settings.record_s:.2f} s "
           "simulated per speed", flush=True)
     t0 = time.perf_counter()
-    result = sweep(model, rpms, chunk_size=chunk, progress=_progress(t0))
-    arrays = campbell(result)
-    arrays["ok"] = np.asarray(result.ok)
     out = Path(args.out)
+    if over_dask:
+        from motorjax.scale_out import dask_client, sweep_parameter_sets
+
+        report = _progress(t0)
+        with dask_client(args.scheduler, args.workers) as client:
+            print(f"  over Dask: {len(client.scheduler_info()['workers'])} worker(s), "
+                  f"{chunk} speeds per task, chunks in {out / 'chunks'}; dashboard "
+                  f"{client.dashboard_link}", flush=True)
+            got = sweep_parameter_sets(cfg, rpms, [{}], out / "chunks", speeds_per_chunk=chunk,
+                                       client=client, progress=lambda done, total, key:
+                                       report(min(done * chunk, len(rpms)), len(rpms)))
+        arrays = {"rpm": got["rpm"], "freq_hz": got["freq_hz"],
+                  "amplitude_db": got["amplitude_db"][0], "ok": got["ok"][0]}
+    else:
+        result = sweep(model, rpms, chunk_size=chunk, progress=_progress(t0))
+        arrays = campbell(result)
+        arrays["ok"] = np.asarray(result.ok)
     buf = io.BytesIO()
     np.savez(buf, **arrays)
     atomic_write_bytes(out / "campbell.npz", buf.getvalue())
@@ -91,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
         title=f"Campbell diagram, {Path(args.config).name} (accelerometer on the stator)"))
     print(f"wrote {out / 'campbell.npz'} and {out / 'campbell.png'} "
           f"({time.perf_counter() - t0:.1f} s)")
-    failed = result.failures()
+    failed = [float(r) for r, ok in zip(arrays["rpm"], arrays["ok"]) if not ok]
     if failed:
         print(f"error: the run failed (non-finite signal) at RPM {failed}", file=sys.stderr)
         return 1

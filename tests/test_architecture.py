@@ -25,7 +25,7 @@ LAYERS = (
     ("simulate", "assemble"),
     ("fit",),
     ("diagnose",),
-    ("load", "rig", "sweep"),
+    ("load", "rig", "sweep", "scale_out"),
 )
 ENTRY_POINTS = ("flexbody.build", "flexbody.calibrate")
 
