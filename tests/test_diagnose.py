@@ -259,3 +259,20 @@ def test_the_overdispersion_is_the_best_fitting_models_so_a_removed_model_error_
                                                                 + np.log(2 * m))
     own = {"components": 1.0, "assembly": 100.0}     # the base fit's own ĉ
     assert delta_qbic(before, after, own, 1) > 10 * delta_qbic(before, after, c_hat, 1)
+
+
+def test_a_refit_starts_strictly_inside_the_bounds_where_the_base_fit_ended_on_one():
+    """joint_compliance-large-0 of the benchmark: the base fit took up the withheld
+    joints with a loss factor at its upper bound 1, and the refit's start there was
+    rejected. Every start is moved 10⁻⁶ of the range inside; an effect's field starts
+    at least START_FLOOR × the top of its log-scaled range."""
+    from motorjax.diagnose.attribute import START_FLOOR, start_inside
+    from motorjax.parameters import PARAMETERS
+
+    loss = PARAMETERS["lamination_damping.loss_factor"]
+    inside = start_inside(loss.name, loss.hi)
+    assert loss.lo < inside < loss.hi and loss.hi - inside == pytest.approx(1e-6 * (loss.hi - loss.lo))
+    loss.to_internal(inside)                              # a valid start: no error
+    assert start_inside("damping_ratio", 0.02) == 0.02   # inside already: unchanged
+    c = PARAMETERS["joint_compliance.kt_compliance_m3_per_n"]
+    assert start_inside(c.name, 0.0, effect=True) > START_FLOOR * c.hi

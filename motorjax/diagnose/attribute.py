@@ -103,15 +103,14 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
     if effect_stage not in order:
         raise FitError(f"{screened.effect}: the data have no {effect_stage} records to fit it")
     vals = dict(values)
-    for name in screened.names:          # the screen's step, inside the bounds
-        p = PARAMETERS[name]
-        lo = START_FLOOR * p.hi if p.transform == "log" else p.lo
-        margin = 1e-6 * (p.hi - lo)
-        vals[name] = float(np.clip(screened.step[name], lo + margin, p.hi - margin))
+    for name in screened.names:          # the screen's step
+        vals[name] = start_inside(name, screened.step[name], effect=True)
     later = order[order.index(effect_stage):]
     # each name once: a parameter free in several stages (the damping ratio) is one column
     free = list(dict.fromkeys([n for b in base if b.name in later for n in b.free]
                               + list(screened.names)))
+    for name in free:                    # the base fit may have ended on a bound
+        vals[name] = start_inside(name, vals[name])
     if EFFECTS[screened.effect].structural:
         settings = dataclasses.replace(cfg.fit or FitSettings(), free=tuple(free),
                                        initial={n: vals[n] for n in free},
@@ -128,6 +127,17 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
                                          f"{s.iteration}, cost {s.cost:.6g}"))
     vals.update({n: float(PARAMETERS[n].to_physical(st.u[i])) for i, n in enumerate(free)})
     return vals, fm
+
+
+def start_inside(name: str, value: float, effect: bool = False) -> float:
+    """``value`` moved strictly inside the bounds of parameter ``name`` by 10⁻⁶ of its
+    range, as a fit's start must be (a base fit that ended on a bound: a loss factor
+    at 1 that took up a withheld joint's compliance); ``effect``: an effect's field
+    started off its null, at least START_FLOOR × the top of a log-scaled range."""
+    p = PARAMETERS[name]
+    lo = START_FLOOR * p.hi if effect and p.transform == "log" else p.lo
+    margin = 1e-6 * (p.hi - lo)
+    return float(np.clip(value, lo + margin, p.hi - margin))
 
 
 def common_overdispersion(base: list[BaseStage], gaps: list[Gap]) -> dict:

@@ -52,7 +52,7 @@ import equinox as eqx
 import numpy as np
 import optimistix as optx
 
-from motorjax.diagnose.attribute import EVIDENCE, START_FLOOR, Gap, verdict
+from motorjax.diagnose.attribute import EVIDENCE, Gap, start_inside, verdict
 from motorjax.diagnose.screen import score_statistic, screened_names
 from motorjax.effects import STRUCTURAL, with_effect
 from motorjax.fit.features import line_power, model_spacing_hz
@@ -161,9 +161,7 @@ def _refit_assembly(fm, table: Table, values: dict, names, start: dict):
     """The candidate's fields fitted to modes 1–2 (re-paired until stable): values."""
     vals = dict(values)
     for n in names:                       # the screen's step, inside the bounds
-        p = PARAMETERS[n]
-        lo = START_FLOOR * p.hi if p.transform == "log" else p.lo
-        vals[n] = float(np.clip(start[n], lo + 1e-6 * (p.hi - lo), p.hi * (1 - 1e-6)))
+        vals[n] = start_inside(n, start[n], effect=True)
     solver = optx.LevenbergMarquardt(rtol=1e-10, atol=1e-12)
     pairing = table.pairing(fm, vals)
     fitted = dataclasses.replace(table, free=tuple(names))
