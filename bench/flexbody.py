@@ -26,15 +26,7 @@ from motorjax.flexbody.build import build_part, nominal_properties  # noqa: E402
 from motorjax.flexbody.fe import HousingGeometry, assemble, material_table  # noqa: E402
 from motorjax.flexbody.reduce import constrained_matrices, interface_nodes, spd_factor  # noqa: E402
 from motorjax.simulate import integrate_fixed, record_lengths  # noqa: E402
-
-
-def best_of(fn, n=5):
-    best = np.inf
-    for _ in range(n):
-        t0 = time.perf_counter()
-        jax.block_until_ready(fn())
-        best = min(best, time.perf_counter() - t0)
-    return best
+from timing import best_of  # noqa: E402
 
 
 def factorisations(g: HousingGeometry, modulus: dict, density: dict) -> None:
@@ -86,8 +78,8 @@ def main():
     grad = jax.jit(jax.value_and_grad(frf_loss, argnums=(0, 1)))
     frf(*args)
     grad(*args)
-    t_f = best_of(lambda: frf(*args))
-    t_g = best_of(lambda: grad(*args))
+    t_f, _ = best_of(lambda: frf(*args), 5)
+    t_g, _ = best_of(lambda: grad(*args), 5)
     print(f"assembly as tested ({e.size} materials, {n} elastic modes, "
           f"{reduced.stiffness[reduced.materials[0]].shape[0]} reduced DOFs): 3200-line FRF "
           f"{t_f * 1e3:.1f} ms; FRF + gradient w.r.t. {e.size} moduli and {n} dampings "
@@ -101,7 +93,7 @@ def main():
         y0 = mj.static_equilibrium(m)
         run = eqx.filter_jit(lambda mm, y: integrate_fixed(mm, y, 10000.0, ns, nr)[0])
         jax.block_until_ready(run(m, y0))
-        print(f"steady state at 10000 RPM with the {name}: {best_of(lambda: run(m, y0), 2):.2f} s")
+        print(f"steady state at 10000 RPM with the {name}: {best_of(lambda: run(m, y0), 2)[0]:.2f} s")
 
 
 if __name__ == "__main__":

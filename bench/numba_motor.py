@@ -8,7 +8,7 @@ bearings, written with scalar loops; ``tests``-style agreement is checked by
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from motorjax.motor import N_ROTOR
 
@@ -183,3 +183,52 @@ def run(p, y0, rpm, dt, n_settle, n_samples, dec):
                     p["seats"], p["arms"], p["acc_node"], p["acc_dir"], p["brg"], p["bz"],
                     p["em_amp"], p["em_order"], p["em_tang"], p["em_cph"], p["em_sph"],
                     p["arm_c"], p["arm_s"], p["g"], p["ramp"])
+
+
+_ARGS = ("rotor", "w", "zeta", "shapes", "part_y", "preload", "seats", "arms", "acc_node",
+         "acc_dir", "brg", "bz", "em_amp", "em_order", "em_tang", "em_cph", "em_sph", "arm_c",
+         "arm_s", "g", "ramp")
+
+
+@njit(cache=True, parallel=True)
+def _sweep(y0, oms, dt, n_settle, n_samples, dec, rotor, w, zeta, shapes, part_y, preload,
+           seats, arms, acc_node, acc_dir, brg, bz, em_amp, em_order, em_tang, em_cph, em_sph,
+           arm_c, arm_s, g, ramp):
+    """:func:`simulate` at every speed of ``oms``, the speeds shared over Numba's threads
+    (``prange``)."""
+    out = np.empty((oms.shape[0], n_samples))
+    for i in prange(oms.shape[0]):
+        out[i] = simulate(y0, oms[i], dt, n_settle, n_samples, dec, rotor, w, zeta, shapes,
+                          part_y, preload, seats, arms, acc_node, acc_dir, brg, bz, em_amp,
+                          em_order, em_tang, em_cph, em_sph, arm_c, arm_s, g, ramp)
+    return out
+
+
+def sweep(p, y0, rpms, dt, n_settle, n_samples, dec):
+    """(n_rpm, n_samples) accelerometer signals, run in parallel (``numba.set_num_threads``)."""
+    return _sweep(np.asarray(y0), np.asarray(rpms, dtype=float) * 2 * np.pi / 60, dt, n_settle,
+                  n_samples, dec, *(p[k] for k in _ARGS))
+
+
+def vector_field(p, rpm, n_y):
+    """(t, y) ↦ dy/dt at ``rpm`` as a Python callable over the Numba kernel (solve_ivp's
+    right-hand side); ``n_y`` the state's size."""
+    om = rpm * 2 * np.pi / 60
+    args = tuple(p[k] for k in _ARGS if k not in ("acc_node", "acc_dir"))
+    out = np.empty(n_y)
+
+    def f(t, y):
+        _vf(t, y, om, *args, out)
+        return out.copy()
+    return f
+
+
+def accelerometer(p, rpm, t, y):
+    """The accelerometer signal at times ``t`` of states ``y`` (n_t, n_y), as
+    :func:`simulate` samples it."""
+    f = vector_field(p, rpm, y.shape[1])
+    nm = p["w"].shape[0]
+    n = N_ROTOR + nm
+    return np.array([np.sum(p["acc_dir"][:, None] * p["shapes"][p["acc_node"]] *
+                            f(ti, yi)[n + N_ROTOR:n + N_ROTOR + nm][None, :])
+                     for ti, yi in zip(t, y)])

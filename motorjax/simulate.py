@@ -99,19 +99,32 @@ def _args(rpm):
     return {"omega": jnp.asarray(rpm, dtype=jnp.float64) * (2.0 * jnp.pi / 60.0)}
 
 
-def integrate_fixed(model: MotorModel, y0, rpm, n_settle_steps: int, n_samples: int):
+def integrate_fixed(model: MotorModel, y0, rpm, n_settle_steps: int, n_samples: int,
+                    checkpoint_steps: bool = True):
     """RK4 in ``lax.scan``: accelerometer samples (n_samples,) after the settling steps.
 
     Steps have dt = 1/step_hz; a sample is taken every ``output_decimation`` steps.
     Returns (signal, final state).
+
+    ``checkpoint_steps``: reverse-mode AD keeps only each step's state and recomputes
+    the step's RK4 stages on the way back (``jax.checkpoint``; Griewank & Walther,
+    Evaluating Derivatives, 2008, Ch. 12), instead of every stage's intermediates for
+    all the steps: memory grows with the state, not with the vector field's work.
+    The values, forward-mode derivatives and vmapped sweeps are the same either way
+    (bench/steady_state.py measures both).
     """
     s = model.settings
     dt = 1.0 / s.step_hz
     args = _args(rpm)
 
+    def advance(i, y):
+        return rk4_step(model.vector_field, i * dt, y, dt, args)
+    if checkpoint_steps:
+        advance = jax.checkpoint(advance)
+
     def step(carry, _):
         i, y = carry
-        return (i + 1, rk4_step(model.vector_field, i * dt, y, dt, args)), None
+        return (i + 1, advance(i, y)), None
 
     def sample(carry, _):
         carry, _ = jax.lax.scan(step, carry, None, length=s.output_decimation)
