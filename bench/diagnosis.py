@@ -233,8 +233,9 @@ def summarise(records: list[dict]) -> dict:
     for r in withheld:
         by.setdefault(r["effect"], {}).setdefault(r["level"], []).append(
             r["screened"]["verdict"] == r["effect"])
-    threshold = {e: next((lv for lv in LEVELS if all(v.get(lv, [False]))), None)
-                 for e, v in by.items()}
+    # the smallest magnitude named right in every seed, once every seed has run there
+    threshold = {e: next((lv for lv in LEVELS if len(v.get(lv, [])) == len(SEEDS)
+                          and all(v[lv])), None) for e, v in by.items()}
     brute = [r for r in records if "brute_force" in r and "screened" in r]
     seconds = [r["screened"]["seconds"] for r in withheld + nulls
                if not r["screened"].get("resumed", True)]
