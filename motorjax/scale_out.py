@@ -23,6 +23,7 @@ Dask: a chunk is the same function either way.
 
 from __future__ import annotations
 
+import hashlib
 import io
 import os
 from pathlib import Path
@@ -110,8 +111,9 @@ def run_chunks(fn, chunks: dict, out_dir, job: str, client=None, retries: int = 
     else:
         from dask.distributed import as_completed
 
-        futures = {client.submit(fn, *chunks[k], key=f"motorjax-{out_dir.name}-{k}",
-                                 retries=retries, pure=False): k for k in todo}
+        tag = hashlib.sha256(job.encode()).hexdigest()[:12]      # one job's keys on a cluster
+        futures = {client.submit(fn, *chunks[k], key=f"motorjax-{tag}-{k}", retries=retries,
+                                 pure=False): k for k in todo}
         for future in as_completed(futures):
             arrived(futures[future], future.result())
     return {k: results[k] for k in chunks}
