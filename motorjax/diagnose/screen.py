@@ -194,13 +194,13 @@ def score_statistic(stages, lo, hi) -> tuple[np.ndarray, float]:
         proj = j_u @ np.linalg.pinv(j_u) if j_u.size else np.zeros((r0.size, r0.size))
         projected.append((r0 - proj @ r0, j_theta - proj @ j_theta, dof))
     s2 = np.asarray([max(1.0, float(r @ r) / dof) for r, _, dof in projected])
+    theta = _bounded_step(projected, s2, lo, hi)
     for _ in range(DISPERSION_ITERATIONS):
-        theta = _bounded_step(projected, s2, lo, hi)
         new = np.minimum(s2, alternative_dispersion(projected, theta))
         if np.all(s2 - new <= DISPERSION_TOL * s2):
             break
         s2 = new
-    theta = _bounded_step(projected, s2, lo, hi)
+        theta = _bounded_step(projected, s2, lo, hi)
     return theta, float(sum((r @ r - np.sum((r + j @ theta) ** 2)) / c
                             for (r, j, _), c in zip(projected, s2)))
 
