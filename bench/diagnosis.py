@@ -203,20 +203,17 @@ def run_case(case: dict, out: Path, scratch: Path, truth_cfg, fit_cfg, brute_for
 def run_over_dask(chosen: list, out: Path, scratch: Path, truth_cfg, fit_cfg, args, log):
     """Each case one task (its case file is its result, written by the worker: a lost
     worker costs its case, which Dask runs again and which resumes from its state)."""
-    from dask.distributed import as_completed
-
-    from motorjax.scale_out import RETRIES, dask_client
+    from motorjax.scale_out import dask_client, each_completed
 
     todo = [c for c in chosen if not (out / f"case_{c['id']}.json").exists() or
             "screened" not in json.loads((out / f"case_{c['id']}.json").read_text())]
+    tasks = {c["id"]: (c, out.resolve(), scratch.resolve(), truth_cfg, fit_cfg,
+                       args.brute_force, print) for c in todo}
     with dask_client(args.scheduler, args.workers) as client:
         log(f"{len(todo)} cases over {len(client.scheduler_info()['workers'])} Dask worker(s)")
-        futures = {client.submit(run_case, c, out.resolve(), scratch.resolve(), truth_cfg,
-                                 fit_cfg, args.brute_force, print, key=f"case-{c['id']}",
-                                 retries=RETRIES, pure=False): c["id"] for c in todo}
-        for future in as_completed(futures):
-            record = future.result()
-            log(f"{futures[future]}: verdict {record['screened']['verdict']}")
+        for case_id, record in each_completed(client, run_case, tasks,
+                                              f"diagnosis benchmark {out.resolve()}"):
+            log(f"{case_id}: verdict {record['screened']['verdict']}")
 
 
 def summarise(records: list[dict]) -> dict:

@@ -2,6 +2,8 @@
 
 Run:  python bench/fit_recovery.py [--cases 12] [--shard I/N] [--summary-only]
       (N shards side by side: start each on its own core, taskset -c I; bench/side_by_side.py)
+      python bench/fit_recovery.py --workers N | --scheduler ADDRESS   (one case per Dask
+      task; docs/scale-out.md)
 
 For each case k (seeded), a truth is drawn within the declared prior ranges about
 configs/atlas.toml's values:
@@ -214,9 +216,13 @@ def main():
     parser.add_argument("--shard", default="0/1",
                         help="I/N: run the cases k with k mod N = I (N processes side by side "
                              "use N cores; each case is one file, so shards share --out)")
+    parser.add_argument("--workers", type=int, help="one case per task over a Dask "
+                        "LocalCluster of N single-threaded workers (motorjax.scale_out)")
+    parser.add_argument("--scheduler", help="one case per task on the Dask cluster there")
     args = parser.parse_args()
     out, scratch = Path(args.out), Path(args.scratch)
     out.mkdir(parents=True, exist_ok=True)
+    scratch.mkdir(parents=True, exist_ok=True)
     cfg_fit = mj.load_config("configs/atlas_fit.toml")
     base_cfg = mj.load_config("configs/atlas.toml")
     truth_cfg = mj.load_config("configs/atlas_truth.toml")
@@ -226,10 +232,23 @@ def main():
         cases = [json.loads(p.read_text()) for p in sorted(out.glob("case_*.json"))]
     else:
         shard, n_shards = (int(x) for x in args.shard.split("/"))
-        cases = [run_case(k, out, scratch, cfg_fit, base_cfg, truth_cfg, log)
-                 for k in range(args.cases) if k % n_shards == shard]
-        if n_shards > 1:                     # summarise what every shard has written so far
-            cases = [json.loads(p.read_text()) for p in sorted(out.glob("case_*.json"))]
+        mine = [k for k in range(args.cases) if k % n_shards == shard]
+        if args.workers or args.scheduler:   # one case (its two fits) per Dask task
+            from motorjax.scale_out import dask_client, each_completed
+
+            tasks = {k: (k, out.resolve(), scratch.resolve(), cfg_fit, base_cfg, truth_cfg,
+                         print) for k in mine}
+            with dask_client(args.scheduler, args.workers) as client:
+                for k, _ in each_completed(client, run_case, tasks,
+                                           f"fit recovery {out.resolve()}"):
+                    log(f"case {k} done")
+        else:
+            for k in mine:
+                run_case(k, out, scratch, cfg_fit, base_cfg, truth_cfg, log)
+        # one shard: the cases asked for; several: what every shard has written so far
+        paths = [out / f"case_{k:02d}.json" for k in mine] if n_shards == 1 else \
+            sorted(out.glob("case_*.json"))
+        cases = [json.loads(p.read_text()) for p in paths]
     summary = summarise(cases)
     atomic_write_bytes(out / "summary.json", json.dumps(summary, indent=1).encode())
     print(json.dumps({k: v for k, v in summary.items() if k != "rows"}, indent=1))

@@ -109,14 +109,24 @@ def run_chunks(fn, chunks: dict, out_dir, job: str, client=None, retries: int = 
         for key in todo:
             arrived(key, fn(*chunks[key]))
     else:
-        from dask.distributed import as_completed
-
-        tag = hashlib.sha256(job.encode()).hexdigest()[:12]      # one job's keys on a cluster
-        futures = {client.submit(fn, *chunks[k], key=f"motorjax-{tag}-{k}", retries=retries,
-                                 pure=False): k for k in todo}
-        for future in as_completed(futures):
-            arrived(futures[future], future.result())
+        for key, arrays in each_completed(client, fn, {k: chunks[k] for k in todo}, job,
+                                          retries):
+            arrived(key, arrays)
     return {k: results[k] for k in chunks}
+
+
+def each_completed(client, fn, tasks: dict, job: str, retries: int = RETRIES):
+    """Yield (key, fn(*tasks[key])) as each task completes on the Dask ``client``, one
+    task per key (its Dask key tagged with a hash of ``job``, so that two jobs on one
+    cluster never share keys); a task that raised is run again ``retries`` times, and a
+    dead worker's tasks are rescheduled by Dask itself."""
+    from dask.distributed import as_completed
+
+    tag = hashlib.sha256(job.encode()).hexdigest()[:12]
+    futures = {client.submit(fn, *args, key=f"motorjax-{tag}-{k}", retries=retries,
+                             pure=False): k for k, args in tasks.items()}
+    for future in as_completed(futures):
+        yield futures[future], future.result()
 
 
 # ------------------------------------------------------------------ tolerance sweeps
