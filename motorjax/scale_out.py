@@ -37,6 +37,7 @@ SCHEDULER_ENV = "MOTORJAX_SCHEDULER"
 WORKER_ENV = {"XLA_FLAGS": "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1",
               "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 RETRIES = 2                   # a chunk whose worker died is run again this many times
+CONNECT_TIMEOUT_S = 10        # to an existing scheduler
 
 
 def dask_client(scheduler: str | None = None, n_workers: int | None = None):
@@ -49,7 +50,11 @@ def dask_client(scheduler: str | None = None, n_workers: int | None = None):
         raise ImportError("scale-out needs Dask: pip install -e '.[scale]'") from None
     address = scheduler or os.environ.get(SCHEDULER_ENV)
     if address:
-        return Client(address)
+        try:
+            return Client(address, timeout=CONNECT_TIMEOUT_S)
+        except (OSError, TimeoutError) as exc:
+            raise ValueError(f"Dask scheduler {address!r} (--scheduler or ${SCHEDULER_ENV}): "
+                             f"none answered within {CONNECT_TIMEOUT_S} s ({exc})") from None
     cluster = LocalCluster(n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1,
                            processes=True, env=WORKER_ENV, dashboard_address=":0")
     return Client(cluster)

@@ -126,3 +126,11 @@ def test_the_sweep_command_over_two_workers_saves_its_chunks_and_resumes(tmp_pat
     again = dict(np.load(tmp_path / "campbell.npz"))
     for k in first:
         np.testing.assert_array_equal(again[k], first[k])
+
+
+def test_a_scheduler_that_does_not_answer_is_a_one_line_error(tmp_path, monkeypatch):
+    monkeypatch.setenv("MOTORJAX_SCHEDULER", "tcp://127.0.0.1:9")      # nothing listens there
+    code, _, stderr = run_cli(sweep_main, ROOT / "configs" / "atlas.toml", "--rpm",
+                              "9000:10000:1000", "--out", tmp_path)
+    assert code == 2 and stderr.startswith("error: Dask scheduler 'tcp://127.0.0.1:9'")
+    assert len(stderr.strip().splitlines()) == 1 and not (tmp_path / "campbell.npz").exists()
