@@ -54,6 +54,17 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
         raise
 
 
+def atomic_write_npz(path: Path, arrays: dict) -> None:
+    """``np.savez`` of ``arrays`` to ``path``, written atomically (:func:`atomic_write_bytes`)."""
+    import io
+
+    import numpy as np
+
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    atomic_write_bytes(path, buf.getvalue())
+
+
 def elapsed_logger() -> Callable[[str], None]:
     """``log(msg)`` printing ``[  12.3 s] msg`` with the time since this call, flushed:
     the progress line of every long job."""

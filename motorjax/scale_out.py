@@ -24,13 +24,12 @@ Dask: a chunk is the same function either way.
 from __future__ import annotations
 
 import hashlib
-import io
 import os
 from pathlib import Path
 
 import numpy as np
 
-from motorjax.cli import atomic_write_bytes
+from motorjax.cli import atomic_write_bytes, atomic_write_npz
 
 SCHEDULER_ENV = "MOTORJAX_SCHEDULER"
 # one compute thread per worker process: XLA's CPU pools and the BLAS pools
@@ -62,12 +61,6 @@ def dask_client(scheduler: str | None = None, n_workers: int | None = None):
 
 def chunk_path(out_dir: Path, key: str) -> Path:
     return Path(out_dir) / f"{key}.npz"
-
-
-def save_chunk(path: Path, arrays: dict) -> None:
-    buf = io.BytesIO()
-    np.savez(buf, **arrays)
-    atomic_write_bytes(path, buf.getvalue())
 
 
 def load_chunk(path: Path) -> dict:
@@ -105,7 +98,7 @@ def run_chunks(fn, chunks: dict, out_dir, job: str, client=None, retries: int = 
     total = len(chunks)
 
     def arrived(key, arrays):
-        save_chunk(chunk_path(out_dir, key), arrays)
+        atomic_write_npz(chunk_path(out_dir, key), arrays)
         results[key] = arrays
         if progress is not None:
             progress(len(results), total, key)

@@ -15,7 +15,6 @@ as they arrive, so a rerun after an interruption skips the chunks already done.
 from __future__ import annotations
 
 import argparse
-import io
 import os
 import sys
 import time
@@ -23,7 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from motorjax.cli import UsageError, atomic_write_bytes, run, use_all_cpu_cores
+from motorjax.cli import (UsageError, atomic_write_bytes, atomic_write_npz, run,
+                          use_all_cpu_cores)
 from motorjax.scale_out import SCHEDULER_ENV
 
 
@@ -115,9 +115,7 @@ def main(argv: list[str] | None = None) -> int:
         result = sweep(model, rpms, chunk_size=chunk, progress=_progress(t0))
         arrays = campbell(result)
         arrays["ok"] = np.asarray(result.ok)
-    buf = io.BytesIO()
-    np.savez(buf, **arrays)
-    atomic_write_bytes(out / "campbell.npz", buf.getvalue())
+    atomic_write_npz(out / "campbell.npz", arrays)
     atomic_write_bytes(out / "campbell.png", campbell_png(
         arrays["rpm"], arrays["freq_hz"], arrays["amplitude_db"],
         title=f"Campbell diagram, {Path(args.config).name} (accelerometer on the stator)"))

@@ -9,13 +9,11 @@ identical files. Nothing is written if the twin fails.
 from __future__ import annotations
 
 import argparse
-import io
 import sys
 from pathlib import Path
 
-import numpy as np
-
-from motorjax.cli import atomic_write_bytes, elapsed_logger, run, use_all_cpu_cores
+from motorjax.cli import (atomic_write_bytes, atomic_write_npz, elapsed_logger, run,
+                          use_all_cpu_cores)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -33,9 +31,7 @@ def main(argv: list[str] | None = None) -> int:
     mset, campbell = measure(args.truth_config, seed=args.seed, progress=log)
     out = Path(args.out)
     write_set(out, mset, file_of=lambda r: f"{r.kind}_{r.part}.uff")
-    buf = io.BytesIO()
-    np.savez(buf, **campbell)
-    atomic_write_bytes(out / "campbell.npz", buf.getvalue())
+    atomic_write_npz(out / "campbell.npz", campbell)
     atomic_write_bytes(out / "campbell.png", campbell_png(
         campbell["rpm"], campbell["freq_hz"], campbell["amplitude_db"],
         title="Measured run-up (virtual rig), accelerometer"))
