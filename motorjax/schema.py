@@ -179,4 +179,6 @@ def read_toml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
         return table
     if not isinstance(base, str):
         raise ConfigError(f"{path}: key 'base' must be a path string")
+    if not (path.parent / base).is_file():
+        raise ConfigError(f"{path}: key 'base' = {base!r}: {path.parent / base} does not exist")
     return _deep_merge(read_toml(path.parent / base, seen + (path,)), table)

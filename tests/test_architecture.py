@@ -4,7 +4,7 @@ importing a library module changes nothing outside Python.
 The layers, lowest first (a module may import from its own layer and those below):
 schema/CLI plumbing → config → physics (bearing, flexbody, rotor, excitation, signal,
 io, plots, coupling, effects, parameters) → motor → simulate/assemble → fit →
-diagnose → entry points (the loader, the rig, the sweep, every ``__main__`` and the
+diagnose → entry points (the loader, the rig, the sweep, the faults, every ``__main__`` and the
 flexbody build and calibrate commands, the package itself).
 """
 
@@ -25,7 +25,7 @@ LAYERS = (
     ("simulate", "assemble"),
     ("fit",),
     ("diagnose",),
-    ("load", "rig", "sweep", "scale_out"),
+    ("load", "rig", "sweep", "scale_out", "faults"),
 )
 ENTRY_POINTS = ("flexbody.build", "flexbody.calibrate")
 

@@ -48,6 +48,10 @@ def fit_settings_from_table(table, file: str) -> FitSettings:
     for key in table:
         if key not in known:
             raise ConfigError(f"{file}: unknown key 'fit.{key}'; expected one of {sorted(known)}")
+    data_dir = table.get("data_dir", "")
+    if not isinstance(data_dir, str):
+        raise ConfigError(f"{file}: key 'fit.data_dir': expected a folder path string, got "
+                          f"{data_dir!r}")
     free = table.get("free", list(DEFAULT_FREE))
     if not isinstance(free, list) or not all(isinstance(x, str) for x in free):
         raise ConfigError(f"{file}: key 'fit.free' must be a list of parameter names")
@@ -89,7 +93,7 @@ def fit_settings_from_table(table, file: str) -> FitSettings:
         if isinstance(std, bool) or not isinstance(std, (int, float)) or not std > 0:
             raise ConfigError(f"{file}: key 'fit.consider.{name}': expected its std > 0 in "
                               f"{PARAMETERS[name].unit}, got {std!r}")
-    return FitSettings(str(table.get("data_dir", "")), tuple(free),
+    return FitSettings(data_dir, tuple(free),
                        {k: float(v) for k, v in initial.items()}, n_it, float(tol), n_avg,
                        {k: (float(v[0]), float(v[1])) for k, v in prior.items()},
                        {k: float(v) for k, v in consider.items()})

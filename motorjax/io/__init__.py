@@ -1,12 +1,13 @@
 """Measurement sets: validated UFF (datasets 58, 15, 164) plus ``manifest.toml``.
 
-============  ======================================================================
-module        role
-============  ======================================================================
-``uff``       UFF datasets 58/15/164 through pyuff: abscissae, SI ordinates, units
-``manifest``  the manifest: records, their kinds, parts, nodes and roles; read/write
-``__main__``  ``python -m motorjax.io check DIR``
-============  ======================================================================
+==============  ====================================================================
+module          role
+==============  ====================================================================
+``uff``         UFF datasets 58/15/164 through pyuff: abscissae, SI ordinates, units
+``uff_layout``  the fixed-width layout of ASCII UFF, checked before pyuff reads a file
+``manifest``    the manifest: records, their kinds, parts, nodes and roles; read/write
+``__main__``    ``python -m motorjax.io check DIR``
+==============  ====================================================================
 """
 
 from motorjax.io.manifest import COHERENCE, FIT, FRF, HAMMER_PARTS, HELDOUT, KINDS, MOTOR, \

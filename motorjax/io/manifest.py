@@ -177,7 +177,7 @@ def _record_from(entry: dict, k: int, folder: Path, numbers: dict, cache: dict) 
                                    f"manifest implies {expected}")
     try:
         x = uff.abscissa(rec, at)
-        data = uff.ordinate_si(rec, kind, uff.unit_factors(datasets), at)
+        data = uff.ordinate_si(rec, kind, uff.unit_factors(datasets, str(path)), at)
     except uff.UFFError as exc:
         raise MeasurementError(str(exc)) from None
     if data.shape != x.shape:
@@ -205,20 +205,18 @@ def read_set(folder) -> MeasurementSet:
     try:
         manifest = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:
-        raise MeasurementError(f"{path}: {exc}") from None
+        raise MeasurementError(f"{path}: {toml_error(exc, path)}") from None
     for key in ("name", "nodes", "nodes_file", "records"):
         if key not in manifest:
             raise MeasurementError(f"{path}: missing key {key}")
     numbers = dict(manifest["nodes"])
     node_file = folder / manifest["nodes_file"]
+    if not node_file.is_file():
+        raise MeasurementError(f"{path}: field nodes_file: {node_file} does not exist")
     try:
-        d15 = [d for d in uff.read_uff(node_file) if d.get("type") == 15]
+        coords = uff.coordinates_si(uff.read_uff(node_file), str(node_file))
     except uff.UFFError as exc:
         raise MeasurementError(str(exc)) from None
-    coords = {}
-    for d in d15:
-        for n, x, y, z in zip(d["node_nums"], d["x"], d["y"], d["z"]):
-            coords[int(n)] = (float(x), float(y), float(z))
     nodes = {}
     for name, num in numbers.items():
         if num not in coords:
@@ -246,6 +244,16 @@ def read_set(folder) -> MeasurementSet:
     return MeasurementSet(manifest["name"], tuple(records), nodes,
                           bool(manifest.get("synthetic", False)), manifest.get("description", ""),
                           None if tau is None else float(tau))
+
+
+def toml_error(exc: tomllib.TOMLDecodeError, path: Path) -> str:
+    """tomllib's message, with the line number where it says only "at end of document"
+    (a truncated file)."""
+    text = str(exc)
+    if "at end of document" in text:
+        lines = path.read_text(errors="replace").count("\n") + 1
+        text = text.replace("at end of document", f"at end of document, line {lines}")
+    return text
 
 
 def _check_coherence_grids(records, path) -> None:

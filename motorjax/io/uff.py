@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from motorjax.io.uff_layout import LayoutError, check_layout
+
 FUNCTION_TYPES = {1: "time", 4: "frf", 6: "coherence", 12: "spectrum"}
 DIRECTIONS = {"x": 1, "y": 2, "z": 3}
 LENGTH_UNITS = {"m": 1.0, "mm": 1000.0}           # UFF 164 length factor per unit
@@ -30,31 +32,76 @@ class UFFError(ValueError):
 
 
 def read_uff(path) -> list[dict]:
-    """All datasets of a universal file (pyuff dicts); errors name the file."""
+    """All datasets of a universal file (pyuff dicts), after its fixed-width layout is
+    checked (:mod:`motorjax.io.uff_layout`); errors name the file."""
     import pyuff
 
+    try:
+        text = Path(path).read_bytes().decode("latin-1")     # one character per byte
+    except OSError as exc:
+        raise UFFError(f"{path}: cannot be read ({exc.strerror})") from None
+    try:
+        check_layout(path, text)
+    except LayoutError as exc:
+        raise UFFError(str(exc)) from None
     try:
         sets = pyuff.UFF(str(path)).read_sets()
     except Exception as exc:   # pyuff raises bare exceptions on truncated/garbled files
         raise UFFError(f"{path}: not a readable universal file "
                        f"({type(exc).__name__}: {exc})") from None
-    return [sets] if isinstance(sets, dict) else list(sets)
+    sets = [sets] if isinstance(sets, dict) else list(sets)
+    _check_no_repeats(path, [d for d in sets if d.get("type") == 58])
+    return sets
 
 
-def unit_factors(datasets: list[dict]) -> tuple[float, float]:
-    """(length, force) factors of the file's dataset 164 (SI when absent)."""
+REPEAT_FIELDS = ("func_type", "rsp_node", "rsp_dir", "ref_node", "ref_dir", "id1", "id2", "id3",
+                 "id4", "id5")
+
+
+def _check_no_repeats(path, d58: list[dict]) -> None:
+    """A dataset 58 repeated in a file (same header fields and data) is an error: it
+    would shift every later record's index."""
+    seen: dict = {}
+    for k, d in enumerate(d58):
+        key = (tuple(str(d.get(f)) for f in REPEAT_FIELDS),
+               np.asarray(d.get("x")).tobytes(), np.asarray(d.get("data")).tobytes())
+        if key in seen:
+            raise UFFError(f"{path}: dataset 58 #{k} repeats dataset 58 #{seen[key]} (the same "
+                           "header fields and data): a duplicated record")
+        seen[key] = k
+
+
+def unit_factors(datasets: list[dict], where: str) -> tuple[float, float]:
+    """(length, force) factors of the file's dataset 164 (SI when absent): the length
+    factor must be m or mm (:data:`LENGTH_UNITS`), the force factor finite and > 0."""
     units = [d for d in datasets if d.get("type") == 164]
     if not units:
         return 1.0, 1.0
-    return float(units[0]["length"]), float(units[0]["force"])
+    length, force = float(units[0]["length"]), float(units[0]["force"])
+    _length_unit(length, where)
+    if not (np.isfinite(force) and force > 0.0):
+        raise UFFError(f"{where}: dataset 164 #0 field force = {force}; expected a factor > 0")
+    return length, force
+
+
+def coordinates_si(datasets: list[dict], where: str) -> dict[int, tuple[float, float, float]]:
+    """Node number → (x, y, z) [m] of the file's datasets 15, divided by its dataset 164
+    length factor (SI value = file value / factor)."""
+    length, _ = unit_factors(datasets, where)
+    coords = {}
+    for d in datasets:
+        if d.get("type") == 15:
+            for n, x, y, z in zip(d["node_nums"], d["x"], d["y"], d["z"]):
+                coords[int(n)] = (float(x) / length, float(y) / length, float(z) / length)
+    return coords
 
 
 def _length_unit(factor: float, where: str) -> str:
     for name, f in LENGTH_UNITS.items():
         if np.isclose(factor, f, rtol=1e-9):
             return name
-    raise UFFError(f"{where}: dataset 164 length factor {factor} is not one of "
-                   f"{LENGTH_UNITS} (m or mm)")
+    raise UFFError(f"{where}: dataset 164 #0 field length = {factor}; expected the factor of "
+                   f"m or mm, one of {LENGTH_UNITS}")
 
 
 def ordinate_si(record: dict, kind: str, factors: tuple[float, float], where: str):
