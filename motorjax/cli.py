@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import sys
 import tempfile
@@ -28,11 +29,17 @@ def use_all_cpu_cores() -> None:
 
 
 def run(main: Callable[[list[str] | None], int], argv: list[str] | None = None) -> int:
-    """Run ``main`` and turn user mistakes into ``error: …`` on stderr, exit code 2."""
+    """Run ``main`` and turn user mistakes and file-system faults (a missing file, an
+    output folder that is read-only or full) into ``error: …`` on stderr, exit code 2."""
     try:
         return main(argv)
-    except (ConfigError, UsageError, FileNotFoundError, KeyError, ValueError) as exc:
+    except (ConfigError, UsageError, KeyError, ValueError) as exc:
         msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
+        print(f"error: {msg}", file=sys.stderr)
+        return 2
+    except OSError as exc:        # a missing input; an output folder read-only or full
+        where = exc.filename if exc.filename is not None else ""
+        msg = f"{where}: {exc.strerror}" if where and exc.strerror else str(exc)
         print(f"error: {msg}", file=sys.stderr)
         return 2
 
@@ -80,6 +87,20 @@ def fresh_output_folder(path, outputs) -> Path:
     for name in outputs:
         (out / name).unlink(missing_ok=True)
     return out
+
+
+@contextlib.contextmanager
+def output_folder(path, outputs):
+    """:func:`fresh_output_folder`, then the job's block: if it fails (a write refused,
+    a full disk, an interrupt), the ``outputs`` it wrote are removed again, so that no
+    folder looks complete when it is not. Other files (a checkpoint) stay for a resume."""
+    out = fresh_output_folder(path, outputs)
+    try:
+        yield out
+    except BaseException:
+        for name in outputs:
+            (out / name).unlink(missing_ok=True)
+        raise
 
 
 def job_parser(prog: str, doc: str, config_help: str, default_out: str):

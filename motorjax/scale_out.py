@@ -154,13 +154,24 @@ def motor_with(cfg, values: dict):
 
 def sweep_chunk(cfg, values: dict, rpms) -> dict:
     """The steady-state spectra of :func:`motor_with` (``cfg``, ``values``) at ``rpms``,
-    as one vmapped batch: {"rpm", "freq_hz", "amplitude_db", "ok"}."""
-    from motorjax.simulate import sweep
+    as one vmapped batch: {"rpm", "freq_hz", "amplitude_db", "ok"}. A parameter set
+    without a static equilibrium (a NaN parameter ends there too) gives ``ok`` False and
+    NaN levels at every speed; a run that diverges, ``ok`` False at its speed. The other
+    chunks of the job are not affected."""
+    from motorjax.simulate import EquilibriumError, record_lengths, spectrum_frequencies, sweep
 
-    motor = motor_with(cfg, values)
-    res = sweep(motor, np.asarray(rpms, dtype=float))
-    return {"rpm": np.asarray(res.rpm), "freq_hz": np.asarray(res.freq_hz),
-            "amplitude_db": np.asarray(res.amplitude_db), "ok": np.asarray(res.ok)}
+    rpms = np.asarray(rpms, dtype=float)
+    try:
+        res = sweep(motor_with(cfg, values), rpms)
+    except EquilibriumError:
+        pass
+    else:
+        return {"rpm": np.asarray(res.rpm), "freq_hz": np.asarray(res.freq_hz),
+                "amplitude_db": np.asarray(res.amplitude_db), "ok": np.asarray(res.ok)}
+    nominal = motor_with(cfg, {})
+    freq = spectrum_frequencies(nominal, record_lengths(nominal)[1])
+    return {"rpm": rpms, "freq_hz": freq, "amplitude_db": np.full((rpms.size, freq.size), np.nan),
+            "ok": np.zeros(rpms.size, dtype=bool)}
 
 
 def sweep_parameter_sets(cfg, rpms, parameter_sets: list[dict], out_dir, *,

@@ -77,10 +77,28 @@ def static_equilibrium(model: MotorModel, *, rtol: float = 1e-10, atol: float = 
     q_r0 = jnp.array([0.0, y_g, theta_x, 0.0])
     q0 = jnp.concatenate([q_r0, jnp.zeros(model.n_modes)])
     solver = optx.Newton(rtol=rtol, atol=atol)
-    sol = optx.root_find(_rest_residual, solver, q0, args=model, max_steps=200, throw=False)
-    q = eqx.error_if(sol.value, sol.result != optx.RESULTS.successful,
-                     "static equilibrium: Newton did not converge")
+    sol = optx.root_find(_rest_residual, solver, q0, args=model, max_steps=EQUILIBRIUM_STEPS,
+                         throw=False)
+    failed = sol.result != optx.RESULTS.successful
+    if isinstance(failed, jax.core.Tracer):
+        q = eqx.error_if(sol.value, failed, EquilibriumError.MESSAGE)
+    elif bool(failed):
+        raise EquilibriumError(EquilibriumError.MESSAGE)
+    else:
+        q = sol.value
     return jnp.concatenate([q, jnp.zeros_like(q)])
+
+
+EQUILIBRIUM_STEPS = 200
+
+
+class EquilibriumError(ValueError):
+    """No static equilibrium: Newton did not converge (raised where the model's values
+    are known; under ``jit`` the same check is an ``equinox.error_if``)."""
+
+    MESSAGE = (f"static equilibrium: Newton did not converge in {EQUILIBRIUM_STEPS} steps; "
+               "look for a NaN parameter, or bearings that carry no load (clearance and "
+               "preload)")
 
 
 def _max_clearance(model: MotorModel):
@@ -196,16 +214,22 @@ def _check_rpm(rpm):
         raise ValueError(f"rpm must be finite and > 0, got {rpm!r}")
 
 
-def _finish(model, rpm, signal, ok, n_settle):
+def spectrum_frequencies(model: MotorModel, n_samples: int) -> np.ndarray:
+    """The frequencies [Hz] of a steady-state spectrum of ``n_samples`` samples: the FFT
+    grid up to the settings' ``band_hz``."""
     s = model.settings
-    _, amp = amplitude_spectrum(signal, s.sample_hz)
-    freq = np.fft.rfftfreq(signal.shape[-1], 1.0 / s.sample_hz)     # static: also under jit
-    keep = int(np.searchsorted(freq, s.band_hz, side="right"))
-    freq = jnp.asarray(freq)
+    freq = np.fft.rfftfreq(n_samples, 1.0 / s.sample_hz)
+    return freq[:int(np.searchsorted(freq, s.band_hz, side="right"))]
+
+
+def _finish(model, rpm, signal, ok, n_settle):
+    _, amp = amplitude_spectrum(signal, model.settings.sample_hz)
+    freq = jnp.asarray(spectrum_frequencies(model, signal.shape[-1]))   # static: also under jit
+    keep = freq.shape[0]
     t = sample_times(model, n_settle, signal.shape[-1])
     ok = ok & jnp.all(jnp.isfinite(signal), axis=-1)
-    return SteadyState(jnp.asarray(rpm, dtype=jnp.float64), t, signal, freq[:keep],
-                       amp[..., :keep], to_db(amp[..., :keep]), ok, s.sample_hz)
+    return SteadyState(jnp.asarray(rpm, dtype=jnp.float64), t, signal, freq,
+                       amp[..., :keep], to_db(amp[..., :keep]), ok, model.settings.sample_hz)
 
 
 def steady_state(model: MotorModel, rpm, *, method: str = "fixed", y0=None,

@@ -3,7 +3,8 @@
 Runs the steady state at every speed START, START+STEP, …, STOP (STOP included;
 START = STOP gives one speed) as one vmapped batch sharded over the CPU cores, and
 writes ``OUT/campbell.npz`` (arrays ``rpm`` [RPM], ``freq_hz`` [Hz], ``amplitude_db``
-[dB re 1 m/s² peak, Hann window], ``ok`` [bool per RPM]) and ``OUT/campbell.png``.
+[dB re 1 m/s² peak, Hann window], ``ok`` [bool per RPM]) and ``OUT/campbell.png``: both
+or neither (a failed run or write removes them; an old pair is removed when it starts).
 Progress is printed after each chunk of speeds.
 
 ``--workers N`` runs the chunks over a Dask LocalCluster of N worker processes,
@@ -22,9 +23,11 @@ from pathlib import Path
 
 import numpy as np
 
-from motorjax.cli import (UsageError, atomic_write_bytes, atomic_write_npz, run,
+from motorjax.cli import (UsageError, atomic_write_bytes, atomic_write_npz, output_folder, run,
                           use_all_cpu_cores)
 from motorjax.scale_out import SCHEDULER_ENV
+
+OUTPUTS = ("campbell.npz", "campbell.png")
 
 
 def parse_rpm_range(text: str) -> np.ndarray:
@@ -87,7 +90,6 @@ def main(argv: list[str] | None = None) -> int:
     from motorjax.assemble import motor_from_config
     from motorjax.load import load_config
     from motorjax.plots import campbell_png
-    from motorjax.simulate import campbell, sweep
 
     cfg = load_config(args.config)
     model = motor_from_config(cfg)
@@ -97,7 +99,25 @@ def main(argv: list[str] | None = None) -> int:
           f"CPU device(s), {model.settings.settle_s + model.settings.record_s:.2f} s "
           "simulated per speed", flush=True)
     t0 = time.perf_counter()
-    out = Path(args.out)
+    with output_folder(args.out, OUTPUTS) as out:
+        arrays = _spectra(cfg, model, rpms, chunk, out, over_dask, args, t0)
+        atomic_write_npz(out / "campbell.npz", arrays)
+        atomic_write_bytes(out / "campbell.png", campbell_png(
+            arrays["rpm"], arrays["freq_hz"], arrays["amplitude_db"],
+            title=f"Campbell diagram, {Path(args.config).name} (accelerometer on the stator)"))
+    print(f"wrote {out / 'campbell.npz'} and {out / 'campbell.png'} "
+          f"({time.perf_counter() - t0:.1f} s)")
+    failed = [float(r) for r, ok in zip(arrays["rpm"], arrays["ok"]) if not ok]
+    if failed:
+        print(f"error: the run failed (non-finite signal) at RPM {failed}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _spectra(cfg, model, rpms, chunk: int, out: Path, over_dask: bool, args, t0) -> dict:
+    """The Campbell arrays, in this process or over Dask (chunks in ``out/chunks``)."""
+    from motorjax.simulate import campbell, sweep
+
     if over_dask:
         from motorjax.scale_out import dask_client, sweep_parameter_sets
 
@@ -109,23 +129,12 @@ def main(argv: list[str] | None = None) -> int:
             got = sweep_parameter_sets(cfg, rpms, [{}], out / "chunks", speeds_per_chunk=chunk,
                                        client=client, progress=lambda done, total, key:
                                        report(min(done * chunk, len(rpms)), len(rpms)))
-        arrays = {"rpm": got["rpm"], "freq_hz": got["freq_hz"],
-                  "amplitude_db": got["amplitude_db"][0], "ok": got["ok"][0]}
-    else:
-        result = sweep(model, rpms, chunk_size=chunk, progress=_progress(t0))
-        arrays = campbell(result)
-        arrays["ok"] = np.asarray(result.ok)
-    atomic_write_npz(out / "campbell.npz", arrays)
-    atomic_write_bytes(out / "campbell.png", campbell_png(
-        arrays["rpm"], arrays["freq_hz"], arrays["amplitude_db"],
-        title=f"Campbell diagram, {Path(args.config).name} (accelerometer on the stator)"))
-    print(f"wrote {out / 'campbell.npz'} and {out / 'campbell.png'} "
-          f"({time.perf_counter() - t0:.1f} s)")
-    failed = [float(r) for r, ok in zip(arrays["rpm"], arrays["ok"]) if not ok]
-    if failed:
-        print(f"error: the run failed (non-finite signal) at RPM {failed}", file=sys.stderr)
-        return 1
-    return 0
+        return {"rpm": got["rpm"], "freq_hz": got["freq_hz"],
+                "amplitude_db": got["amplitude_db"][0], "ok": got["ok"][0]}
+    result = sweep(model, rpms, chunk_size=chunk, progress=_progress(t0))
+    arrays = campbell(result)
+    arrays["ok"] = np.asarray(result.ok)
+    return arrays
 
 
 if __name__ == "__main__":

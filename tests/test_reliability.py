@@ -12,13 +12,21 @@ import tempfile
 from collections import Counter
 from pathlib import Path
 
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
+import motorjax as mj
+from helpers import run_cli
 from motorjax.faults import config as config_faults
 from motorjax.faults import measurement_set as set_faults
-from motorjax.io import MeasurementError, read_set
+from motorjax.fit import FitError, FitSettings, fit
+from motorjax.fit.optimise import NonFiniteError, compiled, levenberg_marquardt
+from motorjax.io import MeasurementError, MeasurementSet, read_set
 from motorjax.load import load_config
+from motorjax.scale_out import sweep_parameter_sets
+from motorjax.simulate import sweep
+from motorjax.sweep import main as sweep_main
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ROOT / "data" / "atlas_rig"
@@ -110,3 +118,181 @@ def test_damaged_configs_fail_with_one_line_naming_the_key():
             assert outcome == "error", (case, outcome, message)
             mutations[case.mutation] += 1
     assert set(mutations) == set(config_faults.MUTATIONS)
+
+
+# --------------------------------------------------------------- failing numerics in a batch
+
+SHORT = {"simulation": {"settle_s": 0.02, "ramp_s": 0.01, "record_s": 0.02}}
+
+
+@pytest.mark.slow
+def test_a_diverging_speed_is_marked_and_the_other_speeds_are_unaffected():
+    """At 3e6 RPM the unbalance force (∝ Ω²) drives the Hertz contacts past RK4's
+    stability limit: that speed is ok = False; the others match a sweep without it to
+    the vmapped-vs-loop tolerance of tests/test_simulate.py (1e-9)."""
+    model = mj.atlas_example(**SHORT)
+    both = sweep(model, [3000.0, 10000.0, 3.0e6])
+    alone = sweep(model, [3000.0, 10000.0])
+    assert both.failures() == [3.0e6]
+    assert bool(jnp.all(alone.ok))
+    np.testing.assert_allclose(np.asarray(both.acceleration[:2]), np.asarray(alone.acceleration),
+                               rtol=1e-9, atol=1e-12)
+
+
+def test_parameter_sets_without_equilibrium_are_marked_and_the_others_are_unaffected(tmp_path):
+    """NaN parameters in a tolerance study: the NaN modulus leaves Newton without an
+    equilibrium, the NaN 6X force a non-finite signal; both sets are ok = False with NaN
+    levels, and the good set is what it is alone."""
+    cfg = mj.atlas_config(**SHORT)
+    rpms = np.array([9000.0, 10000.0])
+    sets = [{}, {"armature_modulus_pa": float("nan")}, {"tangential_6x_n": float("nan")}]
+    got = sweep_parameter_sets(cfg, rpms, sets, tmp_path / "all", speeds_per_chunk=2)
+    alone = sweep_parameter_sets(cfg, rpms, sets[:1], tmp_path / "alone", speeds_per_chunk=2)
+    assert got["ok"].tolist() == [[True, True], [False, False], [False, False]]
+    assert np.isnan(got["amplitude_db"][1:]).all()
+    np.testing.assert_array_equal(got["amplitude_db"][0], alone["amplitude_db"][0])
+
+
+def test_a_motor_without_static_equilibrium_is_a_one_line_error(tmp_path):
+    """No gravity and no preload: the bearings carry no load and Newton cannot converge.
+    The sweep command says so in one line and writes nothing."""
+    config = tmp_path / "floating.toml"
+    config.write_text(f'base = "{ROOT / "configs" / "atlas.toml"}"\n[simulation]\n'
+                      'gravity_m_s2 = 0.0\n[bearing]\naxial_preload_n = 0.0\n')
+    code, _, err = run_cli(sweep_main, config, "--rpm", "10000:10000:1", "--out", tmp_path / "out")
+    assert code == 2 and err.count("\n") == 1, err
+    assert err.startswith("error: static equilibrium: Newton did not converge in 200 steps")
+    assert not (tmp_path / "out" / "campbell.npz").exists()
+
+
+def test_levenberg_marquardt_stops_on_a_nan_jacobian_naming_its_column():
+    """A Jacobian whose second column is NaN (injected): the run stops there, not at a
+    NaN step nor at a "local minimum" after its retries fail; a residual that is NaN
+    at the start stops it too."""
+    def residual(u):
+        return jnp.stack([u[0] - 1.0, u[1] + 1.0])
+    res, jac = compiled(residual)
+    with pytest.raises(NonFiniteError, match=r"Jacobian holds NaN or inf in column\(s\) \[1\] "
+                                             r"at iteration 0"):
+        levenberg_marquardt(residual, np.array([0.5, 0.0]),
+                            functions=(res, lambda u: jac(u).at[:, 1].set(jnp.nan)))
+    with pytest.raises(NonFiniteError, match="residual holds NaN or inf"):
+        levenberg_marquardt(lambda u: u / 0.0, np.array([0.0]))
+
+
+@pytest.mark.slow
+def test_a_fit_stage_whose_jacobian_holds_nan_stops_with_a_clear_error(monkeypatch, tmp_path):
+    """A fault injected into the stage's compiled Jacobian (its first column NaN): the
+    job stops with a FitError naming stage, start and parameter, and no result."""
+    from motorjax.fit import job
+
+    def nan_first_column(residual):
+        res, jac = compiled(residual)
+        return res, lambda u: jac(u).at[:, 0].set(jnp.nan)
+    monkeypatch.setattr(job, "compiled", nan_first_column)
+    cfg = load_config(ROOT / "configs" / "atlas.toml")
+    data = read_set(SHIPPED)
+    frf = MeasurementSet("frf_only", tuple(r for r in data.records
+                                           if r.kind in ("frf", "coherence")), data.nodes)
+    with pytest.raises(FitError, match=r"stage \w+, start 1: the Jacobian holds NaN or inf in "
+                                       r"column\(s\) \[0\] at iteration 0 \(parameters "
+                                       r"\['damping_ratio'\]\); the fit stops"):
+        fit(cfg, frf, settings=FitSettings(free=("damping_ratio",), max_iterations=2),
+            out_dir=tmp_path, search=False, progress=lambda *_: None)
+
+
+# --------------------------------------------------------------- resource faults
+
+@pytest.fixture()
+def short_config(tmp_path):
+    path = tmp_path / "short.toml"
+    path.write_text(f'base = "{ROOT / "configs" / "atlas.toml"}"\n[simulation]\n'
+                    "settle_s = 0.02\nramp_s = 0.01\nrecord_s = 0.02\n")
+    return path
+
+
+def _refuse_writes_in(monkeypatch, folder: Path, *, from_write: int, error: OSError):
+    """Fault injection into the atomic writer (motorjax.cli): from the ``from_write``-th
+    file written in ``folder`` on, creating (EACCES: a read-only folder) or writing
+    (ENOSPC: a full disk) fails. Files elsewhere are not touched. (As root, chmod
+    cannot make a folder read-only, hence the injection.)"""
+    import os
+    import tempfile as tf
+
+    real_mkstemp, real_fdopen, ours, count = tf.mkstemp, os.fdopen, set(), [0]
+
+    def mkstemp(*a, dir=None, **kw):
+        if dir is not None and Path(dir).resolve() == folder.resolve():
+            count[0] += 1
+            if count[0] >= from_write and error.errno == 13:
+                raise error
+            fd, name = real_mkstemp(*a, dir=dir, **kw)
+            if count[0] >= from_write:
+                ours.add(fd)
+            return fd, name
+        return real_mkstemp(*a, dir=dir, **kw)
+
+    class FullDisk:
+        def __init__(self, fh):
+            self.fh = fh
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            self.fh.close()
+
+        def write(self, data):
+            raise error
+
+    def fdopen(fd, *a, **kw):
+        fh = real_fdopen(fd, *a, **kw)
+        return FullDisk(fh) if fd in ours else fh
+    monkeypatch.setattr(tf, "mkstemp", mkstemp)
+    monkeypatch.setattr(os, "fdopen", fdopen)
+
+
+def _leftovers(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.iterdir()) if folder.exists() else []
+
+
+def test_a_read_only_output_folder_is_a_one_line_error_and_leaves_nothing(
+        short_config, tmp_path, monkeypatch):
+    out = tmp_path / "out"
+    out.mkdir()
+    _refuse_writes_in(monkeypatch, out, from_write=1,
+                      error=PermissionError(13, "Permission denied", str(out)))
+    code, _, err = run_cli(sweep_main, short_config, "--rpm", "10000:10000:1", "--out", out)
+    assert code == 2 and err == f"error: {out}: Permission denied\n"
+    assert _leftovers(out) == []
+
+
+def test_a_full_disk_removes_the_outputs_already_written(short_config, tmp_path, monkeypatch):
+    """campbell.npz is written, then the disk is full for campbell.png: neither is left
+    (nor the stale pair of an earlier run, removed when the run starts)."""
+    out = tmp_path / "out"
+    out.mkdir()
+    for name in ("campbell.npz", "campbell.png"):
+        (out / name).write_text("stale")
+    _refuse_writes_in(monkeypatch, out, from_write=2,
+                      error=OSError(28, "No space left on device", str(out / "campbell.png")))
+    code, _, err = run_cli(sweep_main, short_config, "--rpm", "10000:10000:1", "--out", out)
+    assert code == 2 and err == f"error: {out / 'campbell.png'}: No space left on device\n"
+    assert _leftovers(out) == []
+
+
+@pytest.mark.parametrize("damage", ["missing", "truncated"])
+def test_a_missing_or_truncated_housing_file_is_a_one_line_error(tmp_path, damage):
+    housing = tmp_path / "housing"
+    housing.mkdir()
+    if damage == "truncated":
+        data = (ROOT / "data" / "housing" / "housing.npz").read_bytes()
+        (housing / "housing.npz").write_bytes(data[:len(data) // 3])
+    config = tmp_path / "c.toml"
+    config.write_text(f'base = "{ROOT / "configs" / "atlas.toml"}"\n[flexbody]\n'
+                      f'reduced_model_dir = "{housing}"\n')
+    code, _, err = run_cli(sweep_main, config, "--rpm", "10000:10000:1", "--out",
+                           tmp_path / "out")
+    assert code == 2 and err.count("\n") == 1 and str(housing / "housing.npz") in err, err
+    assert ("reduced model missing" if damage == "missing" else "cannot read as .npz") in err
+    assert _leftovers(tmp_path / "out") == []

@@ -25,7 +25,7 @@ import sys
 from pathlib import Path
 
 from motorjax.cli import (UsageError, atomic_write_bytes, data_dir_of, elapsed_logger,
-                          fresh_output_folder, job_parser, run)
+                          job_parser, output_folder, run)
 
 OUTPUTS = ("diagnosis.json", "report.md", "residual_map.png", "ranking.png")
 THESIS_OUTPUTS = ("diagnosis.json", "report.md", "assembly_modes.png", "ranking.png",
@@ -60,15 +60,15 @@ def main(argv: list[str] | None = None) -> int:
     steps = STEPS if args.steps is None else args.steps
     if steps < 1:
         raise UsageError(f"--steps {steps}: expected a whole number ≥ 1")
-    out = fresh_output_folder(args.out, OUTPUTS)
     log = elapsed_logger()
-    d = diagnose(cfg, data, candidates=only, out_dir=out, resume=args.resume, progress=log,
-                 steps=steps)
-    atomic_write_bytes(out / "residual_map.png", report.residual_map_png(
-        d["residual_map"], f"Gap of {Path(cfg.source).name} on {data.name} after its fit"))
-    atomic_write_bytes(out / "ranking.png", report.ranking_png(d))
-    atomic_write_bytes(out / "report.md", report.markdown(d).encode())
-    atomic_write_bytes(out / "diagnosis.json", json.dumps(d, indent=1).encode())
+    with output_folder(args.out, OUTPUTS) as out:
+        d = diagnose(cfg, data, candidates=only, out_dir=out, resume=args.resume,
+                     progress=log, steps=steps)
+        atomic_write_bytes(out / "residual_map.png", report.residual_map_png(
+            d["residual_map"], f"Gap of {Path(cfg.source).name} on {data.name} after its fit"))
+        atomic_write_bytes(out / "ranking.png", report.ranking_png(d))
+        atomic_write_bytes(out / "report.md", report.markdown(d).encode())
+        atomic_write_bytes(out / "diagnosis.json", json.dumps(d, indent=1).encode())
     log(f"verdict: {d['verdict']}; wrote {out / 'diagnosis.json'} and {out / 'report.md'}")
     return 0
 
@@ -86,14 +86,14 @@ def _thesis(cfg, args) -> int:
         thesis_candidates(cfg, only)         # a bad --candidates fails before any output
     except ValueError as e:
         raise UsageError(str(e)) from None
-    out = fresh_output_folder(args.out, THESIS_OUTPUTS)
     log = elapsed_logger()
-    d = diagnose_thesis(cfg, candidates=only, progress=log)
-    atomic_write_bytes(out / "assembly_modes.png", thesis_report.modes_png(d))
-    atomic_write_bytes(out / "ranking.png", report.ranking_png(d))
-    atomic_write_bytes(out / "sidebands.png", thesis_report.sidebands_png(d))
-    atomic_write_bytes(out / "report.md", thesis_report.markdown(d).encode())
-    atomic_write_bytes(out / "diagnosis.json", json.dumps(d, indent=1).encode())
+    with output_folder(args.out, THESIS_OUTPUTS) as out:
+        d = diagnose_thesis(cfg, candidates=only, progress=log)
+        atomic_write_bytes(out / "assembly_modes.png", thesis_report.modes_png(d))
+        atomic_write_bytes(out / "ranking.png", report.ranking_png(d))
+        atomic_write_bytes(out / "sidebands.png", thesis_report.sidebands_png(d))
+        atomic_write_bytes(out / "report.md", thesis_report.markdown(d).encode())
+        atomic_write_bytes(out / "diagnosis.json", json.dumps(d, indent=1).encode())
     log(f"verdict: {d['verdict']}; wrote {out / 'diagnosis.json'} and {out / 'report.md'}")
     return 0
 

@@ -17,8 +17,8 @@ import json
 import sys
 from pathlib import Path
 
-from motorjax.cli import (atomic_write_bytes, data_dir_of, elapsed_logger, fresh_output_folder,
-                          job_parser, run)
+from motorjax.cli import (atomic_write_bytes, data_dir_of, elapsed_logger, job_parser,
+                          output_folder, run)
 
 OUTPUTS = ("fit.json", "report.md", "frf_overlay.png", "spectrum_overlay.png")
 
@@ -40,11 +40,12 @@ def main(argv: list[str] | None = None) -> int:
         return _thesis(cfg, Path(args.out))
     settings = cfg.fit or FitSettings()
     data = read_set(data_dir_of(args, cfg))
-    out = fresh_output_folder(args.out, OUTPUTS)
     log = elapsed_logger()
     from motorjax.fit.job import fit
-    result = fit(cfg, data, settings=settings, out_dir=out, resume=args.resume, progress=log)
-    write_outputs(out, result, cfg, data, log)
+    with output_folder(args.out, OUTPUTS) as out:
+        result = fit(cfg, data, settings=settings, out_dir=out, resume=args.resume,
+                     progress=log)
+        write_outputs(out, result, cfg, data, log)
     (out / ".checkpoint.json").unlink(missing_ok=True)
     for m in result.messages:
         print(f"warning: {m}", file=sys.stderr)

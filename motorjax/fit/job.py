@@ -54,7 +54,7 @@ from motorjax.fit.modal import distinct_damping, mean_damping_error, median_damp
     record_modes
 from motorjax.fit.model import FitModel
 from motorjax.fit.search import multi_starts
-from motorjax.fit.optimise import LMState, compiled, levenberg_marquardt
+from motorjax.fit.optimise import LMState, NonFiniteError, compiled, levenberg_marquardt
 from motorjax.fit.settings import FitSettings
 from motorjax.io import COHERENCE, FIT, FRF, HAMMER_PARTS, MOTOR, ROLES, SPECTRUM
 from motorjax.parameters import MODULI, PARAMETERS, effect_of, internal_values, \
@@ -573,10 +573,17 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
         progress(f"{stage_spec.name}: fitting {free} from {len(stage.starts)} start(s)")
         while state["start"] < len(stage.starts):
             lm = LMState.from_json(state["lm"]) if state["lm"] is not None else None
-            st, jac = levenberg_marquardt(stage.residual, stage.starts[state["start"]],
-                                          max_iterations=settings.max_iterations,
-                                          tol=settings.tolerance, resume=lm, checkpoint=save,
-                                          progress=report, functions=stage.functions)
+            try:
+                st, jac = levenberg_marquardt(stage.residual, stage.starts[state["start"]],
+                                              max_iterations=settings.max_iterations,
+                                              tol=settings.tolerance, resume=lm,
+                                              checkpoint=save, progress=report,
+                                              functions=stage.functions)
+            except NonFiniteError as exc:
+                names = [free[k] for k in exc.columns]
+                raise FitError(f"stage {stage_spec.name}, start {state['start'] + 1}: {exc}"
+                               f"{f' (parameters {names})' if names else ''}; the fit stops "
+                               "here, its checkpoint is kept") from None
             stage.jacobians[state["start"]] = np.asarray(jac)
             state["finals"].append(st.to_json())
             state["start"], state["lm"] = state["start"] + 1, None

@@ -6,7 +6,9 @@ step solves (JᵀJ + λ diag(JᵀJ)) δ = −Jᵀr (Marquardt's scaling; Nocedal
 Numerical Optimization, 2006, Sec. 10.3). A step that lowers the cost is accepted
 and λ is divided by 3; otherwise λ is multiplied by 4 and the step retried.
 Convergence: an accepted step lowering the cost by less than ``tol`` (relative), or a
-vanishing gradient; no step lowering the cost even at large λ ends the run too. The state after every iteration
+vanishing gradient; no step lowering the cost even at large λ ends the run too. A
+residual or Jacobian holding NaN or inf stops the run with :class:`NonFiniteError`
+(never a NaN step, nor a "local minimum" that is none). The state after every iteration
 is handed to ``checkpoint(state)``; passing that state back as ``resume`` continues
 exactly where the run stopped (the iteration is deterministic).
 """
@@ -40,6 +42,23 @@ class LMState:
         return cls(**d)
 
 
+class NonFiniteError(FloatingPointError):
+    """The residual or the Jacobian holds NaN or inf; ``columns``: the Jacobian's
+    non-finite columns (the parameters' positions), empty for the residual."""
+
+    def __init__(self, what: str, iteration: int, columns=()):
+        self.what, self.iteration, self.columns = what, iteration, tuple(columns)
+        where = f" in column(s) {list(self.columns)}" if self.columns else ""
+        super().__init__(f"the {what} holds NaN or inf{where} at iteration {iteration}")
+
+
+def _finite_jacobian(j: np.ndarray, iteration: int) -> np.ndarray:
+    bad = np.flatnonzero(~np.all(np.isfinite(j), axis=0))
+    if bad.size:
+        raise NonFiniteError("Jacobian", iteration, bad.tolist())
+    return j
+
+
 def compiled(residual) -> tuple:
     """(jit(r), jit(∂r/∂u)): build them once for a problem fitted from several starts
     and pass them to :func:`levenberg_marquardt` each time; every new ``jax.jacfwd``
@@ -60,10 +79,10 @@ def levenberg_marquardt(residual, u0, *, max_iterations: int = 25, tol: float = 
     st.evaluations += 1
     st.cost = 0.5 * float(r @ r)
     if not np.isfinite(st.cost):
-        raise FloatingPointError("the residual is not finite at the start point")
+        raise NonFiniteError("residual", st.iteration)
     if not st.history:
         st.history.append({"iteration": 0, "cost": st.cost, "u": list(u)})
-    j = np.asarray(jac_fn(jnp.asarray(u)))
+    j = _finite_jacobian(np.asarray(jac_fn(jnp.asarray(u))), st.iteration)
     st.jacobians += 1
     while not st.converged and st.iteration < max_iterations:
         g = j.T @ r
@@ -98,7 +117,7 @@ def levenberg_marquardt(residual, u0, *, max_iterations: int = 25, tol: float = 
         if decrease < tol:
             st.converged, st.reason = True, "relative cost decrease below tolerance"
         else:
-            j = np.asarray(jac_fn(jnp.asarray(u)))
+            j = _finite_jacobian(np.asarray(jac_fn(jnp.asarray(u))), st.iteration)
             st.jacobians += 1
         if progress is not None:
             progress(st)
@@ -106,5 +125,5 @@ def levenberg_marquardt(residual, u0, *, max_iterations: int = 25, tol: float = 
             checkpoint(st)
     if not st.converged:
         st.reason = f"iteration cap ({max_iterations}) reached"
-    j = np.asarray(jac_fn(jnp.asarray(u)))
+    j = _finite_jacobian(np.asarray(jac_fn(jnp.asarray(u))), st.iteration)
     return st, j

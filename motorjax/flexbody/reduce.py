@@ -24,6 +24,8 @@ with one basis T for the whole declared parameter range.
 
 from __future__ import annotations
 
+import zipfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -393,7 +395,7 @@ def load_reduced(path) -> ReducedModel:
     else:
         try:
             data = dict(np.load(path, allow_pickle=False))
-        except (OSError, ValueError) as exc:
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
             raise ReducedModelError(f"{where}: cannot read as .npz ({exc})") from None
 
     def get(key):
