@@ -6,6 +6,8 @@ of the right ways (motorjax.faults): read exactly as before, or a one-line error
 names file, record or line, and field (key, for configs).
 """
 
+import json
+import random
 import subprocess
 import sys
 import tempfile
@@ -20,6 +22,7 @@ import motorjax as mj
 from helpers import run_cli
 from motorjax.faults import config as config_faults
 from motorjax.faults import measurement_set as set_faults
+from motorjax.faults.interrupt import differences, example_jobs, kill_and_resume, run
 from motorjax.fit import FitError, FitSettings, fit
 from motorjax.fit.optimise import NonFiniteError, compiled, levenberg_marquardt
 from motorjax.io import MeasurementError, MeasurementSet, read_set
@@ -296,3 +299,19 @@ def test_a_missing_or_truncated_housing_file_is_a_one_line_error(tmp_path, damag
     assert code == 2 and err.count("\n") == 1 and str(housing / "housing.npz") in err, err
     assert ("reduced model missing" if damage == "missing" else "cannot read as .npz") in err
     assert _leftovers(tmp_path / "out") == []
+
+
+# --------------------------------------------------------------- interrupted jobs
+
+@pytest.mark.slow
+def test_a_fit_killed_with_sigkill_resumes_to_the_same_result(tmp_path):
+    """One seeded kill of bench/kill_resume.py's five (the fit of the KT cover): the
+    folder does not look finished after the kill, and the resumed fit.json equals the
+    unbroken one to 1e-10 relative (the bench's figure, docs/reliability.md)."""
+    job = example_jobs(tmp_path, SHIPPED, ROOT / "configs" / "atlas.toml")["fit"]
+    whole = run(job, tmp_path / "unbroken")
+    reference = (tmp_path / "unbroken" / "fit.json").read_text()
+    after = random.Random(0).uniform(0.3, 0.9) * whole
+    got = kill_and_resume(job, tmp_path / "killed", after)
+    assert not got["finished_before_kill"] and not got["complete_after_kill"]
+    assert differences(json.loads(reference), got["result"], 1e-10) == []

@@ -62,7 +62,8 @@ from motorjax.fit.thesis import THESIS_ERRORS, calibrated_components, load_refer
 from motorjax.flexbody.calibration import pair_first_modes
 from motorjax.flexbody.nodes import ACCELEROMETER
 from motorjax.parameters import MODULI, PARAMETERS, config_values, internal_values
-from motorjax.simulate import record_lengths, static_equilibrium, steady_state
+from motorjax.simulate import EquilibriumError, record_lengths, static_equilibrium, \
+    steady_state
 
 FIT_MODES = (0, 1)                 # assembly modes 1–2: the fit records
 HELDOUT_MODES = (2, 3)             # modes 3–4: held out
@@ -321,10 +322,10 @@ def refit_running(cfg, cand: str, progress=print) -> dict:
     vals, p = config_values(fm.cfg), PARAMETERS[name]
 
     def point(value):
-        r, spacing = _sidebands_at(fm, vals, name, value)
         try:
+            r, spacing = _sidebands_at(fm, vals, name, value)
             res = np.asarray(r(_internal([name], {name: value})))
-        except eqx.EquinoxRuntimeError as e:       # e.g. no static equilibrium in the gap
+        except (eqx.EquinoxRuntimeError, EquilibriumError) as e:   # no equilibrium in the gap
             progress(f"running: {cand}: {name} = {value:.3g} {p.unit}: {_runtime_message(e)}")
             return {"value": value, "failed": _runtime_message(e)}
         out = {"value": value, "levels_db": _levels_db(res), "spacing_hz": spacing,

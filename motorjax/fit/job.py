@@ -548,11 +548,14 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
     ckpt_path = Path(out_dir) / ".checkpoint.json" if out_dir is not None else None
     state = {"values": dict(initial), "stage": 0, "lm": None, "start": 0, "finals": [],
              "stages": []}
-    if resume:
-        if ckpt_path is None or not ckpt_path.exists():
-            raise FitError(f"--resume: no checkpoint {ckpt_path} to resume from")
+    if resume and ckpt_path is None:
+        raise FitError("resume needs the output folder that holds the checkpoint")
+    if resume and ckpt_path.exists():
         state = json.loads(ckpt_path.read_text())
         progress(f"resuming at stage {state['stage'] + 1}")
+    elif resume:
+        progress(f"no checkpoint {ckpt_path} (stopped before its first iteration): "
+                 "starting from the beginning")
     before = metrics(fm, jvals(initial), data)
     for i_stage, stage_spec, free in plan:
         if i_stage < state["stage"]:
