@@ -13,6 +13,7 @@ import pytest
 
 from motorjax import load_config
 from motorjax.diagnose import diagnose, report
+from motorjax.diagnose.job import needed_decrease, worth_refitting
 from motorjax.diagnose.screen import score_statistic
 from motorjax.io import MeasurementSet, read_set
 from motorjax.rig import HAMMER_TESTS, hammer_record
@@ -276,3 +277,24 @@ def test_a_refit_starts_strictly_inside_the_bounds_where_the_base_fit_ended_on_o
     assert start_inside("damping_ratio", 0.02) == 0.02   # inside already: unchanged
     c = PARAMETERS["joint_compliance.kt_compliance_m3_per_n"]
     assert start_inside(c.name, 0.0, effect=True) > START_FLOOR * c.hi
+
+
+def test_a_significant_best_screen_is_refitted_even_under_the_predicted_decrease():
+    """misalignment-large-0 of the benchmark: ranked first at p = 3.7e-5 with a
+    first-order decrease of 23.2 noise units, under the 3 ln n − 10 its three
+    parameters need; it is refitted. A best screen that is not significant at 1 % over
+    the five candidates (p = 0.01) and under the gate is not."""
+    n = 10**6
+    gate = needed_decrease(3, n)
+    assert 23.2 < gate
+    screens = [{"effect": "misalignment", "screen_score": 23.2, "p_value": 3.7e-5,
+                "parameters": ["a", "b", "c"]},
+               {"effect": "outer_race_defect", "screen_score": 0.26, "p_value": 0.61,
+                "parameters": ["d"]}] + \
+        [{"effect": f"x{i}", "screen_score": 0.1, "p_value": 0.9, "parameters": ["e"]}
+         for i in range(3)]
+    assert [s["effect"] for s in worth_refitting(screens, n)] == ["misalignment"]
+    weak = [dict(screens[0], p_value=0.01)] + screens[1:]
+    assert worth_refitting(weak, n) == []
+    passing = [dict(screens[0], screen_score=gate + 1.0)] + screens[1:]
+    assert [s["effect"] for s in worth_refitting(passing, n)] == ["misalignment"]

@@ -112,9 +112,10 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
     for name in free:                    # the base fit may have ended on a bound
         vals[name] = start_inside(name, vals[name])
     if EFFECTS[screened.effect].structural:
+        # every value, not only the free ones: the fixed ones are the base fit's (its
+        # earlier stages' moduli), not the config's; the refit is judged at ``vals``
         settings = dataclasses.replace(cfg.fit or FitSettings(), free=tuple(free),
-                                       initial={n: vals[n] for n in free},
-                                       max_iterations=max_iterations)
+                                       initial=dict(vals), max_iterations=max_iterations)
         res = fit(cfg_c, data, settings=settings, progress=lambda m: progress(
             f"refit {screened.effect}: {m}"))
         vals.update({n: p["value"] for n, p in res.parameters.items()})

@@ -9,9 +9,15 @@
 4. **Refits** of the ``top`` best-screened candidates (all of them for ``top=None``: the
    brute force the screen is measured against), ranked by ΔQBIC, with the gap on fit
    and held-out records before and after; the verdict (:mod:`motorjax.diagnose.attribute`).
-   A candidate is refitted only if its screen score reaches the χ² decrease the verdict
+   A candidate is refitted if its screen score reaches the χ² decrease the verdict
    needs, k ln n − EVIDENCE (:func:`needed_decrease`): the score is that decrease to
    first order, and a refit that cannot be named costs minutes (a running one 5–10).
+   The best-screened candidate is refitted too if its score is significant at
+   SCREEN_LEVEL over the candidates (Bonferroni): the first-order prediction falls
+   short for a large effect on a nonlinear feature. On the benchmark's large
+   misalignment (2X force 10 N) the 2X level in dB is far from linear in the force:
+   the screen ranked it first at p = 4e-5 but predicted 23 noise units, under the 39
+   its three parameters need, and the case ended "unexplained" without a refit.
 
 5. **Forward selection** (``steps`` > 1). Several effects may be missing at once, and a
    large one masks the others: the shipped data lack the joints' compliance, the
@@ -51,6 +57,7 @@ from motorjax.fit.settings import FitSettings
 from motorjax.io import FIT, HAMMER_PARTS, HELDOUT
 
 TOP = 3                       # candidates refitted after the screen
+SCREEN_LEVEL = 0.01           # the best screen is refitted if p < this / candidates
 STEPS = 3                     # effects added one at a time at most (forward selection)
 REFIT_ITERATIONS = 12         # per stage: the refit starts next to its minimum
 STATE = ".diagnose_state.json"
@@ -164,8 +171,7 @@ def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
     screens = sorted(state["screens"].values(), key=lambda s: -s["screen_score"])
     screens = [s for s in screens if s["effect"] in names]
     chosen = [s for s in screens if s["screen_score"] > 0] if top is None else \
-        [s for s in screens if s["screen_score"] >= needed_decrease(len(s["parameters"]),
-                                                                     gap0.n_fit)][:top]
+        worth_refitting(screens, gap0.n_fit)[:top]
     for s in chosen:
         if s["effect"] not in state["refits"]:
             progress(f"refitting {s['effect']} (screen score {s['screen_score']:.4g})")
@@ -201,6 +207,15 @@ def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
                                         "error_db": _nulls(rmap["orders"][2])}},
             "refit_values": {e: r["values"] for e, r in state["refits"].items() if "values" in r},
             "refit_gaps": {e: r["gap"] for e, r in state["refits"].items() if "gap" in r}}
+
+
+def worth_refitting(screens: list, n: int) -> list:
+    """The screens (best first) whose refit may name their effect: the best one if
+    significant at SCREEN_LEVEL / (number of candidates), then every one whose score
+    reaches :func:`needed_decrease` (module docstring, step 4)."""
+    best = [s for s in screens[:1] if s["p_value"] < SCREEN_LEVEL / len(screens)]
+    gated = [s for s in screens if s["screen_score"] >= needed_decrease(len(s["parameters"]), n)]
+    return best + [s for s in gated if s not in best]
 
 
 def needed_decrease(k: int, n: int) -> float:
