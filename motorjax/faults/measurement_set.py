@@ -255,8 +255,7 @@ def base_case(source: Path, folder: Path, file: str) -> None:
     """``folder``: ``file``, the nodes file and the manifest cut down to ``file``."""
     folder.mkdir(parents=True, exist_ok=True)
     text = (source / "manifest.toml").read_text()
-    nodes = re.search(r'^nodes_file = "([^"]*)"$', text, re.M).group(1)
-    for name in {file, nodes}:
+    for name in {file, _nodes_file(source)}:
         shutil.copyfile(source / name, folder / name)
     (folder / "manifest.toml").write_text(manifest_for(text, file))
 
