@@ -33,13 +33,11 @@ def run(main: Callable[[list[str] | None], int], argv: list[str] | None = None) 
     output folder that is read-only or full) into ``error: …`` on stderr, exit code 2."""
     try:
         return main(argv)
-    except (ConfigError, UsageError, KeyError, ValueError) as exc:
-        msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
-        print(f"error: {msg}", file=sys.stderr)
-        return 2
-    except OSError as exc:        # a missing input; an output folder read-only or full
-        where = exc.filename if exc.filename is not None else ""
-        msg = f"{where}: {exc.strerror}" if where and exc.strerror else str(exc)
+    except (ConfigError, UsageError, KeyError, ValueError, OSError) as exc:
+        if isinstance(exc, OSError) and exc.filename is not None and exc.strerror:
+            msg = f"{exc.filename}: {exc.strerror}"   # a missing input; a read-only/full folder
+        else:
+            msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
         print(f"error: {msg}", file=sys.stderr)
         return 2
 
