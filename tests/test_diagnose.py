@@ -14,6 +14,7 @@ import pytest
 from motorjax import load_config
 from motorjax.diagnose import diagnose, report
 from motorjax.diagnose.job import needed_decrease, worth_refitting
+from motorjax.diagnose.profile import largest_on_scale
 from motorjax.diagnose.screen import score_statistic
 from motorjax.io import MeasurementSet, read_set
 from motorjax.rig import HAMMER_TESTS, hammer_record
@@ -139,6 +140,7 @@ def test_a_withheld_joint_compliance_is_named_and_shrinks_the_held_out_gap(tmp_p
     best = d["ranking"][0]
     assert best["effect"] == "joint_compliance" and best["delta_qbic"] < -10
     assert best["heldout_shrink"] > 0.7
+    assert best["profile_decrease"] > 0                  # the nonlinear cost falls along the step
     assert d["gap"]["fit_noise_ratio"] > 2.0                     # a real gap before
     top = [f for f in d["localization"] if f["role"] == "fit" and f["share"]][0]
     assert top["part"] == "assembly" and top["feature"] == "FRF band"
@@ -298,3 +300,46 @@ def test_a_significant_best_screen_is_refitted_even_under_the_predicted_decrease
     assert worth_refitting(weak, n) == []
     passing = [dict(screens[0], screen_score=gate + 1.0)] + screens[1:]
     assert [s["effect"] for s in worth_refitting(passing, n)] == ["misalignment"]
+
+
+@pytest.mark.parametrize("peak, t_max, expected", [
+    (20.0, 1e3, 27.0),          # upwards: 1, 3, 9, 27, 81 (lower than 27): stop
+    (0.05, 1e3, 1 / 27),        # 3 is lower than 1: downwards to 1/27, 1/81 lower: stop
+    (20.0, 5.0, 9.0),           # past the range at t = 5 only one step beyond is taken
+])
+def test_the_profile_follows_the_step_while_the_decrease_grows(peak, t_max, expected):
+    """A decrease with one maximum at t = ``peak`` (log-quadratic): the profile stops
+    after the first point that is not better, and finds the power of 3 nearest the
+    peak that lies within one factor past the range."""
+    calls = []
+
+    def decrease(t):
+        calls.append(t)
+        return 5.0 - np.log(t / peak) ** 2
+
+    seen = largest_on_scale(decrease, t_max)
+    best = max(seen, key=seen.get)
+    assert best == pytest.approx(expected)
+    assert len(calls) == len(set(calls)) == len(seen) <= 10
+
+
+def test_a_screen_under_the_gate_is_refitted_when_its_profile_reaches_it():
+    """race_waviness-large-0 of the benchmark: the waviness screened 9.43 (p = 0.0021,
+    not significant at 1 % over five candidates), under ln n − 10 for n = 15 535 fit
+    residuals; the outer-race defect screened 92.9. A profile that finds a decrease
+    past the gate brings the waviness into the refits; one that does not, leaves it out."""
+    n = 15535
+    gate = needed_decrease(1, n)
+    assert 9.43 < gate
+    screens = [{"effect": "outer_race_defect", "screen_score": 92.9, "p_value": 5e-22,
+                "parameters": ["d"]},
+               {"effect": "race_waviness", "screen_score": 9.43, "p_value": 0.0021,
+                "parameters": ["a"]},
+               {"effect": "misalignment", "screen_score": 0.2, "p_value": 0.98,
+                "parameters": ["a", "b", "c"]}]
+    assert [s["effect"] for s in worth_refitting(screens, n)] == ["outer_race_defect"]
+    found = {"race_waviness": {"decrease": 3.0 * gate}}
+    assert [s["effect"] for s in worth_refitting(screens, n, found)] == \
+        ["outer_race_defect", "race_waviness"]
+    short = {"race_waviness": {"decrease": 0.5 * gate}}
+    assert [s["effect"] for s in worth_refitting(screens, n, short)] == ["outer_race_defect"]

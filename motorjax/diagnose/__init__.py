@@ -7,6 +7,7 @@ module             role
 ``gap``            the gap as labelled standardised residuals, one block per record
 ``localize``       the residuals grouped into physical features, ranked by share
 ``screen``         the score test of a candidate effect at the fitted point (no refit)
+``profile``        the nonlinear cost along a screen's step: the refit gate and start
 ``attribute``      refit of a candidate, ΔQBIC, held-out shrink, the verdict
 ``job``            the diagnosis: base fit → localisation → screen → refit → verdict
 ``report``         report.md, the residual map and the ranking plots

@@ -1,7 +1,8 @@
 """Refit a screened candidate, rank by a model-selection criterion, give the verdict.
 
 **Refit.** The candidate's effect is switched on and its screened parameters are freed
-beside the model class's, started where the screen put it; the stages from the one that
+beside the model class's, started where the screen put it (or, if it was profiled, at the
+profile's best point, :mod:`motorjax.diagnose.profile`); the stages from the one that
 fits the effect onwards run again from the base fit's values (:func:`refit`).
 
 **Criterion.** A quasi-likelihood BIC (Schwarz 1978; the quasi form divides the χ² by
@@ -88,8 +89,10 @@ def gap_of(fm, data, values: dict, base: list[BaseStage], averages: int,
 
 
 def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, averages: int,
-          max_iterations: int, progress=lambda m: None) -> tuple[dict, FitModel]:
-    """(values, FitModel) after refitting with the candidate's effect (module docstring).
+          max_iterations: int, progress=lambda m: None, start: dict | None = None
+          ) -> tuple[dict, FitModel]:
+    """(values, FitModel) after refitting with the candidate's effect (module docstring),
+    its parameters started at ``start`` (default: the screen's step).
 
     A structural effect may move modes, so it goes through the updating job itself,
     with its start search (:func:`motorjax.fit.fit`), over the stages from the one that
@@ -103,8 +106,9 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
     if effect_stage not in order:
         raise FitError(f"{screened.effect}: the data have no {effect_stage} records to fit it")
     vals = dict(values)
-    for name in screened.names:          # the screen's step
-        vals[name] = start_inside(name, screened.step[name], effect=True)
+    start = screened.step if start is None else start
+    for name in screened.names:
+        vals[name] = start_inside(name, start[name], effect=True)
     later = order[order.index(effect_stage):]
     # each name once: a parameter free in several stages (the damping ratio) is one column
     free = list(dict.fromkeys([n for b in base if b.name in later for n in b.free]

@@ -18,6 +18,9 @@
    misalignment (2X force 10 N) the 2X level in dB is far from linear in the force:
    the screen ranked it first at p = 4e-5 but predicted 23 noise units, under the 39
    its three parameters need, and the case ended "unexplained" without a refit.
+   For the same reason a screen significant at PROFILE_LEVEL is followed along its step
+   by the nonlinear cost (:mod:`motorjax.diagnose.profile`): the gate takes the larger
+   of the score and the decrease found there, and the refit starts at its best point.
 
 5. **Forward selection** (``steps`` > 1). Several effects may be missing at once, and a
    large one masks the others: the shipped data lack the joints' compliance, the
@@ -30,7 +33,7 @@
    for Digital Computers, 1960). The verdict is the first step's, the largest cause;
    ``selected`` lists every effect added, in order, and the ranking starts with them.
 
-The state is saved after the base fit, each screen and each refit
+The state is saved after the base fit, each screen, each profile and each refit
 (``OUT/.diagnose_state.json``, atomically; step k ≥ 2 in ``OUT/step_k``):
 ``resume=True`` continues from it.
 """
@@ -49,6 +52,7 @@ from motorjax.diagnose.attribute import EVIDENCE, Gap, at_noise_level, \
     common_overdispersion, delta_qbic, gap_of, heldout_shrink, refit, verdict
 from motorjax.diagnose.gap import blocks
 from motorjax.diagnose.localize import localize, mode_features, residual_map
+from motorjax.diagnose.profile import PROFILE_LEVEL, profile
 from motorjax.diagnose.screen import Screen, base_stages, screen
 from motorjax.effects import NAMES, with_effect
 from motorjax.fit.job import FitError, fit, frf_pairs
@@ -139,6 +143,7 @@ def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
     state_path = out / STATE if out is not None else None
     state = json.loads(state_path.read_text()) if resume and state_path and \
         state_path.exists() else {"base": None, "screens": {}, "refits": {}}
+    state.setdefault("profiles", {})          # a state saved before profiles existed
 
     def save():
         if state_path is not None:
@@ -170,28 +175,37 @@ def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
             save()
     screens = sorted(state["screens"].values(), key=lambda s: -s["screen_score"])
     screens = [s for s in screens if s["effect"] in names]
+    for s in screens:
+        if s["p_value"] < PROFILE_LEVEL and s["effect"] not in state["profiles"]:
+            progress(f"profiling {s['effect']} along its screen step")
+            state["profiles"][s["effect"]] = profile(cfg, data, values, base,
+                                                     Screen.from_json(s), averages).to_json()
+            save()
+    profiles = {e: p for e, p in state["profiles"].items() if e in names}
     chosen = [s for s in screens if s["screen_score"] > 0] if top is None else \
-        worth_refitting(screens, gap0.n_fit)[:top]
+        worth_refitting(screens, gap0.n_fit, profiles)[:top]
     for s in chosen:
-        if s["effect"] not in state["refits"]:
+        start = profiles[s["effect"]]["best"] if s["effect"] in profiles else s["step"]
+        done = state["refits"].get(s["effect"])
+        if done is None or done.get("start", s["step"]) != start:
             progress(f"refitting {s['effect']} (screen score {s['screen_score']:.4g})")
             sc = Screen.from_json(s)
             try:
                 vals, fm_c = refit(cfg, data, values, base, sc, averages, REFIT_ITERATIONS,
-                                   progress)
+                                   progress, start=start)
             except FitError as exc:             # e.g. no records of the stage that fits it
-                state["refits"][s["effect"]] = {"error": str(exc)}
+                state["refits"][s["effect"]] = {"error": str(exc), "start": start}
             else:
                 gap1 = gap_of(fm_c, data, vals, base, averages)
                 state["refits"][s["effect"]] = {
                     "parameters": {n: vals[n] for n in sc.names}, "gap": gap1.to_json(),
-                    "values": {n: float(v) for n, v in vals.items()}}
+                    "values": {n: float(v) for n, v in vals.items()}, "start": start}
             save()
     done = {e: r for e, r in state["refits"].items() if "gap" in r}
     c_hat = common_overdispersion(base, [gap0] + [Gap.from_json(r["gap"]) for r in done.values()])
     qbic = {e: delta_qbic(gap0, Gap.from_json(r["gap"]), c_hat, len(r["parameters"]))
             for e, r in done.items()}
-    ranking = _ranking(screens, state["refits"], qbic, gap0)
+    ranking = _ranking(screens, state["refits"], qbic, gap0, profiles)
     return {"config": cfg.source, "data": data.name, "model_class": sorted(cfg.effects),
             "candidates": names, "base_fit": {"converged": base_fit["converged"],
                                               "messages": base_fit["messages"],
@@ -209,13 +223,22 @@ def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
             "refit_gaps": {e: r["gap"] for e, r in state["refits"].items() if "gap" in r}}
 
 
-def worth_refitting(screens: list, n: int) -> list:
-    """The screens (best first) whose refit may name their effect: the best one if
-    significant at SCREEN_LEVEL / (number of candidates), then every one whose score
-    reaches :func:`needed_decrease` (module docstring, step 4)."""
+def worth_refitting(screens: list, n: int, profiles: dict | None = None) -> list:
+    """The screens (best score first) whose refit may name their effect: the best one
+    if significant at SCREEN_LEVEL / (number of candidates), then, by :func:`evidence`,
+    every one whose evidence reaches :func:`needed_decrease` (module docstring, step 4)."""
     best = [s for s in screens[:1] if s["p_value"] < SCREEN_LEVEL / len(screens)]
-    gated = [s for s in screens if s["screen_score"] >= needed_decrease(len(s["parameters"]), n)]
+    ranked = sorted(screens, key=lambda s: -evidence(s, profiles))
+    gated = [s for s in ranked
+             if evidence(s, profiles) >= needed_decrease(len(s["parameters"]), n)]
     return best + [s for s in gated if s not in best]
+
+
+def evidence(screened: dict, profiles: dict | None) -> float:
+    """The larger of a screen's score and the decrease its profile found (noise units;
+    :mod:`motorjax.diagnose.profile`)."""
+    found = (profiles or {}).get(screened["effect"])
+    return max(screened["screen_score"], found["decrease"] if found else -np.inf)
 
 
 def needed_decrease(k: int, n: int) -> float:
@@ -225,7 +248,7 @@ def needed_decrease(k: int, n: int) -> float:
     return k * float(np.log(n)) - EVIDENCE
 
 
-def _ranking(screens: list, refits: dict, qbic: dict, gap0) -> list[dict]:
+def _ranking(screens: list, refits: dict, qbic: dict, gap0, profiles: dict) -> list[dict]:
     """Refitted candidates by ΔQBIC (``qbic``: effect → ΔQBIC), then the others by
     screen score."""
     rows = []
@@ -237,6 +260,8 @@ def _ranking(screens: list, refits: dict, qbic: dict, gap0) -> list[dict]:
         rows.append({
             "effect": s["effect"], "screen_score": s["screen_score"], "p_value": s["p_value"],
             "screen_step": s["step"], "secant": s["secant"],
+            "profile_decrease": profiles[s["effect"]]["decrease"] if s["effect"] in profiles
+            else None,
             "gap_before": gap0.fit_ratio, "gap_after": after and after["fit_noise_ratio"],
             "heldout_before": gap0.heldout_ratio,
             "heldout_after": after and after["heldout_noise_ratio"],

@@ -134,17 +134,15 @@ def base_stages(fm: FitModel, data, values: dict, stages: list, averages: int) -
     return out
 
 
-def screen(cfg, data, values: dict, base: list, effect: str, averages: int) -> Screen:
-    """The score test of ``effect`` (not in ``cfg``'s model class) at the fitted
-    ``values`` (module docstring)."""
+def effect_residuals(cfg, data, values: dict, base: list, effect: str, averages: int):
+    """(names, specs, θ₀, [(stage, r(θ))]): the residual of each stage ``effect`` acts on
+    as a function of its screened parameters θ, the others at the fitted ``values``."""
     names = screened_names(effect)
     fm = FitModel.from_config(with_effect(cfg, effect))
     specs = [PARAMETERS[n] for n in names]
     theta0 = np.asarray([p.read(fm.cfg) for p in specs])
-    delta = SECANT_STEP * np.asarray([p.hi for p in specs])
-    acting = [b for b in base if b.name in effect_stages(effect)]
-    rows, secant, chord = [], set(), set()
-    for b in acting:
+    out = []
+    for b in (b for b in base if b.name in effect_stages(effect)):
         fixed = {k: v for k, v in values.items() if k not in b.free}
 
         def r_of(theta, b=b, fixed=fixed):
@@ -153,6 +151,17 @@ def screen(cfg, data, values: dict, base: list, effect: str, averages: int) -> S
             return stage_residual(fm, b.name, data, list(b.free), vals, averages)(
                 jnp.asarray(b.u))
 
+        out.append((b, r_of))
+    return names, specs, theta0, out
+
+
+def screen(cfg, data, values: dict, base: list, effect: str, averages: int) -> Screen:
+    """The score test of ``effect`` (not in ``cfg``'s model class) at the fitted
+    ``values`` (module docstring)."""
+    names, specs, theta0, acting = effect_residuals(cfg, data, values, base, effect, averages)
+    delta = SECANT_STEP * np.asarray([p.hi for p in specs])
+    rows, secant, chord = [], set(), set()
+    for b, r_of in acting:
         j_theta = np.array(jax.jacfwd(r_of)(jnp.asarray(theta0)))   # writable: secant columns
         r0 = np.asarray(r_of(jnp.asarray(theta0)))
         for i in range(len(names)):
@@ -178,7 +187,8 @@ def screen(cfg, data, values: dict, base: list, effect: str, averages: int) -> S
     step = {n: float(np.sqrt(delta[i] * max(theta_lin[i], 0.0)) if n in secant
                      else theta0[i] + theta_lin[i]) for i, n in enumerate(names)}
     return Screen(effect, names, statistic, float(chi2.sf(statistic, len(names))), step,
-                  tuple(sorted(secant)), tuple(b.name for b in acting), tuple(sorted(chord)))
+                  tuple(sorted(secant)), tuple(b.name for b, _ in acting),
+                  tuple(sorted(chord)))
 
 
 DISPERSION_TOL = 1e-6      # relative change of s² at which its iteration stops

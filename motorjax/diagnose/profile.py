@@ -1,0 +1,119 @@
+"""The cost along a screen's step: how far the first-order prediction holds.
+
+The score test (:mod:`motorjax.diagnose.screen`) predicts the χ² decrease of a candidate
+to first order at its null. For a large effect on a nonlinear feature it falls short,
+and the refit gate (:func:`motorjax.diagnose.job.needed_decrease`) then drops the very
+effect that is there. On the withheld-effect benchmark (bench/RESULTS.md):
+
+- a 1 µm, 8-wave outer-race waviness: from 0.3 to 1 µm (+10.5 dB) the 3×BPFO line
+  grew by 34 dB, a harmonic pattern the tangent at the null does not have. The
+  waviness screened 9.4 (45.7 at 0.3 µm) against the outer-race defect's 93, under the
+  gate, and the defect was named;
+- a 0.2 rad contact-angle change screened 6.3, under the 9.3 its two parameters need.
+
+So a screen significant at PROFILE_LEVEL is followed along its own step θ* by the
+nonlinear cost, at the fitted point (the model class's parameters fixed):
+
+    D(t) = Σ_s (‖r_s(θ₀)‖² − ‖r_s(θ₀ + t (θ* − θ₀))‖²) / ĉ_s(t),
+    ĉ_s(t) = max(1, ‖r_s(θ₀ + t (θ* − θ₀))‖² / (m_s − n_s)),
+
+in the screen's units (the reduced χ² reached, as the score statistic's s²_s). t runs
+over powers of PROFILE_FACTOR from 1, up while D grows and the step is inside the
+field's range, else down while it grows (:func:`largest_on_scale`), PROFILE_POINTS
+evaluations at most. max_t D is a lower bound of the refit's decrease (the model
+class's parameters do not move), the score statistic a first-order estimate of it;
+the gate takes the larger. The refit starts at the best point.
+
+Cost: one residual per stage the effect acts on and per point, no Jacobian (a running
+candidate ≈ 2 s a point).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import jax.numpy as jnp
+import numpy as np
+
+from motorjax.diagnose.screen import effect_residuals
+
+PROFILE_LEVEL = 0.05      # a screen whose p-value is under this is profiled
+PROFILE_FACTOR = 3.0      # ratio between successive scales t
+PROFILE_POINTS = 10       # residual evaluations at most per candidate
+
+
+@dataclass(frozen=True)
+class Profile:
+    """The decrease D(t) (noise units) at the scales ``t`` evaluated, the largest and
+    the parameters [SI] where it is reached (module docstring)."""
+
+    effect: str
+    scales: tuple
+    decreases: tuple
+    decrease: float
+    best: dict
+
+    def to_json(self) -> dict:
+        return {"effect": self.effect, "scales": list(self.scales),
+                "decreases": list(self.decreases), "decrease": self.decrease,
+                "best": self.best}
+
+    @classmethod
+    def from_json(cls, d: dict) -> "Profile":
+        return cls(d["effect"], tuple(d["scales"]), tuple(d["decreases"]), d["decrease"],
+                   d["best"])
+
+
+def largest_on_scale(decrease, t_max: float, factor: float = PROFILE_FACTOR,
+                     points: int = PROFILE_POINTS) -> dict:
+    """{t: decrease(t)} over t = factor^k from k = 0: upwards while the decrease grows
+    and t ≤ t_max (beyond it every field sits on its bound), else downwards while it
+    grows; ``points`` evaluations at most."""
+    seen = {1.0: decrease(1.0)}
+    t_up = factor
+    if t_up <= t_max * factor and len(seen) < points:
+        seen[t_up] = decrease(t_up)
+    going_up = len(seen) > 1 and seen[t_up] > seen[1.0]
+    t = t_up if going_up else 1.0
+    while len(seen) < points:
+        nxt = t * factor if going_up else t / factor
+        if going_up and nxt > t_max * factor:
+            break
+        seen[nxt] = decrease(nxt)
+        if seen[nxt] <= seen[t]:
+            break
+        t = nxt
+    return seen
+
+
+def profile(cfg, data, values: dict, base: list, screened, averages: int) -> Profile:
+    """D(t) along ``screened``'s step (a :class:`~motorjax.diagnose.screen.Screen`) at
+    the fitted ``values`` (module docstring)."""
+    names, specs, theta0, acting = effect_residuals(cfg, data, values, base,
+                                                    screened.effect, averages)
+    step = np.asarray([screened.step[n] for n in names])
+    lo = np.asarray([min(p.lo, t0) for p, t0 in zip(specs, theta0)])
+    hi = np.asarray([p.hi for p in specs])
+    direction = step - theta0
+    r0 = [np.asarray(r_of(jnp.asarray(theta0))) for _, r_of in acting]
+
+    def theta_at(t):
+        return np.clip(theta0 + t * direction, lo, hi)
+
+    def decrease(t):
+        theta = jnp.asarray(theta_at(t))
+        total = 0.0
+        for (b, r_of), r_null in zip(acting, r0):
+            r = np.asarray(r_of(theta))
+            total += (r_null @ r_null - r @ r) / max(1.0, float(r @ r) / b.dof)
+        return float(total) if np.isfinite(total) else -np.inf
+
+    moving = np.abs(direction) > 0
+    room = np.where(direction > 0, hi - theta0, theta0 - lo)
+    t_max = float(np.max(room[moving] / np.abs(direction[moving]))) if moving.any() else 1.0
+    seen = largest_on_scale(decrease, t_max)
+    scales = sorted(seen)
+    t_best = max(scales, key=lambda t: seen[t])
+    best = theta_at(t_best) if seen[t_best] > 0 else step
+    return Profile(screened.effect, tuple(scales), tuple(seen[t] for t in scales),
+                   max(0.0, seen[t_best]), {n: float(v) for n, v in zip(names, best)})
