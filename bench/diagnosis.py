@@ -26,10 +26,17 @@ effect is withheld, and the first step's verdict is what is scored. One JSON fil
 ``--quick``: one typical case of each effect class (a structural and a running one)
 and one null case, seed 0.
 
-Reported: top-1 and top-2 accuracy over the non-null cases, per effect and magnitude
-(the detectability threshold is the smallest magnitude named right in both seeds), the
-null false-positive rate, the median held-out shrink after adding the named effect,
-a confusion matrix (PNG), and the cost and accuracy against the brute force.
+Reported (summary.json, confusion.png, and cases.md: a table row per case): top-1 and top-2 accuracy over the non-null cases, per effect and magnitude,
+and over the detectable ones; the null false-positive rate, the median held-out shrink
+after adding the named effect, a confusion matrix (PNG), and the cost and accuracy
+against the brute force.
+
+**Detectable** is a property of the data, not of the method: a case is detectable when
+its base fit's gap, on the fit or on the held-out records, exceeds that of every null
+case (the nuisance mismatch and the noise alone; :func:`detectable`). The threshold of
+an effect is the smallest magnitude detectable in every seed, at and above which every
+magnitude is too. A threshold defined by the diagnosis' own successes (the smallest
+magnitude named right) would make the accuracy above it circular.
 """
 
 from __future__ import annotations
@@ -226,13 +233,15 @@ def summarise(records: list[dict]) -> dict:
     shrink = [row["heldout_shrink"] for r in withheld for row in r["screened"]["rows"]
               if row["effect"] == r["screened"]["verdict"] == r["effect"]
               and row["heldout_shrink"] is not None]
-    by = {}
+    by, seen = {}, {}
     for r in withheld:
         by.setdefault(r["effect"], {}).setdefault(r["level"], []).append(
             r["screened"]["verdict"] == r["effect"])
-    # the smallest magnitude named right in every seed, once every seed has run there
-    threshold = {e: next((lv for lv in LEVELS if len(v.get(lv, [])) == len(SEEDS)
-                          and all(v[lv])), None) for e, v in by.items()}
+        seen.setdefault(r["effect"], {}).setdefault(r["level"], []).append(
+            detectable(r, nulls))
+    threshold = {e: detection_threshold(v) for e, v in seen.items()}
+    top1_detectable = [r["screened"]["verdict"] == r["effect"] for r in withheld
+                       if detectable(r, nulls)]
     brute = [r for r in records if "brute_force" in r and "screened" in r]
     seconds = [r["screened"]["seconds"] for r in withheld + nulls
                if not r["screened"].get("resumed", True)]
@@ -240,6 +249,10 @@ def summarise(records: list[dict]) -> dict:
         "cases": len(withheld), "null_cases": len(nulls),
         "top1": float(np.mean(top1)) if top1 else None,
         "top2": float(np.mean(top2)) if top2 else None,
+        # seed 0's misses shaped the method (docs/diagnosis.md); seed 1 was run after
+        "top1_by_seed": {str(seed): float(np.mean([r["screened"]["verdict"] == r["effect"]
+                                                   for r in withheld if r["seed"] == seed]))
+                         for seed in SEEDS if any(r["seed"] == seed for r in withheld)},
         "null_false_positive_rate": float(np.mean([r["screened"]["verdict"] not in
                                                    ("none", "unexplained") for r in nulls]))
         if nulls else None,
@@ -247,6 +260,8 @@ def summarise(records: list[dict]) -> dict:
         "by_effect_and_level": {e: {lv: float(np.mean(x)) for lv, x in v.items()}
                                 for e, v in by.items()},
         "detectability_threshold": threshold,
+        "detectable_cases": len(top1_detectable),
+        "top1_detectable": float(np.mean(top1_detectable)) if top1_detectable else None,
         "median_seconds": float(np.median(seconds)) if seconds else None,
         "brute_force": {
             "cases": len(brute),
@@ -256,6 +271,64 @@ def summarise(records: list[dict]) -> dict:
             "cost_ratio": float(np.sum([r["screened"]["seconds"] for r in brute]) /
                                 np.sum([r["brute_force"]["seconds"] for r in brute]))
             if brute else None}}
+
+
+def detectable(record: dict, nulls: list[dict]) -> bool:
+    """The case's base-fit gap exceeds every null case's on the fit or on the held-out
+    records (module docstring); with no null case run yet, nothing is."""
+    gap = record["screened"]["gap"]
+    return bool(nulls) and any(
+        gap[k] is not None and gap[k] > max(n["screened"]["gap"][k] or 0.0 for n in nulls)
+        for k in ("fit_noise_ratio", "heldout_noise_ratio"))
+
+
+def detection_threshold(seen: dict) -> str | None:
+    """The smallest level detectable in every seed, with every level above it too, once
+    every seed has run at each of them; ``seen``: level → [detectable per seed]."""
+    found = None
+    for lv in reversed(LEVELS):
+        if len(seen.get(lv, [])) != len(SEEDS) or not all(seen[lv]):
+            break
+        found = lv
+    return found
+
+
+def _number(x: float) -> str:
+    """A ΔQBIC or a score as printed in the table: thousands grouped, else 3–4 digits."""
+    return f"{x:,.0f}".replace(",", " ") if abs(x) >= 1000 else f"{x:.4g}"
+
+
+def case_table(records: list[dict]) -> str:
+    """cases.md: one row per case, its verdict (✗: wrong), the two best screens (and
+    their profiles' decrease), the refits, and the named (or withheld) effect's ΔQBIC,
+    gaps before → after and fitted values."""
+    head = ("| case | verdict | best two screens: score (profile) | refitted | ΔQBIC | fit gap "
+            "| held-out gap (shrink) | fitted | seconds |\n|---|---|---|---|---|---|---|---|---|")
+    rows = []
+    for r in (r for r in records if "screened" in r):
+        s, effect = r["screened"], r["effect"]
+        best = sorted(s["rows"], key=lambda x: -x["screen_score"])[:2]
+        screens = ", ".join(
+            f"{x['effect']} {_number(x['screen_score'])}" +
+            (f" ({_number(x['profile_decrease'])})" if x.get("profile_decrease") is not None
+             else "") for x in best)
+        row = next((x for x in s["rows"] if x["effect"] == s["verdict"]), None) or \
+            next((x for x in s["rows"] if x["effect"] == effect), None)
+        refitted = ", ".join(x["effect"] for x in s["rows"] if x["delta_qbic"] is not None)
+        after = row is not None and row["gap_after"] is not None
+        fit_gap = (f"{row['gap_before']:.2f} → {row['gap_after']:.2f}" if after
+                   else f"{s['gap']['fit_noise_ratio']:.2f}")
+        held = (f"{row['heldout_before']:.2f} → {row['heldout_after']:.2f} "
+                f"({100 * row['heldout_shrink']:.0f} %)" if after and
+                row["heldout_shrink"] is not None else f"{s['gap']['heldout_noise_ratio']:.2f}")
+        fitted = ", ".join(f"{k.split('.')[-1]} {v:.3g}" for k, v in
+                           ((row or {}).get("parameters") or {}).items())
+        wrong = "" if s["verdict"] == (effect or "none") else " ✗"
+        dq = _number(row["delta_qbic"]) if after and row["delta_qbic"] is not None else ""
+        rows.append(f"| {r['id']} | {s['verdict']}{wrong} | {screens} | {refitted or '–'} "
+                    f"| {dq} | {fit_gap} | {held} | {fitted} | {s['seconds']:.0f}"
+                    f"{' (resumed)' if s.get('resumed') else ''} |")
+    return "\n".join([head, *rows]) + "\n"
 
 
 def confusion_png(records: list[dict]) -> bytes:
@@ -322,6 +395,7 @@ def main():
     summary = summarise(records)
     atomic_write_bytes(out / "summary.json", json.dumps(summary, indent=1).encode())
     atomic_write_bytes(out / "confusion.png", confusion_png(records))
+    atomic_write_bytes(out / "cases.md", case_table(records).encode())
     print(json.dumps(summary, indent=1))
 
 
