@@ -21,7 +21,10 @@ is always present; the rig without its run-up):
   model class), 8 noise seeds.
 Each case is diagnosed with the screen choosing the refits (top 3) and, with
 ``--brute-force``, once more refitting every candidate (the baseline: the same
-criterion without the screen). One step of the forward selection (``steps=1``): one
+criterion without the screen). The brute force starts from the screened run's state
+(its base fit, and the refits both make, from the same starts), so only the other
+refits run again; each method's cost is the sum of the parts it needs, from the
+seconds the state keeps per part (:func:`method_cost`). One step of the forward selection (``steps=1``): one
 effect is withheld, and the first step's verdict is what is scored. One JSON file per case: the benchmark resumes.
 ``--quick``: one typical case of each effect class (a structural and a running one)
 and one null case, seed 0.
@@ -188,6 +191,12 @@ def run_case(case: dict, out: Path, scratch: Path, truth_cfg, fit_cfg, brute_for
             continue
         t0 = time.perf_counter()
         state_dir = scratch / f"state_{case['id']}_{label}"
+        screened_state = scratch / f"state_{case['id']}_screened" / STATE
+        if label == "brute_force" and not (state_dir / STATE).exists() and \
+                screened_state.exists():
+            # the same base fit, screens and refit starts: only the other refits are new
+            state_dir.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(screened_state, state_dir / STATE)
         resumed = any((state_dir / f).exists() for f in (STATE, "base/.checkpoint.json"))
         hook = share_frf_stages(key, scratch, state_dir, log)
 
@@ -200,11 +209,27 @@ def run_case(case: dict, out: Path, scratch: Path, truth_cfg, fit_cfg, brute_for
         record[label] = {"verdict": d["verdict"], "ranking": ranking,
                          "rows": d["ranking"], "gap": d["gap"],
                          "seconds": time.perf_counter() - t0, "frf_stages_key": key,
-                         "resumed": resumed}     # seconds of a resumed run: not its cost
+                         "resumed": resumed,     # seconds of a resumed run: not its cost
+                         "seconds_by_step": d["seconds_by_step"],
+                         "cost_seconds": method_cost(d, screened=label == "screened")}
         log(f"{case['id']} {label}: verdict {d['verdict']}, "
             f"{record[label]['seconds']:.0f} s")
         atomic_write_bytes(path, json.dumps(record, indent=1).encode())
     return record
+
+
+def method_cost(d: dict, screened: bool) -> float | None:
+    """The seconds the method needs, from a diagnosis' ``seconds_by_step``: the base fit
+    and base point, then the screens, profiles and the chosen refits (``screened``), or
+    every candidate's refit (the brute force, which needs no screen); None if a part's
+    time was not recorded (a state saved before timings were kept)."""
+    t = d["seconds_by_step"]
+    refits = [f"refit:{r['effect']}" for r in d["ranking"]
+              if r["delta_qbic"] is not None or r.get("refit_error")]
+    parts = ["base", "base_point", *refits]
+    if screened:
+        parts += [k for k in t if k.startswith(("screen:", "profile:"))]
+    return float(sum(t[k] for k in parts)) if all(k in t for k in parts) else None
 
 
 def run_over_dask(chosen: list, out: Path, scratch: Path, truth_cfg, fit_cfg, args, log):
@@ -243,6 +268,8 @@ def summarise(records: list[dict]) -> dict:
     top1_detectable = [r["screened"]["verdict"] == r["effect"] for r in withheld
                        if detectable(r, nulls)]
     brute = [r for r in records if "brute_force" in r and "screened" in r]
+    costed = [r for r in brute if r["screened"].get("cost_seconds") is not None
+              and r["brute_force"].get("cost_seconds") is not None]
     seconds = [r["screened"]["seconds"] for r in withheld + nulls
                if not r["screened"].get("resumed", True)]
     return {
@@ -268,9 +295,10 @@ def summarise(records: list[dict]) -> dict:
             "same_verdict": float(np.mean([r["screened"]["verdict"] ==
                                            r["brute_force"]["verdict"] for r in brute]))
             if brute else None,
-            "cost_ratio": float(np.sum([r["screened"]["seconds"] for r in brute]) /
-                                np.sum([r["brute_force"]["seconds"] for r in brute]))
-            if brute else None}}
+            "cost_ratio": float(np.sum([r["screened"]["cost_seconds"] for r in costed]) /
+                                np.sum([r["brute_force"]["cost_seconds"] for r in costed]))
+            if costed else None,
+            "costed_cases": len(costed)}}
 
 
 def detectable(record: dict, nulls: list[dict]) -> bool:

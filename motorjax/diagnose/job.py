@@ -35,7 +35,11 @@
 
 The state is saved after the base fit, each screen, each profile and each refit
 (``OUT/.diagnose_state.json``, atomically; step k ≥ 2 in ``OUT/step_k``):
-``resume=True`` continues from it.
+``resume=True`` continues from it. It keeps the seconds each of them took
+(``seconds_by_step``: ``base``, ``base_point``, ``screen:EFFECT``, ``profile:EFFECT``,
+``refit:EFFECT``; a part resumed from the fit's own checkpoint counts its last run only),
+so that the cost of the screened diagnosis and of the brute force can be told apart in
+one run that has both.
 """
 
 from __future__ import annotations
@@ -144,6 +148,7 @@ def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
     state = json.loads(state_path.read_text()) if resume and state_path and \
         state_path.exists() else {"base": None, "screens": {}, "refits": {}}
     state.setdefault("profiles", {})          # a state saved before profiles existed
+    seconds = state.setdefault("seconds", {})
 
     def save():
         if state_path is not None:
@@ -151,10 +156,12 @@ def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
 
     if state["base"] is None:
         progress("base fit of the model class")
+        t0 = time.perf_counter()
         res = fit(cfg, data, settings=settings, out_dir=None if out is None else out / "base",
                   resume=resume and out is not None and (out / "base" / ".checkpoint.json").exists(),
                   search=search, progress=progress)
         state["base"] = res.to_json()
+        seconds["base"] = time.perf_counter() - t0
         save()
     base_fit = state["base"]
     fm = FitModel.from_config(cfg)
@@ -162,34 +169,40 @@ def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
     values.update({n: p["value"] for n, p in base_fit["parameters"].items()})
     averages = settings.frf_averages
     progress("base point: stage Jacobians and the gap")
+    t0 = time.perf_counter()
     base = base_stages(fm, data, values, base_fit["stages"], averages)
     by_role = {role: blocks(fm, data, values, role, averages) for role in (FIT, HELDOUT)}
     gap0 = gap_of(fm, data, values, base, averages, by_role[HELDOUT])
     located = {role: localize(bs) for role, bs in by_role.items()}
     rmap = residual_map(by_role[FIT] + by_role[HELDOUT])
     modes = mode_features(fm, data, values, frf_pairs(data, HAMMER_PARTS, FIT))
+    seconds["base_point"] = time.perf_counter() - t0
     for name in names:
         if name not in state["screens"]:
             progress(f"screening {name}")
+            t0 = time.perf_counter()
             state["screens"][name] = screen(cfg, data, values, base, name, averages).to_json()
+            seconds[f"screen:{name}"] = time.perf_counter() - t0
             save()
     screens = sorted(state["screens"].values(), key=lambda s: -s["screen_score"])
     screens = [s for s in screens if s["effect"] in names]
     for s in screens:
         if s["p_value"] < PROFILE_LEVEL and s["effect"] not in state["profiles"]:
             progress(f"profiling {s['effect']} along its screen step")
+            t0 = time.perf_counter()
             state["profiles"][s["effect"]] = profile(cfg, data, values, base,
                                                      Screen.from_json(s), averages).to_json()
+            seconds[f"profile:{s['effect']}"] = time.perf_counter() - t0
             save()
     profiles = {e: p for e, p in state["profiles"].items() if e in names}
-    chosen = [s for s in screens if s["screen_score"] > 0] if top is None else \
-        worth_refitting(screens, gap0.n_fit, profiles)[:top]
+    chosen = screens if top is None else worth_refitting(screens, gap0.n_fit, profiles)[:top]
     for s in chosen:
         start = profiles[s["effect"]]["best"] if s["effect"] in profiles else s["step"]
         done = state["refits"].get(s["effect"])
         if done is None or done.get("start", s["step"]) != start:
             progress(f"refitting {s['effect']} (screen score {s['screen_score']:.4g})")
             sc = Screen.from_json(s)
+            t0 = time.perf_counter()
             try:
                 vals, fm_c = refit(cfg, data, values, base, sc, averages, REFIT_ITERATIONS,
                                    progress, start=start)
@@ -200,12 +213,16 @@ def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
                 state["refits"][s["effect"]] = {
                     "parameters": {n: vals[n] for n in sc.names}, "gap": gap1.to_json(),
                     "values": {n: float(v) for n, v in vals.items()}, "start": start}
+            seconds[f"refit:{s['effect']}"] = time.perf_counter() - t0      # failed ones too
             save()
-    done = {e: r for e, r in state["refits"].items() if "gap" in r}
+    # the chosen candidates' refits only: a state may hold others (a brute force's, or
+    # one chosen under an earlier rule)
+    used = {s["effect"]: state["refits"][s["effect"]] for s in chosen}
+    done = {e: r for e, r in used.items() if "gap" in r}
     c_hat = common_overdispersion(base, [gap0] + [Gap.from_json(r["gap"]) for r in done.values()])
     qbic = {e: delta_qbic(gap0, Gap.from_json(r["gap"]), c_hat, len(r["parameters"]))
             for e, r in done.items()}
-    ranking = _ranking(screens, state["refits"], qbic, gap0, profiles)
+    ranking = _ranking(screens, used, qbic, gap0, profiles)
     return {"config": cfg.source, "data": data.name, "model_class": sorted(cfg.effects),
             "candidates": names, "base_fit": {"converged": base_fit["converged"],
                                               "messages": base_fit["messages"],
@@ -219,8 +236,9 @@ def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
                              "orders": {"orders": list(rmap["orders"][0]),
                                         "rpm": rmap["orders"][1],
                                         "error_db": _nulls(rmap["orders"][2])}},
-            "refit_values": {e: r["values"] for e, r in state["refits"].items() if "values" in r},
-            "refit_gaps": {e: r["gap"] for e, r in state["refits"].items() if "gap" in r}}
+            "seconds_by_step": dict(seconds),
+            "refit_values": {e: r["values"] for e, r in done.items()},
+            "refit_gaps": {e: r["gap"] for e, r in done.items()}}
 
 
 def worth_refitting(screens: list, n: int, profiles: dict | None = None) -> list:
