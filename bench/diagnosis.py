@@ -396,7 +396,8 @@ def main():
     parser.add_argument("--shard", default="0/1",
                         help="I/N: run the cases k with k mod N = I (N processes side by side "
                              "use N cores; each case is one file, so shards share --out)")
-    parser.add_argument("--only", help="comma-separated case ids to run (default: all)")
+    parser.add_argument("--only", help="comma-separated case ids to run, in this order "
+                        "(default: all)")
     parser.add_argument("--workers", type=int, help="one case per task over a Dask "
                         "LocalCluster of N single-threaded workers (motorjax.scale_out)")
     parser.add_argument("--scheduler", help="one case per task on the Dask cluster there")
@@ -411,8 +412,14 @@ def main():
         truth_cfg = mj.load_config("configs/atlas_truth.toml")
         fit_cfg = mj.load_config("configs/atlas_fit.toml")
         shard, n_shards = (int(x) for x in args.shard.split("/"))
-        chosen = [c for c in cases(args.quick)
-                  if not args.only or c["id"] in args.only.split(",")]
+        chosen = cases(args.quick)
+        if args.only:                                     # these cases, in this order
+            by_id = {c["id"]: c for c in chosen}
+            unknown = [i for i in args.only.split(",") if i not in by_id]
+            if unknown:
+                parser.error(f"--only: unknown case id(s) {unknown}; expected some of "
+                             f"{list(by_id)}")
+            chosen = [by_id[i] for i in args.only.split(",")]
         mine = chosen[shard::n_shards]
         if args.workers or args.scheduler:
             run_over_dask(mine, out, scratch, truth_cfg, fit_cfg, args, log)
