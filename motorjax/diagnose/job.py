@@ -20,7 +20,11 @@
    its three parameters need, and the case ended "unexplained" without a refit.
    For the same reason a screen significant at PROFILE_LEVEL is followed along its step
    by the nonlinear cost (:mod:`motorjax.diagnose.profile`): the gate takes the larger
-   of the score and the decrease found there, and the refit starts at its best point.
+   of the score and the decrease found there, and the refit starts at the profile's
+   best point if that is the larger (else at the screen's step: on the benchmark's
+   large contact-angle case the rotor's EM forces, refitted from a profile point that
+   found 5.3 noise units against the score's 18.8, ended in another minimum, ΔQBIC
+   −9.8 against −50).
 
 5. **Forward selection** (``steps`` > 1). Several effects may be missing at once, and a
    large one masks the others: the shipped data lack the joints' compliance, the
@@ -197,7 +201,9 @@ def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
     profiles = {e: p for e, p in state["profiles"].items() if e in names}
     chosen = screens if top is None else worth_refitting(screens, gap0.n_fit, profiles)[:top]
     for s in chosen:
-        start = profiles[s["effect"]]["best"] if s["effect"] in profiles else s["step"]
+        found = profiles.get(s["effect"])
+        # from where the larger estimate of the decrease came (as the gate takes it)
+        start = found["best"] if found and found["decrease"] > s["screen_score"] else s["step"]
         done = state["refits"].get(s["effect"])
         if done is None or done.get("start", s["step"]) != start:
             progress(f"refitting {s['effect']} (screen score {s['screen_score']:.4g})")

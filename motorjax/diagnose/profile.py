@@ -22,7 +22,15 @@ over powers of PROFILE_FACTOR from 1, up while D grows and the step is inside th
 field's range, else down while it grows (:func:`largest_on_scale`), PROFILE_POINTS
 evaluations at most. max_t D is a lower bound of the refit's decrease (the model
 class's parameters do not move), the score statistic a first-order estimate of it;
-the gate takes the larger. The refit starts at the best point.
+the gate takes the larger, and the refit starts where the larger came from.
+
+**What it cannot do.** When the model class's parameters have taken up the effect, no
+point of the effect alone lowers the cost at the fitted point. On the benchmark, at
+the withheld values themselves: a 0.2 rad contact-angle change, D = −20 (−12 with the
+class's parameters moved to first order, by the base Jacobian's projection); the
+rotor's EM forces at 100 µm eccentricity, D = −17 (−9). A search along each field as
+well as along the step (one sweep of a coordinate pattern search) found no more in
+either case, and was dropped. The refit alone can tell those.
 
 Cost: one residual per stage the effect acts on and per point, no Jacobian (a running
 candidate ≈ 2 s a point).
