@@ -35,8 +35,8 @@ after adding the named effect, a confusion matrix (PNG), and the cost and accura
 against the brute force.
 
 **Detectable** is a property of the data, not of the method: a case is detectable when
-its base fit's gap, on the fit or on the held-out records, exceeds that of every null
-case (the nuisance mismatch and the noise alone; :func:`detectable`). The threshold of
+its base fit's gap, in a stage of the fit records or on the held-out records, exceeds
+that of every null case (the nuisance mismatch and the noise alone; :func:`detectable`). The threshold of
 an effect is the smallest magnitude detectable in every seed, at and above which every
 magnitude is too. A threshold defined by the diagnosis' own successes (the smallest
 magnitude named right) would make the accuracy above it circular.
@@ -302,12 +302,17 @@ def summarise(records: list[dict]) -> dict:
 
 
 def detectable(record: dict, nulls: list[dict]) -> bool:
-    """The case's base-fit gap exceeds every null case's on the fit or on the held-out
-    records (module docstring); with no null case run yet, nothing is."""
+    """The case's base-fit gap exceeds every null case's in a stage of the fit records
+    (its cost ½‖r‖²: the running stage's 30 features would vanish in a ratio over all
+    15 535 fit residuals) or on the held-out records (module docstring); with no null
+    case run yet, nothing is."""
     gap = record["screened"]["gap"]
-    return bool(nulls) and any(
-        gap[k] is not None and gap[k] > max(n["screened"]["gap"][k] or 0.0 for n in nulls)
-        for k in ("fit_noise_ratio", "heldout_noise_ratio"))
+    null_gaps = [n["screened"]["gap"] for n in nulls]
+    by_stage = any(cost > max(g["stage_costs"].get(stage, np.inf) for g in null_gaps)
+                   for stage, cost in gap["stage_costs"].items())
+    held = gap["heldout_noise_ratio"] is not None and gap["heldout_noise_ratio"] > max(
+        g["heldout_noise_ratio"] or 0.0 for g in null_gaps)
+    return bool(nulls) and (by_stage or held)
 
 
 def detection_threshold(seen: dict) -> str | None:
