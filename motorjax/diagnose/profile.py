@@ -3,13 +3,13 @@
 The score test (:mod:`motorjax.diagnose.screen`) predicts the χ² decrease of a candidate
 to first order at its null. For a large effect on a nonlinear feature it falls short,
 and the refit gate (:func:`motorjax.diagnose.job.needed_decrease`) then drops the very
-effect that is there. On the withheld-effect benchmark (bench/RESULTS.md):
-
-- a 1 µm, 8-wave outer-race waviness: from 0.3 to 1 µm (+10.5 dB) the 3×BPFO line
-  grew by 34 dB, a harmonic pattern the tangent at the null does not have. The
-  waviness screened 9.4 (45.7 at 0.3 µm) against the outer-race defect's 93, under the
-  gate, and the defect was named;
-- a 0.2 rad contact-angle change screened 6.3, under the 9.3 its two parameters need.
+effect that is there. On the withheld-effect benchmark (bench/RESULTS.md), a 1 µm,
+8-wave outer-race waviness: from 0.3 to 1 µm (+10.5 dB) the 3×BPFO line grew by 34 dB,
+a harmonic pattern the tangent at the null does not have. The waviness screened 9.4
+(45.7 at 0.3 µm), under the 19.7 its one parameter needs, against the outer-race
+defect's 93, and the defect was named. Along the step the cost falls by 317 noise
+units, at 0.81 µm; refitted from there, the waviness is named (1.02 µm, ΔQBIC
+−16 899 against the defect's −15 392, held-out shrink 96 %).
 
 So a screen significant at PROFILE_LEVEL is followed along its own step θ* by the
 nonlinear cost, at the fitted point (the model class's parameters fixed):
