@@ -328,7 +328,8 @@ def detection_threshold(seen: dict) -> str | None:
 
 def _number(x: float) -> str:
     """A ΔQBIC or a score as printed in the table: thousands grouped, else 3–4 digits."""
-    return f"{x:,.0f}".replace(",", " ") if abs(x) >= 1000 else f"{x:.4g}"
+    text = f"{x:,.0f}".replace(",", " ") if abs(x) >= 1000 else f"{x:.4g}"
+    return text.replace("-", "−", 1) if text.startswith("-") else text
 
 
 def case_table(records: list[dict]) -> str:
@@ -352,7 +353,7 @@ def case_table(records: list[dict]) -> str:
         fit_gap = (f"{row['gap_before']:.2f} → {row['gap_after']:.2f}" if after
                    else f"{s['gap']['fit_noise_ratio']:.2f}")
         held = (f"{row['heldout_before']:.2f} → {row['heldout_after']:.2f} "
-                f"({100 * row['heldout_shrink']:.0f} %)" if after and
+                f"({_number(round(100 * row['heldout_shrink']))} %)" if after and
                 row["heldout_shrink"] is not None else f"{s['gap']['heldout_noise_ratio']:.2f}")
         fitted = ", ".join(f"{k.split('.')[-1]} {v:.3g}" for k, v in
                            ((row or {}).get("parameters") or {}).items())
