@@ -1,9 +1,10 @@
 """Refit a screened candidate, rank by a model-selection criterion, give the verdict.
 
 **Refit.** The candidate's effect is switched on and its screened parameters are freed
-beside the model class's, started where the screen put it (or, if it was profiled, at the
-profile's best point, :mod:`motorjax.diagnose.profile`); the stages from the one that
-fits the effect onwards run again from the base fit's values (:func:`refit`).
+beside the model class's, started where the screen put it (or at its profile's best
+point, where the profile found the larger decrease, :mod:`motorjax.diagnose.profile`);
+the stages from the one that fits the effect onwards run again from the base fit's
+values (:func:`refit`).
 
 **Criterion.** A quasi-likelihood BIC (Schwarz 1978; the quasi form divides the χ² by
 an overdispersion ĉ, Lebreton et al., Ecol. Monogr. 62, 1992):

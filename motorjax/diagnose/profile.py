@@ -66,11 +66,6 @@ class Profile:
                 "decreases": list(self.decreases), "decrease": self.decrease,
                 "best": self.best}
 
-    @classmethod
-    def from_json(cls, d: dict) -> "Profile":
-        return cls(d["effect"], tuple(d["scales"]), tuple(d["decreases"]), d["decrease"],
-                   d["best"])
-
 
 def largest_on_scale(decrease, t_max: float, factor: float = PROFILE_FACTOR,
                      points: int = PROFILE_POINTS) -> dict:
