@@ -37,12 +37,19 @@ class EMForcing(eqx.Module):
     armature_factors: jax.Array | None = None
 
     def magnitudes(self, t, omega):
-        """Signed force magnitudes (n_orders, n_armatures) [N] along each order's direction."""
-        orders = jnp.asarray(self.orders, dtype=jnp.float64)[:, None]
+        """Signed force magnitudes (n_orders, n_armatures) [N] along each order's direction.
+
+        cos(nΩt + φ_{n,k}) = cos nΩt cos φ_{n,k} − sin nΩt sin φ_{n,k}: two
+        transcendental functions per order instead of one per order and armature (as
+        the Numba baseline, bench/numba_motor.py); the phases' own do not depend on
+        time or speed.
+        """
+        angle = jnp.asarray(self.orders, dtype=jnp.float64)[:, None] * omega * t
         amps = self.amplitudes[:, None]
         if self.armature_factors is not None:
             amps = amps * self.armature_factors
-        return amps * jnp.cos(orders * omega * t + self.phases)
+        return amps * (jnp.cos(angle) * jnp.cos(self.phases)
+                       - jnp.sin(angle) * jnp.sin(self.phases))
 
     def directions(self):
         """Unit force directions (n_orders, n_armatures, 3): e_t or e_r at each armature."""

@@ -42,6 +42,7 @@ from __future__ import annotations
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from motorjax.bearing.base import AbstractBearing
 from motorjax.bearing.geometry import ContactCircles, contact_circles, nominal_circles
@@ -52,9 +53,28 @@ from motorjax.bearing.hertz import ball_stiffness, contact_stiffness
 _FLOOR = 1e-12
 
 
+@jax.custom_jvp
+def _softplus_and_sigmoid(z):
+    """(softplus z, sigmoid z) from one exponential e = exp(−|z|):
+    softplus z = max(z, 0) + ln(1 + e), sigmoid z = (1 if z ≥ 0 else e) / (1 + e).
+    The per-ball transcendental functions are most of a batched step's cost
+    (bench/RESULTS.md). Derivatives by their closed forms, softplus' = sigmoid and
+    sigmoid' = sigmoid (1 − sigmoid): through |z| the sigmoid's would be 0 at z = 0."""
+    e = jnp.exp(-jnp.abs(z))
+    return jnp.maximum(z, 0.0) + jnp.log1p(e), jnp.where(z >= 0.0, 1.0, e) / (1.0 + e)
+
+
+@_softplus_and_sigmoid.defjvp
+def _softplus_and_sigmoid_jvp(primals, tangents):
+    (z,), (dz,) = primals, tangents
+    softplus, sigmoid = _softplus_and_sigmoid(z)
+    return (softplus, sigmoid), (sigmoid * dz, sigmoid * (1.0 - sigmoid) * dz)
+
+
 def smooth_positive(x, width):
-    """Smooth positive part p(x) = w·softplus(x/w) ≥ w·1e-12 [m]; |p − max(x,0)| ≤ w ln 2."""
-    return jnp.maximum(width * jax.nn.softplus(x / width), width * _FLOOR)
+    """Smooth positive part p(x) = w·softplus(x/w) ≥ w·1e-12 [m];
+    |p − max(x,0)| ≤ w ln 2."""
+    return jnp.maximum(width * _softplus_and_sigmoid(x / width)[0], width * _FLOOR)
 
 
 def ball_contact_force(deflection, rate, stiffness, damping_time, width):
@@ -63,9 +83,10 @@ def ball_contact_force(deflection, rate, stiffness, damping_time, width):
     Q = K p^1.5 + τ_d (1.5 K p^0.5 p') δ̇, with p = smooth_positive(δ, w) and
     p' = sigmoid(δ/w) (see the module docstring).
     """
-    p = smooth_positive(deflection, width)
+    softplus, sigmoid = _softplus_and_sigmoid(deflection / width)
+    p = jnp.maximum(width * softplus, width * _FLOOR)
     sqrt_p = jnp.sqrt(p)
-    tangent = 1.5 * stiffness * sqrt_p * jax.nn.sigmoid(deflection / width)
+    tangent = 1.5 * stiffness * sqrt_p * sigmoid
     return stiffness * p * sqrt_p + damping_time * tangent * rate
 
 
@@ -162,24 +183,36 @@ class HertzBearing(AbstractBearing):
             return self.contact_angle, -((per_ball / self.stiffness) ** (2.0 / 3.0))
         return self.contact_angle, self.clearance
 
-    def ball_angles(self, cage_angle):
-        """Angular positions θ_j = θ_cage + 2π(j + ½)/N of the balls [rad].
+    def pitch_angles(self) -> np.ndarray:
+        """β_j = 2π(j + ½)/N [rad], the balls' angles from the cage's (static).
 
         The half-pitch offset makes two balls straddle the vertical load line at
         θ_cage = 0, so the shaft at rest has lateral stiffness (one ball right under
         the load would leave it neutral sideways).
         """
-        return cage_angle + 2.0 * jnp.pi * (jnp.arange(self.n_balls) + 0.5) / self.n_balls
+        return 2.0 * np.pi * (np.arange(self.n_balls) + 0.5) / self.n_balls
+
+    def ball_angles(self, cage_angle):
+        """Angular positions θ_j = θ_cage + β_j of the balls [rad]."""
+        return cage_angle + self.pitch_angles()
 
     def force(self, delta, delta_rate, cage_angle):
-        """Force [N] (2,) on the inner ring for relative motion Δ, Δ̇ of inner vs outer."""
+        """Force [N] (2,) on the inner ring for relative motion Δ, Δ̇ of inner vs outer.
+
+        cos θ_j and sin θ_j by angle addition from θ_cage and the static β_j: two
+        transcendental functions per bearing instead of 2N (as the Numba baseline,
+        bench/numba_motor.py; bench/RESULTS.md for what it saves).
+        """
         alpha, clearance = self.effective_angle_and_clearance()
-        theta = self.ball_angles(cage_angle)
-        cos_t, sin_t = jnp.cos(theta), jnp.sin(theta)
+        beta = self.pitch_angles()
+        c_cage, s_cage = jnp.cos(cage_angle), jnp.sin(cage_angle)
+        cos_t = c_cage * np.cos(beta) - s_cage * np.sin(beta)
+        sin_t = s_cage * np.cos(beta) + c_cage * np.sin(beta)
         cos_a = jnp.cos(alpha)
         defl = cos_a * (delta[0] * cos_t + delta[1] * sin_t) - clearance
         if self.races is not None:
-            defl = defl + self.races(theta, cage_angle / self.cage_ratio())
+            defl = defl + self.races(self.ball_angles(cage_angle),
+                                     cage_angle / self.cage_ratio())
         rate = cos_a * (delta_rate[0] * cos_t + delta_rate[1] * sin_t)
         q = ball_contact_force(defl, rate, self.stiffness, self.damping_time, self.width)
         return -cos_a * jnp.stack([jnp.sum(q * cos_t), jnp.sum(q * sin_t)])
