@@ -13,7 +13,7 @@ import pytest
 
 from motorjax import load_config
 from motorjax.diagnose import diagnose, report
-from motorjax.diagnose.job import needed_decrease, worth_refitting
+from motorjax.diagnose.job import larger_estimate, needed_decrease, worth_refitting
 from motorjax.diagnose.profile import largest_on_scale
 from motorjax.diagnose.screen import score_statistic
 from motorjax.io import MeasurementSet, read_set
@@ -290,10 +290,11 @@ def test_a_significant_best_screen_is_refitted_even_under_the_predicted_decrease
     gate = needed_decrease(3, n)
     assert 23.2 < gate
     screens = [{"effect": "misalignment", "screen_score": 23.2, "p_value": 3.7e-5,
-                "parameters": ["a", "b", "c"]},
+                "step": {}, "parameters": ["a", "b", "c"]},
                {"effect": "outer_race_defect", "screen_score": 0.26, "p_value": 0.61,
-                "parameters": ["d"]}] + \
-        [{"effect": f"x{i}", "screen_score": 0.1, "p_value": 0.9, "parameters": ["e"]}
+                "step": {}, "parameters": ["d"]}] + \
+        [{"effect": f"x{i}", "screen_score": 0.1, "p_value": 0.9, "step": {},
+          "parameters": ["e"]}
          for i in range(3)]
     assert [s["effect"] for s in worth_refitting(screens, n)] == ["misalignment"]
     weak = [dict(screens[0], p_value=0.01)] + screens[1:]
@@ -332,14 +333,28 @@ def test_a_screen_under_the_gate_is_refitted_when_its_profile_reaches_it():
     gate = needed_decrease(1, n)
     assert 9.43 < gate
     screens = [{"effect": "outer_race_defect", "screen_score": 92.9, "p_value": 5e-22,
-                "parameters": ["d"]},
+                "step": {}, "parameters": ["d"]},
                {"effect": "race_waviness", "screen_score": 9.43, "p_value": 0.0021,
-                "parameters": ["a"]},
+                "step": {}, "parameters": ["a"]},
                {"effect": "misalignment", "screen_score": 0.2, "p_value": 0.98,
-                "parameters": ["a", "b", "c"]}]
+                "step": {}, "parameters": ["a", "b", "c"]}]
     assert [s["effect"] for s in worth_refitting(screens, n)] == ["outer_race_defect"]
-    found = {"race_waviness": {"decrease": 3.0 * gate}}
+    found = {"race_waviness": {"decrease": 3.0 * gate, "best": {}}}
     assert [s["effect"] for s in worth_refitting(screens, n, found)] == \
         ["outer_race_defect", "race_waviness"]
-    short = {"race_waviness": {"decrease": 0.5 * gate}}
+    short = {"race_waviness": {"decrease": 0.5 * gate, "best": {}}}
     assert [s["effect"] for s in worth_refitting(screens, n, short)] == ["outer_race_defect"]
+
+
+def test_a_refit_starts_where_the_larger_estimate_of_its_decrease_came_from():
+    """The refit of race_waviness-large-0 starts at its profile's best point (317 noise
+    units found at 0.81 µm, against the screen's 9.43); a profile that finds less than
+    the screen leaves the start at the screen's step."""
+    screened = {"effect": "race_waviness", "screen_score": 9.43,
+                "step": {"race_waviness.outer_amplitude_m": 2.1e-7}}
+    best = {"race_waviness.outer_amplitude_m": 8.1e-7}
+    assert larger_estimate(screened, {"race_waviness": {"decrease": 317.0, "best": best}}) \
+        == (317.0, best)
+    assert larger_estimate(screened, {"race_waviness": {"decrease": 2.0, "best": best}}) \
+        == (9.43, screened["step"])
+    assert larger_estimate(screened, None) == (9.43, screened["step"])

@@ -201,9 +201,7 @@ def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
     profiles = {e: p for e, p in state["profiles"].items() if e in names}
     chosen = screens if top is None else worth_refitting(screens, gap0.n_fit, profiles)[:top]
     for s in chosen:
-        found = profiles.get(s["effect"])
-        # from where the larger estimate of the decrease came (as the gate takes it)
-        start = found["best"] if found and found["decrease"] > s["screen_score"] else s["step"]
+        start = larger_estimate(s, profiles)[1]
         done = state["refits"].get(s["effect"])
         if done is None or done.get("start", s["step"]) != start:
             progress(f"refitting {s['effect']} (screen score {s['screen_score']:.4g})")
@@ -261,8 +259,17 @@ def worth_refitting(screens: list, n: int, profiles: dict | None = None) -> list
 def evidence(screened: dict, profiles: dict | None) -> float:
     """The larger of a screen's score and the decrease its profile found (noise units;
     :mod:`motorjax.diagnose.profile`)."""
+    return larger_estimate(screened, profiles)[0]
+
+
+def larger_estimate(screened: dict, profiles: dict | None) -> tuple[float, dict]:
+    """(decrease, parameters [SI]): the larger of the two estimates of a candidate's
+    decrease, its screen score or its profile's, and the point it came from (the
+    screen's step, or the profile's best). A refit starts there (module docstring)."""
     found = (profiles or {}).get(screened["effect"])
-    return max(screened["screen_score"], found["decrease"] if found else -np.inf)
+    if found and found["decrease"] > screened["screen_score"]:
+        return found["decrease"], found["best"]
+    return screened["screen_score"], screened["step"]
 
 
 def needed_decrease(k: int, n: int) -> float:
