@@ -24,8 +24,10 @@ Each case is diagnosed with the screen choosing the refits (top 3) and, with
 criterion without the screen). The brute force starts from the screened run's state
 (its base fit, and the refits both make, from the same starts), so only the other
 refits run again; each method's cost is the sum of the parts it needs, from the
-seconds the state keeps per part (:func:`method_cost`). One step of the forward selection (``steps=1``): one
-effect is withheld, and the first step's verdict is what is scored. One JSON file per case: the benchmark resumes.
+seconds the state keeps per part (:func:`method_cost`), reported with the base fit both
+start from and without it (the attribution alone). One step of the forward selection
+(``steps=1``): one effect is withheld, and the first step's verdict is what is scored.
+One JSON file per case: the benchmark resumes.
 ``--quick``: one typical case of each effect class (a structural and a running one)
 and one null case, seed 0.
 
@@ -58,6 +60,7 @@ import motorjax as mj
 from motorjax.cli import atomic_write_bytes
 from motorjax.diagnose import diagnose
 from motorjax.diagnose.job import STATE
+from motorjax.diagnose.screen import effect_stages
 from motorjax.effects import NAMES, with_effect
 from motorjax.fit.job import STAGES
 from motorjax.io import read_set, write_set
@@ -210,25 +213,32 @@ def run_case(case: dict, out: Path, scratch: Path, truth_cfg, fit_cfg, brute_for
                          "rows": d["ranking"], "gap": d["gap"],
                          "seconds": time.perf_counter() - t0, "frf_stages_key": key,
                          "resumed": resumed,     # seconds of a resumed run: not its cost
-                         "seconds_by_step": d["seconds_by_step"],
-                         "cost_seconds": method_cost(d, screened=label == "screened")}
+                         "seconds_by_step": d["seconds_by_step"]}
         log(f"{case['id']} {label}: verdict {d['verdict']}, "
             f"{record[label]['seconds']:.0f} s")
         atomic_write_bytes(path, json.dumps(record, indent=1).encode())
     return record
 
 
-def method_cost(d: dict, screened: bool) -> float | None:
-    """The seconds the method needs, from a diagnosis' ``seconds_by_step``: the base fit
-    and base point, then the screens, profiles and the chosen refits (``screened``), or
-    every candidate's refit (the brute force, which needs no screen); None if a part's
-    time was not recorded (a state saved before timings were kept)."""
-    t = d["seconds_by_step"]
-    refits = [f"refit:{r['effect']}" for r in d["ranking"]
-              if r["delta_qbic"] is not None or r.get("refit_error")]
-    parts = ["base", "base_point", *refits]
+def method_cost(run: dict, screened: bool, with_base_fit: bool = True) -> float | None:
+    """The seconds a method needs, from a case's run (``record["screened"]`` or
+    ``record["brute_force"]``: its ``seconds_by_step`` and ranking ``rows``): the screens,
+    profiles and the chosen refits (``screened``), or every candidate's refit (the brute
+    force, which needs no screen); ``with_base_fit``: also the base fit and the base
+    point (its stage Jacobians and gap), which both methods start from. Without them it
+    is the attribution's cost alone, the base point counted to the screen (its
+    Jacobians serve the screen only; the brute force needs the gap alone, a few
+    seconds). None if a part's time was not recorded (a state saved before timings
+    were kept)."""
+    t = run["seconds_by_step"]
+    parts = [f"refit:{r['effect']}" for r in run["rows"]
+             if r["delta_qbic"] is not None or r.get("refit_error")]
     if screened:
         parts += [k for k in t if k.startswith(("screen:", "profile:"))]
+    if with_base_fit:
+        parts += ["base", "base_point"]
+    elif screened:
+        parts += ["base_point"]
     return float(sum(t[k] for k in parts)) if all(k in t for k in parts) else None
 
 
@@ -258,18 +268,19 @@ def summarise(records: list[dict]) -> dict:
     shrink = [row["heldout_shrink"] for r in withheld for row in r["screened"]["rows"]
               if row["effect"] == r["screened"]["verdict"] == r["effect"]
               and row["heldout_shrink"] is not None]
-    by, seen = {}, {}
+    by, seen, seen_fit = {}, {}, {}
     for r in withheld:
         by.setdefault(r["effect"], {}).setdefault(r["level"], []).append(
             r["screened"]["verdict"] == r["effect"])
         seen.setdefault(r["effect"], {}).setdefault(r["level"], []).append(
             detectable(r, nulls))
-    threshold = {e: detection_threshold(v) for e, v in seen.items()}
+        seen_fit.setdefault(r["effect"], {}).setdefault(r["level"], []).append(
+            detectable(r, nulls, held_out=False))
     top1_detectable = [r["screened"]["verdict"] == r["effect"] for r in withheld
                        if detectable(r, nulls)]
+    top1_in_fit = [r["screened"]["verdict"] == r["effect"] for r in withheld
+                   if detectable(r, nulls, held_out=False)]
     brute = [r for r in records if "brute_force" in r and "screened" in r]
-    costed = [r for r in brute if r["screened"].get("cost_seconds") is not None
-              and r["brute_force"].get("cost_seconds") is not None]
     seconds = [r["screened"]["seconds"] for r in withheld + nulls
                if not r["screened"].get("resumed", True)]
     return {
@@ -286,32 +297,57 @@ def summarise(records: list[dict]) -> dict:
         "median_heldout_shrink": float(np.median(shrink)) if shrink else None,
         "by_effect_and_level": {e: {lv: float(np.mean(x)) for lv, x in v.items()}
                                 for e, v in by.items()},
-        "detectability_threshold": threshold,
+        "detectability_threshold": {e: detection_threshold(v) for e, v in seen.items()},
         "detectable_cases": len(top1_detectable),
         "top1_detectable": float(np.mean(top1_detectable)) if top1_detectable else None,
+        # seen in the fit records, which the diagnosis fits (the held-out ones only check)
+        "detectability_threshold_in_fit": {e: detection_threshold(v)
+                                           for e, v in seen_fit.items()},
+        "detectable_in_fit_cases": len(top1_in_fit),
+        "top1_detectable_in_fit": float(np.mean(top1_in_fit)) if top1_in_fit else None,
         "median_seconds": float(np.median(seconds)) if seconds else None,
         "brute_force": {
             "cases": len(brute),
             "same_verdict": float(np.mean([r["screened"]["verdict"] ==
                                            r["brute_force"]["verdict"] for r in brute]))
             if brute else None,
-            "cost_ratio": float(np.sum([r["screened"]["cost_seconds"] for r in costed]) /
-                                np.sum([r["brute_force"]["cost_seconds"] for r in costed]))
-            if costed else None,
-            "costed_cases": len(costed)}}
+            "top1": float(np.mean([r["brute_force"]["verdict"] == r["effect"]
+                                   for r in brute if r["effect"] is not None]))
+            if any(r["effect"] is not None for r in brute) else None,
+            "top1_screened": float(np.mean([r["screened"]["verdict"] == r["effect"]
+                                            for r in brute if r["effect"] is not None]))
+            if any(r["effect"] is not None for r in brute) else None,
+            **cost_ratios(brute)}}
 
 
-def detectable(record: dict, nulls: list[dict]) -> bool:
-    """The case's base-fit gap exceeds every null case's in a stage of the fit records
-    (its cost ½‖r‖²: the running stage's 30 features would vanish in a ratio over all
-    15 535 fit residuals) or on the held-out records (module docstring); with no null
-    case run yet, nothing is."""
+def cost_ratios(brute: list[dict]) -> dict:
+    """The screened method's cost over the brute force's, summed over the cases both
+    were timed on: with the base fit both start from, and the attribution alone
+    (:func:`method_cost`)."""
+    out = {}
+    for key, with_base in (("cost_ratio", True), ("attribution_cost_ratio", False)):
+        pairs = [(method_cost(r["screened"], True, with_base),
+                  method_cost(r["brute_force"], False, with_base)) for r in brute]
+        pairs = [p for p in pairs if None not in p]
+        out[key] = float(sum(a for a, _ in pairs) / sum(b for _, b in pairs)) \
+            if pairs else None
+        out[f"{key}_cases"] = len(pairs)
+    return out
+
+
+def detectable(record: dict, nulls: list[dict], held_out: bool = True) -> bool:
+    """The case's base-fit gap exceeds every null case's in a fit-record stage the
+    withheld effect acts on (its cost ½‖r‖²: the running stage's 30 features would
+    vanish in a ratio over all 15 535 fit residuals; in a stage it does not act on, the
+    cost is a null's with the case's noise seed) or, with ``held_out``, on the held-out
+    records (module docstring); with no null case run yet, nothing is."""
     gap = record["screened"]["gap"]
     null_gaps = [n["screened"]["gap"] for n in nulls]
-    by_stage = any(cost > max(g["stage_costs"].get(stage, np.inf) for g in null_gaps)
-                   for stage, cost in gap["stage_costs"].items())
-    held = gap["heldout_noise_ratio"] is not None and gap["heldout_noise_ratio"] > max(
-        g["heldout_noise_ratio"] or 0.0 for g in null_gaps)
+    by_stage = any(gap["stage_costs"][stage] > max(g["stage_costs"].get(stage, np.inf)
+                                                    for g in null_gaps)
+                   for stage in effect_stages(record["effect"]) if stage in gap["stage_costs"])
+    held = held_out and gap["heldout_noise_ratio"] is not None and \
+        gap["heldout_noise_ratio"] > max(g["heldout_noise_ratio"] or 0.0 for g in null_gaps)
     return bool(nulls) and (by_stage or held)
 
 
