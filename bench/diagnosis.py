@@ -263,7 +263,6 @@ def summarise(records: list[dict]) -> dict:
     effect and level, and against the brute force (module docstring)."""
     withheld = [r for r in records if r["effect"] is not None and "screened" in r]
     nulls = [r for r in records if r["effect"] is None and "screened" in r]
-    top1 = [r["screened"]["verdict"] == r["effect"] for r in withheld]
     top2 = [r["effect"] in r["screened"]["ranking"][:2] for r in withheld]
     shrink = [row["heldout_shrink"] for r in withheld for row in r["screened"]["rows"]
               if row["effect"] == r["screened"]["verdict"] == r["effect"]
@@ -285,7 +284,7 @@ def summarise(records: list[dict]) -> dict:
                if not r["screened"].get("resumed", True)]
     return {
         "cases": len(withheld), "null_cases": len(nulls),
-        "top1": float(np.mean(top1)) if top1 else None,
+        "top1": top1_rate(withheld, "screened"),
         "top2": float(np.mean(top2)) if top2 else None,
         # seed 0's misses shaped the method (docs/diagnosis.md); seed 1 was run after
         "top1_by_seed": {str(seed): float(np.mean([r["screened"]["verdict"] == r["effect"]
@@ -311,13 +310,16 @@ def summarise(records: list[dict]) -> dict:
             "same_verdict": float(np.mean([r["screened"]["verdict"] ==
                                            r["brute_force"]["verdict"] for r in brute]))
             if brute else None,
-            "top1": float(np.mean([r["brute_force"]["verdict"] == r["effect"]
-                                   for r in brute if r["effect"] is not None]))
-            if any(r["effect"] is not None for r in brute) else None,
-            "top1_screened": float(np.mean([r["screened"]["verdict"] == r["effect"]
-                                            for r in brute if r["effect"] is not None]))
-            if any(r["effect"] is not None for r in brute) else None,
+            "top1": top1_rate(brute, "brute_force"),
+            "top1_screened": top1_rate(brute, "screened"),
             **cost_ratios(brute)}}
+
+
+def top1_rate(records: list[dict], label: str) -> float | None:
+    """The share of the withheld cases among ``records`` whose ``label`` run
+    ("screened", "brute_force") named the withheld effect; None without any."""
+    named = [r[label]["verdict"] == r["effect"] for r in records if r["effect"] is not None]
+    return float(np.mean(named)) if named else None
 
 
 def cost_ratios(brute: list[dict]) -> dict:

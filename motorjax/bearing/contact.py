@@ -71,10 +71,16 @@ def _softplus_and_sigmoid_jvp(primals, tangents):
     return (softplus, sigmoid), (sigmoid * dz, sigmoid * (1.0 - sigmoid) * dz)
 
 
+def _positive_part_and_slope(x, width):
+    """(p, p') = (max(w·softplus(x/w), w·1e-12), sigmoid(x/w)) from one exponential."""
+    softplus, sigmoid = _softplus_and_sigmoid(x / width)
+    return jnp.maximum(width * softplus, width * _FLOOR), sigmoid
+
+
 def smooth_positive(x, width):
     """Smooth positive part p(x) = w·softplus(x/w) ≥ w·1e-12 [m];
     |p − max(x,0)| ≤ w ln 2."""
-    return jnp.maximum(width * _softplus_and_sigmoid(x / width)[0], width * _FLOOR)
+    return _positive_part_and_slope(x, width)[0]
 
 
 def ball_contact_force(deflection, rate, stiffness, damping_time, width):
@@ -83,10 +89,9 @@ def ball_contact_force(deflection, rate, stiffness, damping_time, width):
     Q = K p^1.5 + τ_d (1.5 K p^0.5 p') δ̇, with p = smooth_positive(δ, w) and
     p' = sigmoid(δ/w) (see the module docstring).
     """
-    softplus, sigmoid = _softplus_and_sigmoid(deflection / width)
-    p = jnp.maximum(width * softplus, width * _FLOOR)
+    p, slope = _positive_part_and_slope(deflection, width)
     sqrt_p = jnp.sqrt(p)
-    tangent = 1.5 * stiffness * sqrt_p * sigmoid
+    tangent = 1.5 * stiffness * sqrt_p * slope
     return stiffness * p * sqrt_p + damping_time * tangent * rate
 
 
