@@ -60,20 +60,32 @@ class EMForcing(eqx.Module):
 
     def forces(self, t, omega):
         """Forces (n_armatures, 3) [N] at the armature centres."""
-        return jnp.einsum("ok,okd->kd", self.magnitudes(t, omega), self.directions())
+        return _along(self.magnitudes(t, omega), self.directions())
 
     def forces_derivatives(self, t, omega, ns: tuple[int, ...]):
         """dⁿF/dtⁿ for each even n in ``ns``, (len(ns), n_armatures, 3), at constant speed:
         each order's force × (−(kω)²)^(n/2); one evaluation of the magnitudes."""
         orders = jnp.asarray(self.orders, dtype=jnp.float64)[:, None]
         mag, dirs = self.magnitudes(t, omega), self.directions()
-        return jnp.stack([jnp.einsum("ok,okd->kd", (-((orders * omega) ** 2)) ** (n // 2) * mag,
-                                     dirs) for n in ns])
+        return jnp.stack([_along((-((orders * omega) ** 2)) ** (n // 2) * mag, dirs)
+                          for n in ns])
 
     def modal_force(self, t, omega, armature_shapes):
-        """Generalised force Φᵀ F (n_modes,) for shapes (n_armatures, 3, n_modes)."""
-        projected = jnp.einsum("okd,kdm->okm", self.directions(), armature_shapes)
-        return jnp.einsum("ok,okm->m", self.magnitudes(t, omega), projected)
+        """Generalised force Φᵀ F (n_modes,) for shapes (n_armatures, 3, n_modes): the
+        forces (n_armatures·3,) times the armatures' shape rows, one matrix–vector
+        product. (Contracting the magnitudes with pre-projected shapes (orders,
+        armatures, modes) instead cost 1.35× the forward time and 1.9× the reverse pass
+        per evaluation on the XLA CPU backend, bench/RESULTS.md.)"""
+        f = self.forces(t, omega)
+        return f.reshape(-1) @ armature_shapes.reshape(-1, armature_shapes.shape[-1])
+
+
+def _along(magnitudes, directions):
+    """Σ_n m_{n,k} e_{n,k}: forces (n_armatures, 3) from signed magnitudes (orders,
+    armatures) along directions (orders, armatures, 3). Elementwise and summed: as an
+    einsum it is a dot batched over the armatures, several times slower on the XLA
+    CPU backend inside the step (bench/RESULTS.md)."""
+    return jnp.sum(magnitudes[:, :, None] * directions, axis=0)
 
 
 def em_forcing_from_config(cfg, armature_angles) -> EMForcing:

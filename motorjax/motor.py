@@ -92,10 +92,25 @@ class MotorModel(eqx.Module):
         x = jnp.clip(t / self.settings.ramp_s, 0.0, 1.0)
         return 0.5 * (1.0 - jnp.cos(jnp.pi * x))
 
+    def seat_kinematics(self):
+        """D (4, 4 + n_modes): the bearings' relative motion δ = x_r − Φ_s q_h of the shaft
+        stations (rotor, :meth:`~motorjax.rotor.RigidRotor.station_matrix`) less the
+        housing seats, rows (KTA x, KTA y, KT x, KT y), for positions or velocities.
+        Its transpose maps the bearing forces f to the generalised forces, +f on the
+        rotor and −f on the housing (virtual work: δᵀ f = qᵀ Dᵀ f).
+
+        One matrix for both bodies: a step's few tiny products are separate kernels on
+        the XLA CPU backend, where its cost is the count of its kernels, forward and
+        reverse (bench/RESULTS.md)."""
+        stations = self.rotor.station_matrix(self.bearing_z).reshape(4, N_ROTOR)
+        seats = self.housing.shapes[jnp.asarray(self.seat_nodes), :2].reshape(4, self.n_modes)
+        return jnp.concatenate([stations, -seats], axis=1)
+
     def bearing_forces(self, t, y, omega):
         """Forces f (2, 2) [N] on the inner rings (KTA, KT) at state y.
 
-        The contact deflection is the shaft station's motion less the seat's, δ = x_r − Φ_s q.
+        The contact deflection is the shaft station's motion less the seat's, δ = x_r − Φ_s q
+        (:meth:`seat_kinematics`, for the positions and the velocities in one product).
         With ``seat_compliance`` the seats also yield through the housing's left-out modes:
         the force −f on the housing moves them by −R₀,ss f (R₀ the residual flexibility of
         :class:`~motorjax.flexbody.modal.ModalBody`), so δ = x_r − Φ_s q + R₀,ss f(δ), the
@@ -106,13 +121,12 @@ class MotorModel(eqx.Module):
         0.96–1.74 nm/N), i.e. under 1 %. The rate keeps the kept modes' part only.
         Both bearings are evaluated as one vmapped batch when they share a type.
         """
-        q_r, q_h, v_r, v_h = self.split(y)
-        idx = jnp.asarray(self.seat_nodes)
-        seats = self.housing.shapes[idx, :2]                                 # (2, 2, n)
-        delta = jax.vmap(self.rotor.motion_at, (None, 0))(q_r, self.bearing_z) - seats @ q_h
-        rate = jax.vmap(self.rotor.motion_at, (None, 0))(v_r, self.bearing_z) - seats @ v_h
+        kinematics, n = self.seat_kinematics(), N_ROTOR + self.n_modes
+        delta = (kinematics @ y[:n]).reshape(2, 2)
+        rate = (kinematics @ y[n:]).reshape(2, 2)
         force = self._contact_forces(t, delta, rate, omega)
         if self.seat_compliance:
+            idx = jnp.asarray(self.seat_nodes)
             r_ss = self.housing.residual_flexibility[0][idx][:, :2][:, :, idx][:, :, :, :2]
             force = self._contact_forces(t, delta + jnp.einsum("sitj,tj->si", r_ss, force),
                                          rate, omega)
@@ -151,12 +165,12 @@ class MotorModel(eqx.Module):
         q_r, q_h, v_r, v_h = self.split(y)
         s = self.ramp(t)
         f_b = self.bearing_forces(t, y, omega)
-        gen_r = jnp.sum(jax.vmap(self.rotor.generalised_force)(f_b, self.bearing_z), axis=0)
-        gen_r = gen_r + self.rotor.generalised_force(
+        gen = f_b.reshape(4) @ self.seat_kinematics()          # +f on the rotor, −f on the seats
+        gen_r = gen[:N_ROTOR] + self.rotor.generalised_force(
             s * self.rotor.unbalance_force(t, omega), self.rotor.unbalance_z)
         shapes = self.housing.shapes
-        modal_f = -self.gravity * self.housing.participation[:, 1] + self.suspension_preload()
-        modal_f = modal_f - jnp.einsum("bdm,bd->m", shapes[jnp.asarray(self.seat_nodes), :2], f_b)
+        modal_f = (-self.gravity * self.housing.participation[:, 1] + self.suspension_preload()
+                   + gen[N_ROTOR:])
         arm = shapes[jnp.asarray(self.armature_nodes)]
         modal_f = modal_f + s * self.excitation.modal_force(t, omega, arm)
         for coupling in self.couplings:

@@ -20,6 +20,7 @@ from __future__ import annotations
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 
 class RigidRotor(eqx.Module):
@@ -34,16 +35,27 @@ class RigidRotor(eqx.Module):
     unbalance_phase: jax.Array
     unbalance_z: jax.Array
 
+    def station_matrix(self, z):
+        """The map S(z) (…, 2, 4) from q to the lateral motion (u_x, u_y) at station(s) z:
+        rows (1, 0, 0, z − z_g) and (0, 1, −(z − z_g), 0) (module docstring). Its
+        transpose maps a force at z to (F_x, F_y, M_x, M_y).
+
+        Written as matrices rather than stacked scalars: each stacked scalar's reverse
+        derivative is a separate kernel on the XLA CPU backend, and the step's cost is
+        the count of its kernels (bench/RESULTS.md)."""
+        arm = jnp.asarray(z) - self.cg_z
+        one, zero = jnp.ones_like(arm), jnp.zeros_like(arm)
+        return jnp.stack([jnp.stack([one, zero, zero, arm], -1),
+                          jnp.stack([zero, one, -arm, zero], -1)], -2)
+
     def motion_at(self, q, z):
         """Lateral displacement (u_x, u_y) [m] of the shaft at station z (or velocity
-        when q holds velocities: the map is linear)."""
-        arm = z - self.cg_z
-        return jnp.stack([q[0] + q[3] * arm, q[1] - q[2] * arm])
+        when q holds velocities: the map is linear); (…, 2) for stations z (…)."""
+        return self.station_matrix(z) @ q
 
     def generalised_force(self, force, z):
         """(F_x, F_y, M_x, M_y) of a lateral force (2,) applied at station z."""
-        arm = z - self.cg_z
-        return jnp.stack([force[0], force[1], -arm * force[1], arm * force[0]])
+        return force @ self.station_matrix(z)
 
     def unbalance_force(self, t, omega):
         """Unbalance force (2,) [N] at time t for spin Ω [rad/s]."""
@@ -52,14 +64,16 @@ class RigidRotor(eqx.Module):
         return amp * jnp.stack([jnp.cos(phase), jnp.sin(phase)])
 
     def acceleration(self, q_dot, gen_force, omega, gravity):
-        """q̈ from the generalised force (gravity and gyroscopics added here)."""
+        """q̈ = M⁻¹ (Q − Ω G q̇) − g e_y with M = diag(m, m, I_d, I_d) and the
+        gyroscopic G q̇ = I_p (0, 0, θ̇y, −θ̇x) (module docstring), elementwise."""
         m, i_d, i_p = self.mass, self.diametral_inertia, self.polar_inertia
-        return jnp.stack([
-            gen_force[0] / m,
-            gen_force[1] / m - gravity,
-            (gen_force[2] - i_p * omega * q_dot[3]) / i_d,
-            (gen_force[3] + i_p * omega * q_dot[2]) / i_d,
-        ])
+        inverse_mass = 1.0 / jnp.stack([m, m, i_d, i_d])
+        gyroscopic = i_p * omega * q_dot.reshape(2, 2)[:, ::-1].reshape(4) * _GYROSCOPIC_SIGNS
+        return (gen_force - gyroscopic) * inverse_mass - gravity * _VERTICAL
+
+
+_GYROSCOPIC_SIGNS = np.array([0.0, 0.0, 1.0, -1.0])   # q̇ swapped in pairs: (ẏ, ẋ, θ̇y, θ̇x)
+_VERTICAL = np.array([0.0, 1.0, 0.0, 0.0])
 
 
 def rotor_from_config(rotor, flywheel, unbalance) -> RigidRotor:

@@ -259,6 +259,39 @@ def test_gyroscopic_whirl_split_grows_with_speed(modal_model):
     # neglects the 5 Hz suspension and the bearings' flexibility: a few per cent
 
 
+def test_seat_kinematics_is_the_station_motion_less_the_seat_motion(model):
+    """δ = x_r(z) − Φ_s q_h with x_r(z) = (x + θy (z − z_g), y − θx (z − z_g)) (motorjax.rotor
+    docstring), written out per bearing against the one matrix the simulator uses; its
+    transpose puts +f on the rotor as (F_x, F_y, −(z − z_g) F_y, (z − z_g) F_x) and −f on
+    the seats' modal coordinates (virtual work)."""
+    rng = np.random.default_rng(3)
+    q = rng.normal(size=4 + model.n_modes) * 1e-5
+    f = rng.normal(size=(2, 2)) * 100.0
+    d = np.asarray(model.seat_kinematics())
+    r, seats = model.rotor, np.asarray(model.housing.shapes)[list(model.seat_nodes), :2]
+    for b in range(2):
+        arm = float(model.bearing_z[b] - r.cg_z)
+        station = np.array([q[0] + q[3] * arm, q[1] - q[2] * arm])
+        np.testing.assert_allclose(d[2 * b:2 * b + 2] @ q, station - seats[b] @ q[4:],
+                                   rtol=1e-12, atol=1e-18)
+    arms = np.asarray(model.bearing_z - r.cg_z)
+    rotor_force = np.array([f[:, 0].sum(), f[:, 1].sum(), -(arms * f[:, 1]).sum(),
+                            (arms * f[:, 0]).sum()])
+    np.testing.assert_allclose(f.reshape(4) @ d, np.concatenate(
+        [rotor_force, -np.einsum("bdm,bd->m", seats, f)]), rtol=1e-12, atol=1e-12)
+
+
+def test_rotor_acceleration_is_the_docstring_equations(model):
+    """m ẍ = F_x, m ÿ = F_y − m g, I_d θ̈x + I_p Ω θ̇y = M_x, I_d θ̈y − I_p Ω θ̇x = M_y."""
+    r, g, omega = model.rotor, 9.81, 1047.0
+    v, gen = np.array([0.1, -0.2, 3.0, -5.0]), np.array([10.0, 20.0, 0.3, -0.4])
+    m, i_d, i_p = float(r.mass), float(r.diametral_inertia), float(r.polar_inertia)
+    expected = [gen[0] / m, gen[1] / m - g, (gen[2] - i_p * omega * v[3]) / i_d,
+                (gen[3] + i_p * omega * v[2]) / i_d]
+    np.testing.assert_allclose(np.asarray(r.acceleration(jnp.asarray(v), jnp.asarray(gen),
+                                                         omega, g)), expected, rtol=1e-13)
+
+
 def test_em_modal_force_is_the_projection_of_the_armature_forces(model):
     """The simulator's modal EM force equals Φᵀ F of the forces at the armature centres."""
     arm = model.housing.shapes[jnp.asarray(model.armature_nodes)]
