@@ -343,6 +343,8 @@ def detectable(record: dict, nulls: list[dict], held_out: bool = True) -> bool:
     vanish in a ratio over all 15 535 fit residuals; in a stage it does not act on, the
     cost is a null's with the case's noise seed) or, with ``held_out``, on the held-out
     records (module docstring); with no null case run yet, nothing is."""
+    if not nulls:
+        return False
     gap = record["screened"]["gap"]
     null_gaps = [n["screened"]["gap"] for n in nulls]
     by_stage = any(gap["stage_costs"][stage] > max(g["stage_costs"].get(stage, np.inf)
@@ -350,7 +352,7 @@ def detectable(record: dict, nulls: list[dict], held_out: bool = True) -> bool:
                    for stage in effect_stages(record["effect"]) if stage in gap["stage_costs"])
     held = held_out and gap["heldout_noise_ratio"] is not None and \
         gap["heldout_noise_ratio"] > max(g["heldout_noise_ratio"] or 0.0 for g in null_gaps)
-    return bool(nulls) and (by_stage or held)
+    return by_stage or held
 
 
 def detection_threshold(seen: dict) -> str | None:
