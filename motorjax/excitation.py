@@ -74,7 +74,7 @@ class EMForcing(eqx.Module):
         """Generalised force Φᵀ F (n_modes,) for shapes (n_armatures, 3, n_modes): the
         forces (n_armatures·3,) times the armatures' shape rows, one matrix–vector
         product. (Contracting the magnitudes with pre-projected shapes (orders,
-        armatures, modes) instead cost 1.35× the forward time and 1.9× the reverse pass
+        armatures, modes) instead cost 1.35× the forward time and 1.6× the reverse pass
         per evaluation on the XLA CPU backend, bench/RESULTS.md.)"""
         f = self.forces(t, omega)
         return f.reshape(-1) @ armature_shapes.reshape(-1, armature_shapes.shape[-1])
