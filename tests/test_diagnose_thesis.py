@@ -90,6 +90,7 @@ def test_the_sideband_gap_and_its_candidates(thesis):
     assert c["candidate"] == "clearance_without_preload" and len(c["levels_db"]) == 4
     # without the preload the balls unload in turn in the gap and modulate the stiffness
     # at BPFO: of the 30–55 dB between the model and Fig. 5.4 this closes more than
-    # 20 dB at every sideband (measured at the scan's best, 3 µm: +44 to +61 dB)
+    # 20 dB at every sideband (measured +44 to +61 dB at one draw's best, 3 µm; which clearance
+    # is best varies between draws: the rattling response is chaotic, docs/diagnosis.md)
     assert all(b > a + 20.0 for a, b in zip(run["model"]["levels_db"], c["levels_db"]))
     assert c["cost"] < min(s["cost"] for s in c["scan"] if "cost" in s) + 1e-12
