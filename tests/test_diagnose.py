@@ -169,6 +169,37 @@ def test_a_null_case_gets_the_verdict_none():
     assert d["verdict"] == "none"
 
 
+@pytest.mark.slow
+def test_candidates_screened_in_one_model_score_as_each_alone():
+    """The screen adds every candidate to one model at its null (motorjax.diagnose.screen.
+    candidate_residuals): an effect at its null leaves the model as it is, so each
+    candidate's statistic, step and secant choice are those of the model with it alone.
+    On the truth's assembly hammer tests against a class without the joints' compliance,
+    the lamination damping and the sensor mass, the three screens together and alone
+    agree to the 1e-9 at which forward-mode Jacobians of the two models agree (the
+    first two see these data; the mass, one-sided, scores 0 at this point)."""
+    from motorjax.diagnose.screen import base_stages, screen_all
+    from motorjax.fit.model import FitModel
+
+    data = _hammer_set(load_config(TRUTH), ("assembly",), seed=5)
+    cfg = _model_class("joint_compliance", ["damping_ratio"])
+    cfg = dataclasses.replace(cfg, effects={k: v for k, v in cfg.effects.items()
+                                            if k not in ("sensor_mass", "lamination_damping")})
+    fm = FitModel.from_config(cfg)
+    values = fm.initial_values()
+    base = base_stages(fm, data, values, [{"stage": "assembly", "free": ["damping_ratio"]}], 1)
+    three = ["joint_compliance", "lamination_damping", "sensor_mass"]
+    together = {s.effect: s for s in screen_all(cfg, data, values, base, three, 1)}
+    for effect in three:
+        alone = screen_all(cfg, data, values, base, [effect], 1)[0]
+        both = together[effect]
+        assert (alone.statistic > 100) == (effect != "sensor_mass")
+        assert both.statistic == pytest.approx(alone.statistic, rel=1e-9, abs=1e-9)
+        assert both.step == pytest.approx(alone.step, rel=1e-9, abs=1e-30)
+        assert (both.names, both.secant, both.chord, both.stages) == \
+            (alone.names, alone.secant, alone.chord, alone.stages)
+
+
 @pytest.mark.parametrize("argv, match", [
     (["--candidates", "no_such_effect"], "--candidates: unknown effect"),
     (["--candidates", "sensor_mass"], "already in the model class"),

@@ -5,7 +5,7 @@
 2. **Localisation** of the gap on fit and held-out records apart
    (:mod:`motorjax.diagnose.localize`).
 3. **Screening** of every candidate of the effect library that the model class does not
-   have, at the fitted point (:mod:`motorjax.diagnose.screen`).
+   have, at the fitted point, all in one model (:mod:`motorjax.diagnose.screen`).
 4. **Refits** of the ``top`` best-screened candidates (all of them for ``top=None``: the
    brute force the screen is measured against), ranked by ΔQBIC, with the gap on fit
    and held-out records before and after; the verdict (:mod:`motorjax.diagnose.attribute`).
@@ -37,10 +37,11 @@
    for Digital Computers, 1960). The verdict is the first step's, the largest cause;
    ``selected`` lists every effect added, in order, and the ranking starts with them.
 
-The state is saved after the base fit, each screen, each profile and each refit
+The state is saved after the base fit, the screens, each profile and each refit
 (``OUT/.diagnose_state.json``, atomically; step k ≥ 2 in ``OUT/step_k``):
 ``resume=True`` continues from it. It keeps the seconds each of them took
-(``seconds_by_step``: ``base``, ``base_point``, ``screen:EFFECT``, ``profile:EFFECT``,
+(``seconds_by_step``: ``base``, ``base_point``, ``screen:EFFECT+EFFECT+…`` (the
+candidates screened together), ``profile:EFFECT``,
 ``refit:EFFECT``; a part resumed from the fit's own checkpoint counts its last run only),
 so that the cost of the screened diagnosis and of the brute force can be told apart in
 one run that has both.
@@ -61,7 +62,7 @@ from motorjax.diagnose.attribute import EVIDENCE, Gap, at_noise_level, \
 from motorjax.diagnose.gap import blocks
 from motorjax.diagnose.localize import localize, mode_features, residual_map
 from motorjax.diagnose.profile import PROFILE_LEVEL, profile
-from motorjax.diagnose.screen import Screen, base_stages, screen
+from motorjax.diagnose.screen import Screen, base_stages, screen_all
 from motorjax.effects import NAMES, with_effect
 from motorjax.fit.job import FitError, fit, frf_pairs
 from motorjax.fit.model import FitModel
@@ -181,13 +182,14 @@ def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
     rmap = residual_map(by_role[FIT] + by_role[HELDOUT])
     modes = mode_features(fm, data, values, frf_pairs(data, HAMMER_PARTS, FIT))
     seconds["base_point"] = time.perf_counter() - t0
-    for name in names:
-        if name not in state["screens"]:
-            progress(f"screening {name}")
-            t0 = time.perf_counter()
-            state["screens"][name] = screen(cfg, data, values, base, name, averages).to_json()
-            seconds[f"screen:{name}"] = time.perf_counter() - t0
-            save()
+    todo = [n for n in names if n not in state["screens"]]
+    if todo:
+        progress(f"screening {', '.join(todo)} (one model with them all, at their null)")
+        t0 = time.perf_counter()
+        for s in screen_all(cfg, data, values, base, todo, averages):
+            state["screens"][s.effect] = s.to_json()
+        seconds[f"screen:{'+'.join(todo)}"] = time.perf_counter() - t0
+        save()
     screens = sorted(state["screens"].values(), key=lambda s: -s["screen_score"])
     screens = [s for s in screens if s["effect"] in names]
     for s in screens:

@@ -43,7 +43,7 @@ from dataclasses import dataclass
 import jax.numpy as jnp
 import numpy as np
 
-from motorjax.diagnose.screen import effect_residuals
+from motorjax.diagnose.screen import candidate_residuals
 
 PROFILE_LEVEL = 0.05      # a screen whose p-value is under this is profiled
 PROFILE_FACTOR = 3.0      # ratio between successive scales t
@@ -92,8 +92,9 @@ def largest_on_scale(decrease, t_max: float, factor: float = PROFILE_FACTOR,
 def profile(cfg, data, values: dict, base: list, screened, averages: int) -> Profile:
     """D(t) along ``screened``'s step (a :class:`~motorjax.diagnose.screen.Screen`) at
     the fitted ``values`` (module docstring)."""
-    names, specs, theta0, acting = effect_residuals(cfg, data, values, base,
-                                                    screened.effect, averages)
+    names, specs, theta0, acting = candidate_residuals(cfg, data, values, base,
+                                                       [screened.effect], averages)
+    acting = [(b, r_of) for b, r_of, _ in acting]
     step = np.asarray([screened.step[n] for n in names])
     lo = np.asarray([min(p.lo, t0) for p, t0 in zip(specs, theta0)])
     hi = np.asarray([p.hi for p in specs])

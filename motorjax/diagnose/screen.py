@@ -42,8 +42,19 @@ the field's range (:func:`motorjax.flexbody.parametric.eigh_broadened`). On the 
 data the derivative was 10 × the chord there and had the opposite sign after the
 projection: it said "stiffer", while every finite compliance lowers the cost.
 
-Cost: one forward-mode Jacobian of the candidate's k parameters per stage it acts on
-(J_u and r are the base fit's, shared by every candidate), plus one residual per
+**One model for all candidates.** The candidates are screened together: the model
+class with every candidate added at its null (:func:`candidate_residuals`). An effect
+at its null leaves the model exactly as it is (r(θ₀) is the base fit's residual, to
+the last bit, on the benchmark), so each candidate's columns, the others at their null,
+are those of the model with it alone, and its statistic uses its own columns only. What
+is shared is the compiled residual: one forward pass and one forward-mode Jacobian
+compiled per stage, instead of one per candidate. On the withheld-effect benchmark
+(bench/RESULTS.md) each compiled running residual cost about 15 s to compile and 1.3–2.7 s
+to run; the five running candidates' screens went from 240 s to 114 s in a fresh
+process, their statistics equal to 1e-9.
+
+Cost: per stage, one forward-mode Jacobian of the k parameters of the candidates acting
+on it (J_u and r are the base fit's, shared by every candidate), plus one residual per
 field for its secant.
 """
 
@@ -134,15 +145,33 @@ def base_stages(fm: FitModel, data, values: dict, stages: list, averages: int) -
     return out
 
 
-def effect_residuals(cfg, data, values: dict, base: list, effect: str, averages: int):
-    """(names, specs, θ₀, [(stage, r(θ))]): the residual of each stage ``effect`` acts on
-    as a function of its screened parameters θ, the others at the fitted ``values``."""
-    names = screened_names(effect)
-    fm = FitModel.from_config(with_effect(cfg, effect))
+def with_effects(cfg, effects):
+    """``cfg`` with every effect of ``effects`` switched on at its null values."""
+    for effect in effects:
+        cfg = with_effect(cfg, effect)
+    return cfg
+
+
+def candidate_residuals(cfg, data, values: dict, base: list, effects, averages: int):
+    """(names, specs, θ₀, [(stage, r(θ), columns)]) of one model: the model class with
+    every effect of ``effects`` added at its null values. θ is all their screened
+    parameters, in order; r(θ) is the residual of a stage some of them act on, the
+    model class's parameters at the fitted ``values``, and ``columns`` are the indices
+    of θ of the effects that act on it. An effect at its null leaves the model as it
+    is, so r(θ₀) is the base fit's residual, and r along the columns of one effect,
+    the others at their null, is that effect's alone: the candidates share one model,
+    one compiled residual and one forward pass per stage."""
+    effects = tuple(effects)
+    names = tuple(n for e in effects for n in screened_names(e))
+    fm = FitModel.from_config(with_effects(cfg, effects))
     specs = [PARAMETERS[n] for n in names]
     theta0 = np.asarray([p.read(fm.cfg) for p in specs])
     out = []
-    for b in (b for b in base if b.name in effect_stages(effect)):
+    for b in base:
+        columns = [i for i, n in enumerate(names)
+                   if b.name in effect_stages(n.split(".")[0])]
+        if not columns:
+            continue
         fixed = {k: v for k, v in values.items() if k not in b.free}
 
         def r_of(theta, b=b, fixed=fixed):
@@ -151,44 +180,73 @@ def effect_residuals(cfg, data, values: dict, base: list, effect: str, averages:
             return stage_residual(fm, b.name, data, list(b.free), vals, averages)(
                 jnp.asarray(b.u))
 
-        out.append((b, r_of))
+        out.append((b, r_of, np.asarray(columns)))
     return names, specs, theta0, out
 
 
-def screen(cfg, data, values: dict, base: list, effect: str, averages: int) -> Screen:
-    """The score test of ``effect`` (not in ``cfg``'s model class) at the fitted
-    ``values`` (module docstring)."""
-    names, specs, theta0, acting = effect_residuals(cfg, data, values, base, effect, averages)
+def effect_columns(cfg, data, values: dict, base: list, effects, averages: int) -> tuple:
+    """(names, specs, θ₀, [(stage, r₀, J_θ)], secant, chord) for the screen of
+    ``effects`` together (:func:`candidate_residuals`): per stage, r₀ and the columns
+    of θ that act on it, each the derivative, or the secant where the field enters
+    quadratically or its derivative holds only at the null (module docstring). One
+    forward-mode Jacobian per stage, its primal r₀ with it, and one residual per field
+    for its secant."""
+    names, specs, theta0, acting = candidate_residuals(cfg, data, values, base, effects,
+                                                       averages)
     delta = SECANT_STEP * np.asarray([p.hi for p in specs])
-    rows, secant, chord = [], set(), set()
-    for b, r_of in acting:
-        j_theta = np.array(jax.jacfwd(r_of)(jnp.asarray(theta0)))   # writable: secant columns
-        r0 = np.asarray(r_of(jnp.asarray(theta0)))
-        for i in range(len(names)):
+    stages, secant, chord = [], set(), set()
+    for b, r_of, cols in acting:
+        def r_cols(t, r_of=r_of, cols=cols):
+            r = r_of(jnp.asarray(theta0).at[cols].set(t))
+            return r, r
+        j_theta, r0 = jax.jacfwd(r_cols, has_aux=True)(jnp.asarray(theta0[cols]))
+        j_theta, r0 = np.array(j_theta), np.asarray(r0)       # writable: secant columns
+        for c, i in enumerate(cols):
             step = theta0.copy()
             step[i] += delta[i]
             sec = (np.asarray(r_of(jnp.asarray(step))) - r0) / delta[i]
-            if np.linalg.norm(j_theta[:, i]) <= ZERO_SCORE * np.linalg.norm(sec):
-                j_theta[:, i] = sec
+            if np.linalg.norm(j_theta[:, c]) <= ZERO_SCORE * np.linalg.norm(sec):
+                j_theta[:, c] = sec
                 secant.add(names[i])
-            elif np.linalg.norm(j_theta[:, i] - sec) > CHORD_MISMATCH * np.linalg.norm(sec):
-                j_theta[:, i] = sec
+            elif np.linalg.norm(j_theta[:, c] - sec) > CHORD_MISMATCH * np.linalg.norm(sec):
+                j_theta[:, c] = sec
                 chord.add(names[i])
-        rows.append((r0, b.jac, j_theta, b.dof))
+        stages.append((b, r0, cols, j_theta))
+    # a field quadratic in one stage and a chord in another: a chord
+    return names, specs, theta0, stages, secant - chord, chord
+
+
+def screen_all(cfg, data, values: dict, base: list, effects, averages: int) -> list:
+    """The score test (:class:`Screen`) of each of ``effects`` (none in ``cfg``'s model
+    class) at the fitted ``values`` (module docstring), from one model that has them
+    all (:func:`effect_columns`). Each effect's statistic uses its own columns only,
+    the others at their null: the same test as screening it alone."""
+    names, specs, theta0, stages, secant, chord = effect_columns(cfg, data, values, base,
+                                                                 effects, averages)
+    delta = SECANT_STEP * np.asarray([p.hi for p in specs])
     # within the field's admissible range: θ₀ + θ ∈ [lo, hi]; a field whose range starts
     # at its null (log transform, motorjax.parameters) or that enters quadratically (the
     # secant's variable is θ²/δ) moves the residuals one way only
-    secant -= chord                  # quadratic in one stage, a chord in another: chord
-    is_sec = np.asarray([p.name in secant for p in specs])
+    is_sec = np.asarray([n in secant for n in names])
     lo = np.asarray([0.0 if p.transform == "log" else p.lo for p in specs]) - theta0
     hi = np.asarray([p.hi for p in specs]) - theta0
     lo, hi = np.where(is_sec, 0.0, lo), np.where(is_sec, hi ** 2 / delta, hi)
-    theta_lin, statistic = score_statistic(rows, lo, hi) if rows else (np.zeros(len(names)), 0.0)
-    step = {n: float(np.sqrt(delta[i] * max(theta_lin[i], 0.0)) if n in secant
-                     else theta0[i] + theta_lin[i]) for i, n in enumerate(names)}
-    return Screen(effect, names, statistic, float(chi2.sf(statistic, len(names))), step,
-                  tuple(sorted(secant)), tuple(b.name for b, _ in acting),
-                  tuple(sorted(chord)))
+    out = []
+    for effect in effects:
+        own = [i for i, n in enumerate(names) if n.split(".")[0] == effect]
+        rows = [(r0, b.jac, j_theta[:, np.isin(cols, own)], b.dof)
+                for b, r0, cols, j_theta in stages if np.isin(cols, own).any()]
+        theta_lin, statistic = score_statistic(rows, lo[own], hi[own]) if rows \
+            else (np.zeros(len(own)), 0.0)
+        step = {names[i]: float(np.sqrt(delta[i] * max(theta_lin[c], 0.0))
+                                if names[i] in secant else theta0[i] + theta_lin[c])
+                for c, i in enumerate(own)}
+        out.append(Screen(effect, tuple(names[i] for i in own), statistic,
+                          float(chi2.sf(statistic, len(own))), step,
+                          tuple(sorted(names[i] for i in own if names[i] in secant)),
+                          tuple(b.name for b, _, cols, _ in stages if np.isin(cols, own).any()),
+                          tuple(sorted(names[i] for i in own if names[i] in chord))))
+    return out
 
 
 DISPERSION_TOL = 1e-6      # relative change of s² at which its iteration stops
