@@ -49,9 +49,9 @@ the last bit, on the benchmark), so each candidate's columns, the others at thei
 are those of the model with it alone, and its statistic uses its own columns only. What
 is shared is the compiled residual: one forward pass and one forward-mode Jacobian
 compiled per stage, instead of one per candidate. On the withheld-effect benchmark
-(bench/RESULTS.md) each compiled running residual cost about 15 s to compile and 1.3–2.7 s
-to run; the five running candidates' screens went from 240 s to 114 s in a fresh
-process, their statistics equal to 1e-9.
+(bench/RESULTS.md) a candidate's running residual and its Jacobian took about 30 s to
+compile, against 1–3 s and 3–6 s to evaluate; the five running candidates' screens
+went from 240 s to 112 s in a fresh process, their statistics equal to 1e-9.
 
 Cost: per stage, one forward-mode Jacobian of the k parameters of the candidates acting
 on it (J_u and r are the base fit's, shared by every candidate), plus one residual per
@@ -185,10 +185,11 @@ def candidate_residuals(cfg, data, values: dict, base: list, effects, averages: 
 
 
 def effect_columns(cfg, data, values: dict, base: list, effects, averages: int) -> tuple:
-    """(names, specs, θ₀, [(stage, r₀, J_θ)], secant, chord) for the screen of
-    ``effects`` together (:func:`candidate_residuals`): per stage, r₀ and the columns
-    of θ that act on it, each the derivative, or the secant where the field enters
-    quadratically or its derivative holds only at the null (module docstring). One
+    """(names, specs, θ₀, [(stage, r₀, columns, J_θ)], secant, chord) for the screen of
+    ``effects`` together (:func:`candidate_residuals`): per stage, r₀, the indices of
+    θ that act on it and their columns, each the derivative, or the secant where the
+    field enters quadratically or its derivative holds only at the null (module
+    docstring). One
     forward-mode Jacobian per stage, its primal r₀ with it, and one residual per field
     for its secant."""
     names, specs, theta0, acting = candidate_residuals(cfg, data, values, base, effects,
@@ -234,8 +235,9 @@ def screen_all(cfg, data, values: dict, base: list, effects, averages: int) -> l
     out = []
     for effect in effects:
         own = [i for i, n in enumerate(names) if n.split(".")[0] == effect]
-        rows = [(r0, b.jac, j_theta[:, np.isin(cols, own)], b.dof)
-                for b, r0, cols, j_theta in stages if np.isin(cols, own).any()]
+        acting = [(b, r0, np.isin(cols, own), j_theta) for b, r0, cols, j_theta in stages
+                  if np.isin(cols, own).any()]
+        rows = [(r0, b.jac, j_theta[:, mine], b.dof) for b, r0, mine, j_theta in acting]
         theta_lin, statistic = score_statistic(rows, lo[own], hi[own]) if rows \
             else (np.zeros(len(own)), 0.0)
         step = {names[i]: float(np.sqrt(delta[i] * max(theta_lin[c], 0.0))
@@ -244,7 +246,7 @@ def screen_all(cfg, data, values: dict, base: list, effects, averages: int) -> l
         out.append(Screen(effect, tuple(names[i] for i in own), statistic,
                           float(chi2.sf(statistic, len(own))), step,
                           tuple(sorted(names[i] for i in own if names[i] in secant)),
-                          tuple(b.name for b, _, cols, _ in stages if np.isin(cols, own).any()),
+                          tuple(b.name for b, *_ in acting),
                           tuple(sorted(names[i] for i in own if names[i] in chord))))
     return out
 
