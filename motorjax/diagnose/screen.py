@@ -168,8 +168,7 @@ def candidate_residuals(cfg, data, values: dict, base: list, effects, averages: 
     theta0 = np.asarray([p.read(fm.cfg) for p in specs])
     out = []
     for b in base:
-        columns = [i for i, n in enumerate(names)
-                   if b.name in effect_stages(n.split(".")[0])]
+        columns = [i for i, p in enumerate(specs) if b.name in effect_stages(p.effect)]
         if not columns:
             continue
         fixed = {k: v for k, v in values.items() if k not in b.free}
@@ -234,7 +233,7 @@ def screen_all(cfg, data, values: dict, base: list, effects, averages: int) -> l
     lo, hi = np.where(is_sec, 0.0, lo), np.where(is_sec, hi ** 2 / delta, hi)
     out = []
     for effect in effects:
-        own = [i for i, n in enumerate(names) if n.split(".")[0] == effect]
+        own = [i for i, p in enumerate(specs) if p.effect == effect]
         acting = [(b, r0, np.isin(cols, own), j_theta) for b, r0, cols, j_theta in stages
                   if np.isin(cols, own).any()]
         rows = [(r0, b.jac, j_theta[:, mine], b.dof) for b, r0, mine, j_theta in acting]
