@@ -14,9 +14,9 @@ import motorjax as mj
 from motorjax import ConfigError, load_config
 from motorjax.fit import PARAMETERS, FitError, FitSettings, fit
 from motorjax.fit.__main__ import main as fit_main
-from motorjax.fit.job import (RUNNING_RPM, RunningTarget, frf_pairs, model_features,
-                              spectrum_record,
-                              frf_stage_residual, running_residual)
+from motorjax.fit.job import (RUNNING_RPM, RunningTarget, fit_spectra, frf_pairs,
+                              model_features, spectrum_record, stages_to_run,
+                              frf_stage_residual, running_residual, running_stage_residual)
 from motorjax.fit.model import FitModel
 from motorjax.io import read_set
 
@@ -204,12 +204,12 @@ def test_bad_inputs_give_clear_errors_and_no_outputs(cfg, tmp_path):
     bad.write_text(f'base = "{CONFIG}"\n[fit.initial]\nclearance_m = 1e-3\n')
     with pytest.raises(ConfigError, match="fit.initial.clearance_m"):
         load_config(bad)
-    # a set without the 10000 RPM spectrum that the running parameters need
+    # a set without a fit spectrum of the motor, which the running parameters need
     from motorjax.io import MeasurementSet, write_set
     full = read_set(DATA)
     frfs = tuple(r for r in full.records if r.kind in ("frf", "coherence"))
     write_set(tmp_path / "frf_only", MeasurementSet("frf_only", frfs, full.nodes))
-    with pytest.raises(FitError, match="no spectrum at 10000 RPM"):
+    with pytest.raises(FitError, match="has no spectrum of the motor with role fit"):
         fit(cfg, read_set(tmp_path / "frf_only"), settings=FitSettings(), progress=lambda *_: None)
     # a free field of an effect the config does not switch on
     with pytest.raises(FitError, match=r"does not switch the effect on: add an \[effects.joint_compliance\]"):
@@ -261,6 +261,43 @@ def test_a_parameter_the_data_cannot_see_gets_null_std_and_correlations(cfg, frf
     assert corr[0][1] is None and corr[1][0] is None and corr[0][0] == pytest.approx(1.0)
     assert any("do not determine ['screw_modulus_pa']" in m for m in res.messages)
     json.dumps(res.to_json(), allow_nan=False)                 # valid JSON: null, not NaN
+
+
+def _with_fit_speeds(data, rpms):
+    """``data`` with the motor spectra at ``rpms`` given role fit, the others held out."""
+    import dataclasses
+
+    return dataclasses.replace(data, records=tuple(
+        dataclasses.replace(r, role="fit" if r.rpm in rpms else "heldout")
+        if r.kind == "spectrum" and r.part == "motor" else r for r in data.records))
+
+
+def test_the_running_stage_fits_every_spectrum_with_role_fit(cfg, data):
+    """S1 alone on the shipped set; with 8500 RPM given role fit too, both (slowest
+    first); with 8500 RPM alone, the running stage still runs on it."""
+    assert [r.rpm for r in fit_spectra(data)] == [10000.0]
+    assert [r.rpm for r in fit_spectra(_with_fit_speeds(data, (8500.0, 10000.0)))] == \
+        [8500.0, 10000.0]
+    only_8500 = _with_fit_speeds(data, (8500.0,))
+    assert "running" in [stage.name for _, stage, _ in stages_to_run(cfg.fit, only_8500)]
+    with pytest.raises(FitError, match="has no spectrum of the motor with role fit"):
+        stages_to_run(cfg.fit, _with_fit_speeds(data, ()))
+
+
+@pytest.mark.slow
+def test_a_second_fitted_speed_adds_its_features_to_the_running_stage(fm, data):
+    """With 8500 RPM given role fit, the running stage's residual is the 8500 RPM
+    spectrum's features then S1's, each as fitted alone."""
+    two = _with_fit_speeds(data, (8500.0, 10000.0))
+    targets = [RunningTarget.from_record(r) for r in fit_spectra(two)]
+    values = fm.initial_values()
+    names = ["unbalance_kg_m"]
+    fixed = {k: jnp.asarray(v) for k, v in values.items() if k not in names}
+    u = jnp.asarray([PARAMETERS["unbalance_kg_m"].to_internal(values["unbalance_kg_m"])])
+    both = np.asarray(running_stage_residual(fm, targets, names, fixed)(u))
+    alone = [np.asarray(running_residual(fm, t, names, fixed)(u)) for t in targets]
+    assert both.size == sum(a.size for a in alone) > 2 * 19        # the orders at each speed
+    np.testing.assert_array_equal(both, np.concatenate(alone))
 
 
 def test_a_spectrum_on_another_frequency_grid_is_an_error_not_a_cut(fm, data):

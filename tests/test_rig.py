@@ -79,6 +79,21 @@ TINY = RigSettings(hammer=HammerSettings(averages=3), averages=2,
                    other_rpm=(), runup_rpm=(9000.0, 10000.0))
 
 
+def test_a_fit_speed_must_be_one_the_rig_measures():
+    with pytest.raises(ValueError, match=r"fit_rpm \[9000.0\] are not measured; expected "
+                                         r"speeds among other_rpm \[7000.0, 8500.0\]"):
+        RigSettings(fit_rpm=(9000.0,))
+
+
+@pytest.mark.slow
+def test_the_speeds_in_fit_rpm_get_role_fit_and_the_others_stay_held_out():
+    settings = dataclasses.replace(TINY, other_rpm=(8000.0, 9000.0), fit_rpm=(9000.0,),
+                                   runup_rpm=())
+    mset, _ = measure(TRUTH, seed=0, settings=settings, progress=lambda *_: None)
+    roles = {r.rpm: r.role for r in mset.records if r.kind == "spectrum"}
+    assert roles == {8000.0: "heldout", 9000.0: "fit", 10000.0: "fit"}
+
+
 @pytest.fixture(scope="module")
 def tiny_sets(tmp_path_factory):
     out = {}

@@ -25,9 +25,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from motorjax.fit.features import FRF_BAND_HZ, defect_lines_hz
-from motorjax.fit.job import (LEVEL_SIGMA_DB, RUNNING_RPM, SPACING_SIGMA_HZ, STAGES,
-                              RunningTarget, frf_pairs, frf_stage_residual, running_residual,
-                              spectrum_record)
+from motorjax.fit.job import (LEVEL_SIGMA_DB, SPACING_SIGMA_HZ, STAGES, RunningTarget,
+                              fit_spectra, frf_pairs, frf_stage_residual, running_residual,
+                              running_stage_residual)
 from motorjax.io import FIT, HAMMER_PARTS, MOTOR, SPECTRUM
 
 @dataclass(frozen=True)
@@ -90,8 +90,8 @@ def stage_residual(fm, stage: str, data, names, fixed: dict, averages: int):
     """u ↦ r of one stage's fit records (:data:`STAGES`) in the internal variables of
     ``names``; the running stage with the defect lines among its features."""
     if stage == "running":
-        rec = spectrum_record(data, RUNNING_RPM, FIT)
-        return running_residual(fm, running_target(rec, fm), names, fixed)
+        return running_stage_residual(fm, [running_target(rec, fm) for rec in
+                                           fit_spectra(data)], names, fixed)
     parts = next(s.parts for s in STAGES if s.name == stage)
     return frf_stage_residual(fm, frf_pairs(data, parts, FIT), names, fixed, averages,
                               data.exponential_window_s)

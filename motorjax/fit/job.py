@@ -9,8 +9,8 @@ stage       data (role ``fit``)                    parameters (those that are fr
 components  hammer FRFs of KT, KTA, stator         moduli, modal damping; sensor_mass
 assembly    hammer FRFs of the assembly            modal damping; joint_compliance,
                                                    lamination_damping
-running     10000 RPM spectrum (S1)                unbalance, EM amplitudes, clearance;
-                                                   the other effects
+running     the motor's spectra: S1 (10000 RPM),   unbalance, EM amplitudes, clearance;
+            and any other speed with role fit      the other effects
 ==========  =====================================  ====================================
 
 (an effect's parameters, "EFFECT.FIELD", are free only if the config switches it on;
@@ -85,7 +85,7 @@ STAGES = (
 )
 NOISE_RATIO_LIMIT = 2.0       # a stage whose cost exceeds this × the noise level did not fit
 STARTS = 3                    # local fits per FRF stage, from the best distinct grid points
-RUNNING_RPM = 10000.0
+RUNNING_RPM = 10000.0         # S1, the thesis' steady state: the fit's spectrum overlay
 LEVEL_SIGMA_DB = 1.0          # weight of a spectral level residual
 SPACING_SIGMA_HZ = 0.01       # weight of the sideband-spacing residual
 FRF_SIGMA_LN = 0.05           # model-error floor of an FRF ln-magnitude residual (≈ 0.43 dB)
@@ -138,10 +138,17 @@ def stage_free(names, effects, free) -> list:
     return [n for n in free if n in names or effect_of(n) in effects]
 
 
+def fit_spectra(data) -> list:
+    """The motor's spectrum records with role fit, slowest first: the running stage
+    fits them all (one residual block per speed, :func:`running_stage_residual`)."""
+    return sorted((r for r in data.records if r.kind == SPECTRUM and r.part == MOTOR
+                   and r.role == FIT), key=lambda r: r.rpm)
+
+
 def has_stage_data(stage: Stage, data) -> bool:
     """Whether the set holds the fit records a stage needs."""
     if stage.name == "running":
-        return spectrum_record(data, RUNNING_RPM, FIT) is not None
+        return bool(fit_spectra(data))
     return bool(frf_pairs(data, stage.parts, FIT))
 
 
@@ -159,7 +166,7 @@ def stages_to_run(settings: FitSettings, data) -> list[tuple[int, Stage, list]]:
     for stage in STAGES:
         free = stage_free(stage.parameters, stage.effects, settings.free)
         if not set(free) <= covered:
-            what = (f"no spectrum at {RUNNING_RPM:.0f} RPM" if stage.name == "running"
+            what = ("no spectrum of the motor" if stage.name == "running"
                     else f"no FRF of {'/'.join(stage.parts)}")
             raise FitError(f"fit.free has {free} but the measurement set {data.name!r} has "
                            f"{what} with role fit")
@@ -278,6 +285,15 @@ def running_residual(fm: FitModel, target: RunningTarget, names, fixed: dict):
         return jnp.concatenate([levels, jnp.atleast_1d((spacing - target.spacing_hz)
                                                        / SPACING_SIGMA_HZ)])
     return residual
+
+
+def running_stage_residual(fm: FitModel, targets: list, names, fixed: dict):
+    """u ↦ the :func:`running_residual` of each target (one per fitted speed), end to
+    end: the running stage's residual."""
+    parts = [running_residual(fm, t, names, fixed) for t in targets]
+    if len(parts) == 1:
+        return parts[0]
+    return lambda u: jnp.concatenate([r(u) for r in parts])
 
 
 def jvals(values: dict) -> dict:
@@ -401,9 +417,9 @@ def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSe
     values = {k: float(v) for k, v in state["values"].items()}
     search: dict = {}
     if spec.name == "running":
-        target = RunningTarget.from_record(spectrum_record(data, RUNNING_RPM, FIT))
-        base = running_residual(fm, target, free, jvals({k: v for k, v in values.items()
-                                                         if k not in free}))
+        targets = [RunningTarget.from_record(r) for r in fit_spectra(data)]
+        base = running_stage_residual(fm, targets, free, jvals(
+            {k: v for k, v in values.items() if k not in free}))
         grid_parts: dict = {}
     else:
         pairs = frf_pairs(data, spec.parts, FIT)

@@ -54,7 +54,7 @@ HAMMER_TESTS = (
     ("assembly", "KTA hammer:z", "KTA hammer:z", "heldout"),
 )
 S1_RPM = 10000.0
-OTHER_RPM = (7000.0, 8500.0)           # held out
+OTHER_RPM = (7000.0, 8500.0)           # held out (unless in RigSettings.fit_rpm)
 RUNUP_RPM = tuple(float(r) for r in range(6500, 10001, 100))
 
 
@@ -68,6 +68,13 @@ class RigSettings:
     s1_rpm: float = S1_RPM
     other_rpm: tuple = OTHER_RPM
     runup_rpm: tuple = RUNUP_RPM
+    fit_rpm: tuple = ()                # speeds of other_rpm whose spectra get role fit too
+
+    def __post_init__(self):
+        stray = [r for r in self.fit_rpm if r not in self.other_rpm]
+        if stray:
+            raise ValueError(f"rig settings: fit_rpm {stray} are not measured; expected "
+                             f"speeds among other_rpm {list(self.other_rpm)}")
 
 
 def _split(text: str) -> tuple[str, str]:
@@ -136,7 +143,7 @@ def running_records(cfg, rpm: float, signals, sim_hz: float, seed: int,
     """The spectrum record at ``rpm`` from the twin's signals of its averages (and at
     the fit speed, the analyser's time record of the first average)."""
     resp = ("accelerometer", _accelerometer_dir(cfg))
-    role = "fit" if rpm == settings.s1_rpm else "heldout"
+    role = "fit" if rpm == settings.s1_rpm or rpm in settings.fit_rpm else "heldout"
     f, amp = running_spectrum(signals, sim_hz, stream(seed, f"spectrum/{rpm:.0f}"),
                               settings.running)
     out = [Record(f"spectrum/{rpm:.0f}", "spectrum", "motor", resp, None, rpm, role, f, amp)]
