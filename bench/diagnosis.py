@@ -95,12 +95,18 @@ MAGNITUDES = {
 LEVELS = ("barely", "typical", "large")
 SEEDS = (0, 1)
 NULL_SEEDS = tuple(range(100, 108))
+# the validation set (--validation): a noise seed and null seeds no change to the method
+# was made after seeing, run as it stood at their run (bench/RESULTS.md)
+VALIDATION_SEEDS = (2,)
+VALIDATION_NULL_SEEDS = tuple(range(108, 112))
 
 
-def cases(quick: bool) -> list[dict]:
+def cases(quick: bool, validation: bool = False) -> list[dict]:
     """The cases, in the order they run: a first pass (every effect at its typical
     magnitude, seed 0, and half the null cases) gives every figure of the summary
-    early; then the other magnitudes, the other null cases and the second seed."""
+    early; then the other magnitudes, the other null cases and the second seed.
+    ``validation``: the validation set, in the same order (typical, its null cases,
+    barely detectable, large)."""
     if quick:
         return [{"id": "joint_compliance-typical-0", "effect": "joint_compliance",
                  "level": "typical", "seed": 0},
@@ -115,6 +121,10 @@ def cases(quick: bool) -> list[dict]:
     def null(seeds):
         return [{"id": f"null-{s}", "effect": None, "level": None, "seed": s} for s in seeds]
 
+    if validation:
+        return [c for seed in VALIDATION_SEEDS for c in withheld(["typical"], seed)] + \
+            null(VALIDATION_NULL_SEEDS) + \
+            [c for seed in VALIDATION_SEEDS for c in withheld(["barely", "large"], seed)]
     half = len(NULL_SEEDS) // 2
     return (withheld(["typical"], SEEDS[0]) + null(NULL_SEEDS[:half])
             + withheld(["large", "barely"], SEEDS[0]) + null(NULL_SEEDS[half:])
@@ -176,14 +186,15 @@ def share_frf_stages(key: str, scratch: Path, state_dir: Path, log):
 
 
 def run_case(case: dict, out: Path, scratch: Path, truth_cfg, fit_cfg, brute_force: bool,
-             log) -> dict:
+             log, fit_rpm: tuple = ()) -> dict:
     path = out / f"case_{case['id']}.json"
     record = json.loads(path.read_text()) if path.exists() else {**case}
     truth, model = case_configs(case, truth_cfg, fit_cfg)
     data_dir = scratch / f"rig_{case['id']}"
     if not (data_dir / "manifest.toml").exists():
         t0 = time.perf_counter()
-        mset, _ = measure(truth, seed=case["seed"], settings=RigSettings(runup_rpm=()),
+        mset, _ = measure(truth, seed=case["seed"], settings=RigSettings(runup_rpm=(),
+                                                                         fit_rpm=fit_rpm),
                           progress=lambda m: None)
         write_set(data_dir, mset, file_of=lambda r: f"{r.kind}_{r.part}.uff")
         record["rig_seconds"] = time.perf_counter() - t0
@@ -250,7 +261,7 @@ def run_over_dask(chosen: list, out: Path, scratch: Path, truth_cfg, fit_cfg, ar
     todo = [c for c in chosen if not (out / f"case_{c['id']}.json").exists() or
             "screened" not in json.loads((out / f"case_{c['id']}.json").read_text())]
     tasks = {c["id"]: (c, out.resolve(), scratch.resolve(), truth_cfg, fit_cfg,
-                       args.brute_force, print) for c in todo}
+                       args.brute_force, print, args.fit_rpm) for c in todo}
     with dask_client(args.scheduler, args.workers) as client:
         log(f"{len(todo)} cases over {len(client.scheduler_info()['workers'])} Dask worker(s)")
         for case_id, record in each_completed(client, run_case, tasks,
@@ -263,6 +274,7 @@ def summarise(records: list[dict]) -> dict:
     effect and level, and against the brute force (module docstring)."""
     withheld = [r for r in records if r["effect"] is not None and "screened" in r]
     nulls = [r for r in records if r["effect"] is None and "screened" in r]
+    seeds = sorted({r["seed"] for r in withheld})
     top2 = [r["effect"] in r["screened"]["ranking"][:2] for r in withheld]
     shrink = [row["heldout_shrink"] for r in withheld for row in r["screened"]["rows"]
               if row["effect"] == r["screened"]["verdict"] == r["effect"]
@@ -289,18 +301,19 @@ def summarise(records: list[dict]) -> dict:
         # seed 0's misses shaped the method (docs/diagnosis.md); seed 1 was run after
         "top1_by_seed": {str(seed): float(np.mean([r["screened"]["verdict"] == r["effect"]
                                                    for r in withheld if r["seed"] == seed]))
-                         for seed in SEEDS if any(r["seed"] == seed for r in withheld)},
+                         for seed in seeds},
         "null_false_positive_rate": float(np.mean([r["screened"]["verdict"] not in
                                                    ("none", "unexplained") for r in nulls]))
         if nulls else None,
         "median_heldout_shrink": float(np.median(shrink)) if shrink else None,
         "by_effect_and_level": {e: {lv: float(np.mean(x)) for lv, x in v.items()}
                                 for e, v in by.items()},
-        "detectability_threshold": {e: detection_threshold(v) for e, v in seen.items()},
+        "detectability_threshold": {e: detection_threshold(v, len(seeds))
+                                    for e, v in seen.items()},
         "detectable_cases": len(top1_detectable),
         "top1_detectable": float(np.mean(top1_detectable)) if top1_detectable else None,
         # seen in the fit records, which the diagnosis fits (the held-out ones only check)
-        "detectability_threshold_in_fit": {e: detection_threshold(v)
+        "detectability_threshold_in_fit": {e: detection_threshold(v, len(seeds))
                                            for e, v in seen_fit.items()},
         "detectable_in_fit_cases": len(top1_in_fit),
         "top1_detectable_in_fit": float(np.mean(top1_in_fit)) if top1_in_fit else None,
@@ -355,12 +368,13 @@ def detectable(record: dict, nulls: list[dict], held_out: bool = True) -> bool:
     return by_stage or held
 
 
-def detection_threshold(seen: dict) -> str | None:
+def detection_threshold(seen: dict, n_seeds: int) -> str | None:
     """The smallest level detectable in every seed, with every level above it too, once
-    every seed has run at each of them; ``seen``: level → [detectable per seed]."""
+    each of the ``n_seeds`` seeds has run at each of them; ``seen``: level →
+    [detectable per seed]."""
     found = None
     for lv in reversed(LEVELS):
-        if len(seen.get(lv, [])) != len(SEEDS) or not all(seen[lv]):
+        if len(seen.get(lv, [])) != n_seeds or not all(seen[lv]):
             break
         found = lv
     return found
@@ -434,8 +448,14 @@ def main():
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--brute-force", action="store_true",
                         help="also refit every candidate (the baseline)")
-    parser.add_argument("--out", default="bench/results/diagnosis",
-                        help="the case files, summary and confusion matrix (committed)")
+    parser.add_argument("--validation", action="store_true",
+                        help="the validation set (seed 2, null seeds 108-111) instead")
+    parser.add_argument("--fit-rpm", type=lambda t: tuple(float(x) for x in t.split(",")),
+                        default=(), help="RPM,…: the spectra at these speeds (of 7000, 8500) "
+                        "are fit records too, not held out (needs its own --out and --scratch)")
+    parser.add_argument("--out", help="the case files, summary and confusion matrix "
+                        "(committed; default bench/results/diagnosis, with --validation "
+                        "bench/results/diagnosis_validation)")
     parser.add_argument("--scratch", default="bench/out/diagnosis",
                         help="rig data and diagnosis states (regenerated when missing)")
     parser.add_argument("--summary-only", action="store_true")
@@ -448,7 +468,11 @@ def main():
                         "LocalCluster of N single-threaded workers (motorjax.scale_out)")
     parser.add_argument("--scheduler", help="one case per task on the Dask cluster there")
     args = parser.parse_args()
-    out, scratch = Path(args.out), Path(args.scratch)
+    out = Path(args.out or "bench/results/diagnosis" + ("_validation" if args.validation
+                                                         else ""))
+    scratch = Path(args.scratch)
+    if args.fit_rpm and (args.out is None or args.scratch == parser.get_default("scratch")):
+        parser.error("--fit-rpm changes the rig data: give it its own --out and --scratch")
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     log = lambda m: print(f"[{time.perf_counter() - t0:7.1f} s] {m}", flush=True)  # noqa: E731
@@ -458,7 +482,7 @@ def main():
         truth_cfg = mj.load_config("configs/atlas_truth.toml")
         fit_cfg = mj.load_config("configs/atlas_fit.toml")
         shard, n_shards = (int(x) for x in args.shard.split("/"))
-        chosen = cases(args.quick)
+        chosen = cases(args.quick, args.validation)
         if args.only:                                     # these cases, in this order
             by_id = {c["id"]: c for c in chosen}
             unknown = [i for i in args.only.split(",") if i not in by_id]
@@ -471,7 +495,8 @@ def main():
             run_over_dask(mine, out, scratch, truth_cfg, fit_cfg, args, log)
         else:
             for c in mine:
-                run_case(c, out, scratch, truth_cfg, fit_cfg, args.brute_force, log)
+                run_case(c, out, scratch, truth_cfg, fit_cfg, args.brute_force, log,
+                         args.fit_rpm)
         records = [json.loads(p.read_text()) for p in sorted(out.glob("case_*.json"))]
     summary = summarise(records)
     atomic_write_bytes(out / "summary.json", json.dumps(summary, indent=1).encode())

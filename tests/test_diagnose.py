@@ -236,6 +236,24 @@ def test_the_verdict_needs_strong_evidence_and_a_held_out_shrink():
     assert verdict(at_noise, []) == "none"
 
 
+def test_the_report_names_a_candidate_the_held_out_records_rejected():
+    """A verdict "none" after a refit that the fit records support (ΔQBIC −16.7) but that
+    raises the held-out gap (1.99× → 2.29×, the benchmark's rotor_em_forces-large-0)
+    says so in the report's summary; a refit that shrinks the held-out gap, or one too
+    weak for the criterion, is not listed there."""
+    row = lambda effect, dq, after: {"effect": effect, "delta_qbic": dq,  # noqa: E731
+                                     "heldout_before": 1.99, "heldout_after": after}
+    d = {"localization": [], "verdict": "none",
+         "gap": {"fit_noise_ratio": 1.48, "heldout_noise_ratio": 1.99},
+         "ranking": [row("rotor_em_forces", -16.7, 2.29), row("contact_angle", -30.0, 1.5),
+                     row("misalignment", -5.0, 2.5), row("race_waviness", None, None)]}
+    text = report.summary(d)
+    assert "**rotor_em_forces** fits the fit records better (ΔQBIC -16.7)" in text
+    assert "from 1.99× to 2.29×" in text
+    assert "contact_angle" not in text and "misalignment" not in text
+    assert report.rejected_by_heldout({**d, "ranking": d["ranking"][1:]}) == ""
+
+
 def test_forward_selection_puts_each_added_effect_first_in_its_order():
     """Step 1 names the sensor mass, step 2 (with it in the class) the joints, step 3
     finds nothing more: the verdict is step 1's, ``selected`` lists both in order and

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from motorjax.diagnose.attribute import EVIDENCE
 from motorjax.plots import png_bytes, subplots
 
 TOP_FEATURES = 10             # features listed per role in the report
@@ -37,11 +38,11 @@ def summary(d: dict) -> str:
     v = d["verdict"]
     if v == "none":
         return (f"{level} The gap is at the noise level: no candidate effect is needed. "
-                f"Largest residual features: {where}.")
+                f"Largest residual features: {where}.{rejected_by_heldout(d)}")
     if v == "unexplained":
         return (f"{level} The gap is real and lies mostly at: {where}. No candidate of the "
                 "library shrinks it on held-out data: an effect outside the library (a "
-                "geometry error, say) is the likelier cause.")
+                f"geometry error, say) is the likelier cause.{rejected_by_heldout(d)}")
     best = next(r for r in d["ranking"] if r["effect"] == v)
     params = ", ".join(f"{k} = {x:.4g}" for k, x in best["parameters"].items())
     return (f"{level} The gap lies mostly at: {where}. It is caused by **{v}** ({params}): "
@@ -49,6 +50,26 @@ def summary(d: dict) -> str:
             f"(ΔQBIC {best['delta_qbic']:.1f}) and the held-out records from "
             f"{best['heldout_before']:.2f}× to {best['heldout_after']:.2f}×, "
             f"{100 * best['heldout_shrink']:.0f} % of their excess over the noise.")
+
+
+def rejected_by_heldout(d: dict) -> str:
+    """A sentence on the refitted candidates that the fit records support (ΔQBIC <
+    EVIDENCE) but the held-out records do not (their gap does not shrink), or "".
+
+    Such a refit has found a point that fits the fit records better and predicts the
+    records it never saw worse: the fit records alone cannot tell the effect's
+    parameters from the model class's (on the benchmark's large EM forces, the refit
+    from the withheld values themselves fits the 10000 RPM spectrum worse than the one
+    named here and the held-out speeds far better, bench/RESULTS.md)."""
+    rows = [r for r in d["ranking"] if r.get("delta_qbic") is not None
+            and r["delta_qbic"] < EVIDENCE and r["heldout_after"] is not None
+            and r["heldout_before"] is not None and r["heldout_after"] >= r["heldout_before"]]
+    return "".join(
+        f" **{r['effect']}** fits the fit records better (ΔQBIC {r['delta_qbic']:.1f}) but "
+        f"raises the held-out gap from {r['heldout_before']:.2f}× to "
+        f"{r['heldout_after']:.2f}×, so it is not named: the fit records alone do not tell "
+        "its parameters from the model class's (fitting records at other speeds too "
+        "could)." for r in rows)
 
 
 def markdown(d: dict) -> str:

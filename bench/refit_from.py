@@ -1,0 +1,78 @@
+"""Refit one candidate of a diagnosis-benchmark case from given start values.
+
+Run:  python bench/refit_from.py CASE EFFECT '{"field": value, ...}' [--iterations N]
+      (the case's rig data and screened state in bench/out/diagnosis, from
+      python bench/diagnosis.py --only CASE)
+
+What it tells: whether a miss of bench/diagnosis.py is the refit's start or the fit
+records' preference. The refit is the diagnosis' own (:func:`motorjax.diagnose.attribute.refit`)
+from the case's base fit, the effect's fields started at the values given [SI] (the
+withheld ones, say) instead of the screen's step; printed: the fitted fields, the stage
+costs before and after, the held-out gap before and after and its shrink.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import motorjax as mj
+from motorjax.diagnose.attribute import gap_of, heldout_shrink, refit
+from motorjax.diagnose.job import REFIT_ITERATIONS, STATE
+from motorjax.diagnose.screen import Screen, base_stages, effect_stages, screened_names
+from motorjax.fit.model import FitModel
+from motorjax.io import read_set
+
+from diagnosis import case_configs, cases
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("case", help="a case id of bench/diagnosis.py")
+    parser.add_argument("effect", help="the candidate to refit")
+    parser.add_argument("start", help="JSON {field: value [SI]} of the effect's start")
+    parser.add_argument("--iterations", type=int, default=REFIT_ITERATIONS)
+    parser.add_argument("--scratch", default="bench/out/diagnosis")
+    args = parser.parse_args()
+    by_id = {c["id"]: c for c in cases(False) + cases(False, validation=True)}
+    if args.case not in by_id:
+        parser.error(f"unknown case {args.case!r}; expected one of {list(by_id)}")
+    scratch = Path(args.scratch)
+    state_path = scratch / f"state_{args.case}_screened" / STATE
+    if not state_path.exists():
+        parser.error(f"{state_path}: no screened state; run python bench/diagnosis.py "
+                     f"--only {args.case} first")
+    _, cfg = case_configs(by_id[args.case], mj.load_config("configs/atlas_truth.toml"),
+                          mj.load_config("configs/atlas_fit.toml"))
+    data = read_set(scratch / f"rig_{args.case}")
+    state = json.loads(state_path.read_text())
+    fm = FitModel.from_config(cfg)
+    values = fm.initial_values()
+    values.update({n: p["value"] for n, p in state["base"]["parameters"].items()})
+    averages = cfg.fit.frf_averages
+    base = base_stages(fm, data, values, state["base"]["stages"], averages)
+    before = gap_of(fm, data, values, base, averages)
+    names = screened_names(args.effect)
+    start = {f"{args.effect}.{k}": float(v) for k, v in json.loads(args.start).items()}
+    missing = [n for n in names if n not in start]
+    if missing:
+        parser.error(f"start: no value for {missing}")
+    # the refit reads the effect, its fields and stages from the screen, not its statistic
+    screened = Screen(args.effect, names, float("nan"), float("nan"), start, (),
+                      effect_stages(args.effect))
+    vals, fm_c = refit(cfg, data, values, base, screened, averages, args.iterations,
+                       progress=print, start=start)
+    after = gap_of(fm_c, data, vals, base, averages)
+    print(json.dumps({"case": args.case, "effect": args.effect, "start": start,
+                      "fitted": {n: vals[n] for n in names},
+                      "stage_costs_before": before.stage_costs,
+                      "stage_costs_after": after.stage_costs,
+                      "heldout_before": before.heldout_ratio,
+                      "heldout_after": after.heldout_ratio,
+                      "heldout_shrink": heldout_shrink(before, after)}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
