@@ -131,6 +131,11 @@ def cases(quick: bool, validation: bool = False) -> list[dict]:
             + [c for seed in SEEDS[1:] for c in withheld(LEVELS, seed)])
 
 
+def case_by_id() -> dict:
+    """Every case of the development and the validation set, by its id."""
+    return {c["id"]: c for c in cases(False) + cases(False, validation=True)}
+
+
 def case_configs(case: dict, truth_cfg, fit_cfg):
     """(truth config, model-class config) of a case (module docstring)."""
     truth, model = truth_cfg, fit_cfg

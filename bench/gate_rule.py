@@ -27,7 +27,7 @@ import motorjax as mj
 import motorjax.diagnose.job as job
 from motorjax.io import read_set
 
-from diagnosis import case_configs, cases
+from diagnosis import case_by_id, case_configs
 
 IN_FORCE = job.worth_refitting
 
@@ -52,7 +52,7 @@ def main():
     parser.add_argument("cases", help="comma-separated case ids of bench/diagnosis.py")
     parser.add_argument("--scratch", default="bench/out/diagnosis")
     args = parser.parse_args()
-    by_id = {c["id"]: c for c in cases(False) + cases(False, validation=True)}
+    by_id = case_by_id()
     truth_cfg = mj.load_config("configs/atlas_truth.toml")
     fit_cfg = mj.load_config("configs/atlas_fit.toml")
     for case_id in args.cases.split(","):

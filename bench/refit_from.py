@@ -24,7 +24,7 @@ from motorjax.diagnose.screen import Screen, base_stages, effect_stages, screene
 from motorjax.fit.model import FitModel
 from motorjax.io import read_set
 
-from diagnosis import case_configs, cases
+from diagnosis import case_by_id, case_configs
 
 
 def main():
@@ -36,14 +36,14 @@ def main():
     parser.add_argument("--iterations", type=int, default=REFIT_ITERATIONS)
     parser.add_argument("--scratch", default="bench/out/diagnosis")
     args = parser.parse_args()
-    by_id = {c["id"]: c for c in cases(False) + cases(False, validation=True)}
+    by_id = case_by_id()
     if args.case not in by_id:
         parser.error(f"unknown case {args.case!r}; expected one of {list(by_id)}")
     scratch = Path(args.scratch)
     state_path = scratch / f"state_{args.case}_screened" / STATE
     if not state_path.exists():
         parser.error(f"{state_path}: no screened state; run python bench/diagnosis.py "
-                     f"--only {args.case} first")
+                     f"--only {args.case} first (with --validation for a validation case)")
     _, cfg = case_configs(by_id[args.case], mj.load_config("configs/atlas_truth.toml"),
                           mj.load_config("configs/atlas_fit.toml"))
     data = read_set(scratch / f"rig_{args.case}")
