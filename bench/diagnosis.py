@@ -194,6 +194,8 @@ def run_case(case: dict, out: Path, scratch: Path, truth_cfg, fit_cfg, brute_for
              log, fit_rpm: tuple = ()) -> dict:
     path = out / f"case_{case['id']}.json"
     record = json.loads(path.read_text()) if path.exists() else {**case}
+    if "screened" in record and ("brute_force" in record or not brute_force):
+        return record                                 # done: no rig data needed
     truth, model = case_configs(case, truth_cfg, fit_cfg)
     data_dir = scratch / f"rig_{case['id']}"
     if not (data_dir / "manifest.toml").exists():

@@ -1,18 +1,19 @@
-"""A candidate refit gate judged on saved benchmark cases, with no new refit.
+"""Two refit gates judged on saved benchmark cases, with no new refit.
 
 Run:  python bench/gate_rule.py CASE,CASE,…      (their screened states in
       bench/out/diagnosis, from python bench/diagnosis.py [--validation])
 
-The rule judged, R1: a candidate screened on a chord for any field (the defect depth,
-the waviness amplitude, the misalignment forces: ``Screen.chord``) passes the refit
-gate by its profile's decrease alone, not by its score, which the chord overstates;
-the best screen's refit (p < SCREEN_LEVEL / candidates) stays
-(:func:`motorjax.diagnose.job.worth_refitting` is the rule in force). Each case's
+The rule in force, R1 (:func:`motorjax.diagnose.job.evidence`): a candidate screened on
+a chord for any field (the defect depth, the waviness amplitude, the misalignment
+forces: ``Screen.chord``) passes the refit gate by its profile's decrease alone, not by
+its score, which the chord overstates; the best screen's refit (p < SCREEN_LEVEL /
+candidates) stays. The rule before it: every candidate by the larger of its score and
+its profile's decrease (:func:`motorjax.diagnose.job.larger_estimate`). Each case's
 diagnosis is rerun from a copy of its state, once under each rule: the base fit, the
-screens, the profiles and every refit the rule in force chose are in the state, and R1
-only drops refits, so nothing is refitted; a refit R1 asked for that the state lacks
-would be run and is reported. Printed per case: each rule's verdict, refits and their
-seconds (from the state).
+screens, the profiles and the refits are in the state (a case run before R1 has every
+refit either rule asks for, as R1 only drops refits), so nothing is refitted; a refit
+a rule asked for that the state lacks would be run and is reported. Printed per case:
+each rule's verdict, refits and their seconds (from the state).
 """
 
 from __future__ import annotations
@@ -29,21 +30,12 @@ from motorjax.io import read_set
 
 from diagnosis import case_by_id, case_configs
 
-IN_FORCE = job.worth_refitting
+IN_FORCE = job.evidence
 
 
-def worth_refitting_r1(screens: list, n: int, profiles: dict | None = None) -> list:
-    """:func:`motorjax.diagnose.job.worth_refitting` with R1 (module docstring)."""
-    best = [s for s in screens[:1] if s["p_value"] < job.SCREEN_LEVEL / len(screens)]
-
-    def evidence(s):
-        if s.get("chord"):
-            found = (profiles or {}).get(s["effect"])
-            return found["decrease"] if found else 0.0
-        return job.evidence(s, profiles)
-    ranked = sorted(screens, key=lambda s: -evidence(s))
-    gated = [s for s in ranked if evidence(s) >= job.needed_decrease(len(s["parameters"]), n)]
-    return best + [s for s in gated if s not in best]
+def evidence_before_r1(screened: dict, profiles: dict | None) -> float:
+    """The gate's evidence before R1: the larger of the score and the profile's decrease."""
+    return job.larger_estimate(screened, profiles)[0]
 
 
 def main():
@@ -62,17 +54,17 @@ def main():
         data = read_set(Path(args.scratch) / f"rig_{case_id}")
         saved = Path(args.scratch) / f"state_{case_id}_screened" / job.STATE
         out = {}
-        for name, rule in (("in force", IN_FORCE), ("R1", worth_refitting_r1)):
+        for name, rule in (("before R1", evidence_before_r1), ("R1, in force", IN_FORCE)):
             work = Path(tempfile.mkdtemp())      # the saved state stays as it is
             shutil.copyfile(saved, work / job.STATE)
             new = []
-            job.worth_refitting = rule
+            job.evidence = rule
             try:
                 d = job.diagnose(model, data, top=job.TOP, steps=1, out_dir=work,
                                  resume=True, progress=lambda m: new.append(m)
                                  if m.startswith("refitting") else None)
             finally:
-                job.worth_refitting = IN_FORCE
+                job.evidence = IN_FORCE
             refitted = [r["effect"] for r in d["ranking"] if r["delta_qbic"] is not None]
             out[name] = {"verdict": d["verdict"], "refitted": refitted, "new_refits": new,
                          "refit_seconds": sum(d["seconds_by_step"][f"refit:{e}"]

@@ -19,9 +19,8 @@ from pathlib import Path
 
 import motorjax as mj
 from motorjax.diagnose.attribute import gap_of, heldout_shrink, refit
-from motorjax.diagnose.job import REFIT_ITERATIONS, STATE
+from motorjax.diagnose.job import REFIT_ITERATIONS, STATE, base_point
 from motorjax.diagnose.screen import Screen, base_stages, effect_stages, screened_names
-from motorjax.fit.model import FitModel
 from motorjax.io import read_set
 
 from diagnosis import case_by_id, case_configs
@@ -48,9 +47,7 @@ def main():
                           mj.load_config("configs/atlas_fit.toml"))
     data = read_set(scratch / f"rig_{args.case}")
     state = json.loads(state_path.read_text())
-    fm = FitModel.from_config(cfg)
-    values = fm.initial_values()
-    values.update({n: p["value"] for n, p in state["base"]["parameters"].items()})
+    fm, values = base_point(cfg, state["base"])
     averages = cfg.fit.frf_averages
     base = base_stages(fm, data, values, state["base"]["stages"], averages)
     before = gap_of(fm, data, values, base, averages)

@@ -147,8 +147,9 @@ def test_a_withheld_joint_compliance_is_named_and_shrinks_the_held_out_gap(tmp_p
     for key in ("localization", "ranking", "verdict"):
         assert key in d
     for row in d["ranking"]:
-        assert {"effect", "screen_score", "gap_before", "gap_after", "heldout_before",
-                "heldout_after", "parameters"} <= set(row)
+        assert {"effect", "screen_score", "secant", "chord", "profile_decrease",
+                "gap_before", "gap_after", "heldout_before", "heldout_after",
+                "parameters"} <= set(row)
     json.dumps(d, allow_nan=False)
     text = report.markdown(d)
     assert "Verdict: **joint_compliance**" in text and "held-out" in text
@@ -393,6 +394,34 @@ def test_a_screen_under_the_gate_is_refitted_when_its_profile_reaches_it():
         ["outer_race_defect", "race_waviness"]
     short = {"race_waviness": {"decrease": 0.5 * gate, "best": {}}}
     assert [s["effect"] for s in worth_refitting(screens, n, short)] == ["outer_race_defect"]
+
+
+def test_a_candidate_screened_on_a_chord_passes_the_gate_by_its_profile_alone():
+    """joint_compliance-typical-2 of the benchmark's validation set: the joints screened
+    29 644, the outer-race defect 21.6 on a chord (over the 19.7 its one parameter needs
+    on n = 15 535 fit residuals), its profile found 6.5, and its refit failed the
+    evidence test (ΔQBIC +5.4). Its refit is not granted; the same score on a tangent
+    still is, and a profile past the gate grants it on the chord too. As the best
+    screen it is refitted (a significant best screen always is)."""
+    n = 15535
+    gate = needed_decrease(1, n)
+    assert 6.5 < gate < 21.6
+    joints = {"effect": "joint_compliance", "screen_score": 29644.0, "p_value": 0.0,
+              "step": {}, "parameters": ["kt", "kta"], "chord": ["kta"]}
+    defect = {"effect": "outer_race_defect", "screen_score": 21.6, "p_value": 3.4e-6,
+              "step": {}, "parameters": ["d"], "chord": ["d"]}
+    profiles = {"joint_compliance": {"decrease": 11852.0, "best": {}},
+                "outer_race_defect": {"decrease": 6.5, "best": {}}}
+    chosen = worth_refitting([joints, defect], n, profiles)
+    assert [s["effect"] for s in chosen] == ["joint_compliance"]
+    tangent = dict(defect, chord=[])
+    assert [s["effect"] for s in worth_refitting([joints, tangent], n, profiles)] == \
+        ["joint_compliance", "outer_race_defect"]
+    past = dict(profiles, outer_race_defect={"decrease": 2.0 * gate, "best": {}})
+    assert [s["effect"] for s in worth_refitting([joints, defect], n, past)] == \
+        ["joint_compliance", "outer_race_defect"]
+    assert [s["effect"] for s in worth_refitting([defect], n, profiles)] == \
+        ["outer_race_defect"]
 
 
 def test_a_refit_starts_where_the_larger_estimate_of_its_decrease_came_from():

@@ -24,7 +24,8 @@
    best point if that is the larger (else at the screen's step: on the benchmark's
    large contact-angle case the rotor's EM forces, refitted from a profile point that
    found 5.3 noise units against the score's 18.8, ended in another minimum, ΔQBIC
-   −9.8 against −50).
+   −9.8 against −50). A candidate screened on a chord for any of its fields passes
+   that gate by its profile alone (:func:`evidence`); the best screen's refit stays.
 
 5. **Forward selection** (``steps`` > 1). Several effects may be missing at once, and a
    large one masks the others: the shipped data lack the joints' compliance, the
@@ -169,9 +170,7 @@ def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
         seconds["base"] = time.perf_counter() - t0
         save()
     base_fit = state["base"]
-    fm = FitModel.from_config(cfg)
-    values = fm.initial_values()
-    values.update({n: p["value"] for n, p in base_fit["parameters"].items()})
+    fm, values = base_point(cfg, base_fit)
     averages = settings.frf_averages
     progress("base point: stage Jacobians and the gap")
     t0 = time.perf_counter()
@@ -247,6 +246,15 @@ def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
             "refit_gaps": {e: r["gap"] for e, r in done.items()}}
 
 
+def base_point(cfg, base_fit: dict) -> tuple:
+    """(the config's FitModel, every parameter's value at the base fit): the initial
+    values, with the fitted ones (``base_fit``, a saved ``FitResult.to_json()``) over them."""
+    fm = FitModel.from_config(cfg)
+    values = fm.initial_values()
+    values.update({n: p["value"] for n, p in base_fit["parameters"].items()})
+    return fm, values
+
+
 def worth_refitting(screens: list, n: int, profiles: dict | None = None) -> list:
     """The screens (best score first) whose refit may name their effect: the best one
     if significant at SCREEN_LEVEL / (number of candidates), then, by :func:`evidence`,
@@ -259,8 +267,17 @@ def worth_refitting(screens: list, n: int, profiles: dict | None = None) -> list
 
 
 def evidence(screened: dict, profiles: dict | None) -> float:
-    """The larger of a screen's score and the decrease its profile found (noise units;
-    :mod:`motorjax.diagnose.profile`)."""
+    """The decrease (noise units) a candidate's refit is judged by at the gate: the
+    larger of its screen score and the decrease its profile found
+    (:mod:`motorjax.diagnose.profile`), or, where the screen took any of its fields on
+    a chord (``Screen.chord``), the profile's alone (0 without a profile). A chord is
+    linear in θ where the cost is not, so its score can overstate what any θ reaches:
+    with no defect withheld, the outer-race defect screened 28–33 (over its gate of
+    19.7) and its profile found 1.9–8.0; its refit then failed the evidence test every
+    time (module docstring, step 4)."""
+    if screened.get("chord"):
+        found = (profiles or {}).get(screened["effect"])
+        return found["decrease"] if found else 0.0
     return larger_estimate(screened, profiles)[0]
 
 
@@ -292,7 +309,7 @@ def _ranking(screens: list, refits: dict, qbic: dict, gap0, profiles: dict) -> l
         after = r["gap"] if r else None
         rows.append({
             "effect": s["effect"], "screen_score": s["screen_score"], "p_value": s["p_value"],
-            "screen_step": s["step"], "secant": s["secant"],
+            "screen_step": s["step"], "secant": s["secant"], "chord": s.get("chord", []),
             "profile_decrease": profiles[s["effect"]]["decrease"] if s["effect"] in profiles
             else None,
             "gap_before": gap0.fit_ratio, "gap_after": after and after["fit_noise_ratio"],
