@@ -11,8 +11,9 @@ candidates) stays. The rule before it: every candidate by the larger of its scor
 its profile's decrease (:func:`motorjax.diagnose.job.larger_estimate`). Each case's
 diagnosis is rerun from a copy of its state, once under each rule: the base fit, the
 screens, the profiles and the refits are in the state (a case run before R1 has every
-refit either rule asks for, as R1 only drops refits), so nothing is refitted; a refit
-a rule asked for that the state lacks would be run and is reported. Printed per case:
+refit R1 asks for, as R1 only lowers a chord-screened candidate's evidence, unless that
+moves a fourth candidate into the top three), so nothing is refitted; a refit a rule
+asked for that the state lacks would be run and is reported. Printed per case:
 each rule's verdict, refits and their seconds (from the state).
 """
 
