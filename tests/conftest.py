@@ -1,13 +1,37 @@
 """Shared fixtures: the default Atlas model, the thesis reference figures."""
 
 import os
+import shutil
+import tempfile
 import tomllib
 from pathlib import Path
 
-import jax
-import pytest
+# One XLA compilation cache for the session, shared by both xdist workers and by every
+# process they start (notebook kernels, command-line subprocesses, Dask workers), so that
+# a function several processes compile alike is compiled once. The controller makes the
+# directory before the workers start; they inherit it through the environment. The size
+# limit turns on JAX's file lock around each entry (jax/_src/lru_cache.py), so that no
+# process reads an entry another is still writing. A developer's own
+# JAX_COMPILATION_CACHE_DIR is used as it is and kept.
+SESSION_CACHE = "JAX_COMPILATION_CACHE_DIR" not in os.environ
+if SESSION_CACHE:
+    os.environ["JAX_COMPILATION_CACHE_DIR"] = tempfile.mkdtemp(prefix="motorjax-xla-cache-")
+    os.environ.setdefault("JAX_COMPILATION_CACHE_MAX_SIZE", str(4 * 2**30))
+    # every compile, also the many small ones of eager operations (each under JAX's
+    # default 1 s): a fresh process saves about 4 s of its ~16 s start on the default
+    # motor's first sweep
+    os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0")
+
+import jax  # noqa: E402  (after the cache's environment)
+import pytest  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
+
+
+def pytest_unconfigure(config):
+    """The process that made the session's compilation cache removes it."""
+    if SESSION_CACHE and not hasattr(config, "workerinput"):
+        shutil.rmtree(os.environ["JAX_COMPILATION_CACHE_DIR"], ignore_errors=True)
 
 
 @pytest.hookimpl(optionalhook=True)

@@ -304,10 +304,14 @@ def test_a_missing_or_truncated_housing_file_is_a_one_line_error(tmp_path, damag
 # --------------------------------------------------------------- interrupted jobs
 
 @pytest.mark.slow
-def test_a_fit_killed_with_sigkill_resumes_to_the_same_result(tmp_path):
+def test_a_fit_killed_with_sigkill_resumes_to_the_same_result(tmp_path, monkeypatch):
     """One seeded kill of bench/kill_resume.py's five (the fit of the KT cover): the
     folder does not look finished after the kill, and the resumed fit.json equals the
-    unbroken one to 1e-10 relative (the bench's figure, docs/reliability.md)."""
+    unbroken one to 1e-10 relative (the bench's figure, docs/reliability.md). The kill
+    moment is drawn over the unbroken run's wall time, so both runs must compile alike:
+    the jobs run without the session's compilation cache (conftest), which the unbroken
+    run would fill and the killed one then skip its compiles by."""
+    monkeypatch.delenv("JAX_COMPILATION_CACHE_DIR")
     job = example_jobs(tmp_path, SHIPPED, ROOT / "configs" / "atlas.toml")["fit"]
     whole = run(job, tmp_path / "unbroken")
     reference = (tmp_path / "unbroken" / "fit.json").read_text()
