@@ -310,12 +310,19 @@ def test_a_fit_killed_with_sigkill_resumes_to_the_same_result(tmp_path, monkeypa
     unbroken one to 1e-10 relative (the bench's figure, docs/reliability.md). The kill
     moment is drawn over the unbroken run's wall time, so both runs must compile alike:
     the jobs run without the session's compilation cache (conftest), which the unbroken
-    run would fill and the killed one then skip its compiles by."""
+    run would fill and the killed one then skip its compiles by. Even so, a run's wall
+    time on this 2-core machine depends on what the other core runs (the same fixture
+    has taken 84 to 320 s), so a run can finish before its kill: that kill tested
+    nothing, and the job is run again, killed at half the time (at most three runs)."""
     monkeypatch.delenv("JAX_COMPILATION_CACHE_DIR")
     job = example_jobs(tmp_path, SHIPPED, ROOT / "configs" / "atlas.toml")["fit"]
     whole = run(job, tmp_path / "unbroken")
     reference = (tmp_path / "unbroken" / "fit.json").read_text()
     after = random.Random(0).uniform(0.3, 0.9) * whole
-    got = kill_and_resume(job, tmp_path / "killed", after)
+    for attempt in range(3):
+        got = kill_and_resume(job, tmp_path / f"killed_{attempt}", after)
+        if not got["finished_before_kill"]:
+            break
+        after /= 2
     assert not got["finished_before_kill"] and not got["complete_after_kill"]
     assert differences(json.loads(reference), got["result"], 1e-10) == []

@@ -5,7 +5,10 @@ A job is a command line (``python -m motorjax.fit …`` or ``python -m motorjax.
 (``fit.json``, ``diagnosis.json``: the mark of a finished run). :func:`kill_and_resume`
 starts it, kills it after a given time, checks that the folder does not look finished
 (:func:`looks_complete`), runs it again with ``--resume`` and returns the resumed
-result; :func:`differences` compares two results number by number.
+result; :func:`differences` compares two results number by number. A kill time drawn
+over the unbroken run's wall time lands where intended only if the killed run compiles
+as the unbroken one did: with a persistent compilation cache (``JAX_COMPILATION_CACHE_DIR``)
+that the unbroken run filled, the killed run skips those compiles and may finish first.
 """
 
 from __future__ import annotations
