@@ -18,8 +18,8 @@ if SESSION_CACHE:
     os.environ["JAX_COMPILATION_CACHE_DIR"] = tempfile.mkdtemp(prefix="motorjax-xla-cache-")
     os.environ.setdefault("JAX_COMPILATION_CACHE_MAX_SIZE", str(4 * 2**30))
     # every compile, also the many small ones of eager operations (each under JAX's
-    # default 1 s): a fresh process saves about 4 s of its ~16 s start on the default
-    # motor's first sweep
+    # default 1 s): with the cache warm, a new process's import, default motor and first
+    # 2-speed sweep take 9.0 s instead of 14.7 s
     os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0")
 
 import jax  # noqa: E402  (after the cache's environment)
