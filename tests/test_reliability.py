@@ -304,17 +304,16 @@ def test_a_missing_or_truncated_housing_file_is_a_one_line_error(tmp_path, damag
 # --------------------------------------------------------------- interrupted jobs
 
 @pytest.mark.slow
-def test_a_fit_killed_with_sigkill_resumes_to_the_same_result(tmp_path, monkeypatch):
+def test_a_fit_killed_with_sigkill_resumes_to_the_same_result(tmp_path):
     """One seeded kill of bench/kill_resume.py's five (the fit of the KT cover): the
     folder does not look finished after the kill, and the resumed fit.json equals the
     unbroken one to 1e-10 relative (the bench's figure, docs/reliability.md). The kill
     moment is drawn over the unbroken run's wall time, so both runs must compile alike:
-    the jobs run without the session's compilation cache (conftest), which the unbroken
-    run would fill and the killed one then skip its compiles by. Even so, a run's wall
+    the jobs run without the session's compilation cache (conftest;
+    motorjax.faults.interrupt.uncached_environment). Even so, a run's wall
     time on this 2-core machine depends on what the other core runs (the same fixture
     has taken 84 to 320 s), so a run can finish before its kill: that kill tested
     nothing, and the job is run again, killed at half the time (at most three runs)."""
-    monkeypatch.delenv("JAX_COMPILATION_CACHE_DIR")
     job = example_jobs(tmp_path, SHIPPED, ROOT / "configs" / "atlas.toml")["fit"]
     whole = run(job, tmp_path / "unbroken")
     reference = (tmp_path / "unbroken" / "fit.json").read_text()

@@ -7,8 +7,9 @@ starts it, kills it after a given time, checks that the folder does not look fin
 (:func:`looks_complete`), runs it again with ``--resume`` and returns the resumed
 result; :func:`differences` compares two results number by number. A kill time drawn
 over the unbroken run's wall time lands where intended only if the killed run compiles
-as the unbroken one did: with a persistent compilation cache (``JAX_COMPILATION_CACHE_DIR``)
-that the unbroken run filled, the killed run skips those compiles and may finish first.
+as the unbroken one did, so every run here goes without a persistent compilation cache
+(:func:`uncached_environment`): one the unbroken run filled would let the killed run skip
+those compiles and finish first.
 """
 
 from __future__ import annotations
@@ -45,10 +46,16 @@ class Job:
         return (["taskset", "-c", str(self.cpu)] if self.cpu is not None else []) + cmd
 
 
+def uncached_environment() -> dict[str, str]:
+    """This process's environment without ``JAX_COMPILATION_CACHE_DIR`` (module docstring)."""
+    return {k: v for k, v in os.environ.items() if k != "JAX_COMPILATION_CACHE_DIR"}
+
+
 def run(job: Job, out: Path, *, resume: bool = False, log=None) -> float:
     """Run ``job`` to its end; its wall time [s]. A failure raises with its stderr."""
     t0 = time.perf_counter()
-    done = subprocess.run(job.command(out, resume), capture_output=True, text=True)
+    done = subprocess.run(job.command(out, resume), capture_output=True, text=True,
+                          env=uncached_environment())
     if done.returncode not in (0, 1):            # 1: finished without converging
         raise RuntimeError(f"{' '.join(job.args)} exited {done.returncode}: "
                            f"{done.stderr.strip()[-2000:]}")
@@ -74,7 +81,7 @@ def kill_and_resume(job: Job, out: Path, after_s: float, log=None) -> dict:
     the end; {"killed_at_s", "finished_before_kill", "complete_after_kill",
     "resumed_s", "result"}."""
     proc = subprocess.Popen(job.command(out, False), stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+                            stderr=subprocess.DEVNULL, env=uncached_environment())
     try:
         proc.wait(timeout=after_s)
         finished = True
