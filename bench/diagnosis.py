@@ -95,18 +95,18 @@ MAGNITUDES = {
 LEVELS = ("barely", "typical", "large")
 SEEDS = (0, 1)
 NULL_SEEDS = tuple(range(100, 108))
-# the validation set (--validation): a noise seed and null seeds no change to the method
-# was made after seeing, run as it stood at their run (bench/RESULTS.md)
-VALIDATION_SEEDS = (2,)
-VALIDATION_NULL_SEEDS = tuple(range(108, 112))
+# the validation sets (--validation N): (noise seed, null seeds) no change to the method
+# was made after seeing, each run as the method stood at its run (bench/RESULTS.md).
+# Set 2 judges rule R2 (motorjax.diagnose.attribute.heldout_agrees), made after set 1.
+VALIDATION_SETS = {1: ((2,), tuple(range(108, 112))), 2: ((3,), tuple(range(112, 116)))}
 
 
-def cases(quick: bool, validation: bool = False) -> list[dict]:
+def cases(quick: bool, validation: int = 0) -> list[dict]:
     """The cases, in the order they run: a first pass (every effect at its typical
     magnitude, seed 0, and half the null cases) gives every figure of the summary
     early; then the other magnitudes, the other null cases and the second seed.
-    ``validation``: the validation set, in the same order (typical, its null cases,
-    barely detectable, large)."""
+    ``validation``: validation set number N (VALIDATION_SETS), in the same order
+    (typical, its null cases, barely detectable, large)."""
     if quick:
         return [{"id": "joint_compliance-typical-0", "effect": "joint_compliance",
                  "level": "typical", "seed": 0},
@@ -122,9 +122,9 @@ def cases(quick: bool, validation: bool = False) -> list[dict]:
         return [{"id": f"null-{s}", "effect": None, "level": None, "seed": s} for s in seeds]
 
     if validation:
-        return [c for seed in VALIDATION_SEEDS for c in withheld(["typical"], seed)] + \
-            null(VALIDATION_NULL_SEEDS) + \
-            [c for seed in VALIDATION_SEEDS for c in withheld(["barely", "large"], seed)]
+        seeds, null_seeds = VALIDATION_SETS[validation]
+        return [c for seed in seeds for c in withheld(["typical"], seed)] + \
+            null(null_seeds) + [c for seed in seeds for c in withheld(["barely", "large"], seed)]
     half = len(NULL_SEEDS) // 2
     return (withheld(["typical"], SEEDS[0]) + null(NULL_SEEDS[:half])
             + withheld(["large", "barely"], SEEDS[0]) + null(NULL_SEEDS[half:])
@@ -132,8 +132,9 @@ def cases(quick: bool, validation: bool = False) -> list[dict]:
 
 
 def case_by_id() -> dict:
-    """Every case of the development and the validation set, by its id."""
-    return {c["id"]: c for c in cases(False) + cases(False, validation=True)}
+    """Every case of the development and the validation sets, by its id."""
+    return {c["id"]: c for c in cases(False) + [c for n in VALIDATION_SETS
+                                                 for c in cases(False, validation=n)]}
 
 
 def case_configs(case: dict, truth_cfg, fit_cfg):
@@ -455,14 +456,17 @@ def main():
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--brute-force", action="store_true",
                         help="also refit every candidate (the baseline)")
-    parser.add_argument("--validation", action="store_true",
-                        help="the validation set (seed 2, null seeds 108-111) instead")
+    parser.add_argument("--validation", type=int, nargs="?", const=1, default=0,
+                        choices=sorted(VALIDATION_SETS), metavar="N",
+                        help="validation set N instead (1, the default: seed 2, null seeds "
+                        "108-111; 2: seed 3, null seeds 112-115)")
     parser.add_argument("--fit-rpm", type=lambda t: tuple(float(x) for x in t.split(",")),
                         default=(), help="RPM,…: the spectra at these speeds (of 7000, 8500) "
                         "are fit records too, not held out (needs its own --out and --scratch)")
     parser.add_argument("--out", help="the case files, summary and confusion matrix "
                         "(committed; default bench/results/diagnosis, with --validation "
-                        "bench/results/diagnosis_validation)")
+                        "bench/results/diagnosis_validation, with --validation 2 "
+                        "bench/results/diagnosis_validation2)")
     parser.add_argument("--scratch", default="bench/out/diagnosis",
                         help="rig data and diagnosis states (regenerated when missing)")
     parser.add_argument("--summary-only", action="store_true")
@@ -475,8 +479,8 @@ def main():
                         "LocalCluster of N single-threaded workers (motorjax.scale_out)")
     parser.add_argument("--scheduler", help="one case per task on the Dask cluster there")
     args = parser.parse_args()
-    out = Path(args.out or "bench/results/diagnosis" + ("_validation" if args.validation
-                                                         else ""))
+    out = Path(args.out or "bench/results/diagnosis" + {0: "", 1: "_validation"}.get(
+        args.validation, f"_validation{args.validation}"))
     scratch = Path(args.scratch)
     if args.fit_rpm and (args.out is None or args.scratch == parser.get_default("scratch")):
         parser.error("--fit-rpm changes the rig data: give it its own --out and --scratch")

@@ -219,11 +219,14 @@ def test_bad_diagnose_input_is_a_one_line_error(argv, match, tmp_path):
     assert not (tmp_path / "out").exists()                   # nothing written
 
 
-def test_the_verdict_needs_strong_evidence_and_a_held_out_shrink():
+def test_the_verdict_needs_strong_evidence_and_held_out_records_that_agree():
     """ΔQBIC < −10 (Kass & Raftery's "very strong") and a smaller held-out gap name the
     effect; a candidate that fits better but predicts held-out data worse does not: then
-    "none" at the noise level, else "unexplained". Without held-out records the
-    criterion decides alone."""
+    "none" at the noise level, else "unexplained". Held-out records at the noise level
+    (≤ 2×) that stay there cannot see the effect and do not contradict it (rule R2):
+    the numbers of the benchmark's joint_compliance-barely-0 (fit records 4.48×, held
+    out 1.24× → 1.26×) name the joints, those of rotor_em_forces-large-0 (1.99× → 2.29×,
+    over the noise test's 2) do not. Without held-out records the criterion decides."""
     from motorjax.diagnose.attribute import Gap, verdict
 
     at_noise, above = Gap({"s": 1.0}, 10, 1.5, 1.4), Gap({"s": 1.0}, 10, 6.0, 5.0)
@@ -231,10 +234,32 @@ def test_the_verdict_needs_strong_evidence_and_a_held_out_shrink():
                                      "heldout_before": before, "heldout_after": after}
     assert verdict(above, [row(-50.0, 5.0, 1.5)]) == "joint_compliance"
     assert verdict(above, [row(-50.0, 5.0, 5.5)]) == "unexplained"
-    assert verdict(at_noise, [row(-50.0, 1.4, 1.6)]) == "none"
+    assert verdict(at_noise, [row(-50.0, 1.4, 2.1)]) == "none"
     assert verdict(above, [row(-5.0, 5.0, 1.5)]) == "unexplained"      # evidence too weak
     assert verdict(above, [row(-50.0, None, None)]) == "joint_compliance"
     assert verdict(at_noise, []) == "none"
+    joints_barely = Gap({"s": 1.0}, 10, 4.48, 1.24)
+    assert verdict(joints_barely, [row(-22699.9, 1.243, 1.261)]) == "joint_compliance"
+    assert verdict(joints_barely, [row(-22699.9, 1.243, 2.01)]) == "unexplained"
+    em_large = Gap({"s": 1.0}, 10, 1.48, 1.99)
+    assert verdict(em_large, [row(-16.7, 1.992, 2.292)]) == "none"
+
+
+def test_the_report_says_when_held_out_records_cannot_confirm_the_named_effect():
+    """A verdict named under rule R2 says in the summary that the held-out records saw
+    no gap before or after, with both numbers; one named by a shrink gives the shrink."""
+    row = {"effect": "joint_compliance", "delta_qbic": -22699.9, "gap_after": 1.59,
+           "heldout_before": 1.243, "heldout_after": 1.261, "heldout_shrink": -0.075,
+           "parameters": {"joint_compliance.kta_compliance_m3_per_n": 9.6e-14}}
+    d = {"localization": [], "verdict": "joint_compliance", "ranking": [row],
+         "gap": {"fit_noise_ratio": 4.48, "heldout_noise_ratio": 1.24}}
+    text = report.summary(d)
+    assert "cannot confirm it" in text and "(1.24× → 1.26×, both under 2×)" in text
+    assert "% of their excess" not in text
+    shrunk = {**row, "heldout_before": 5.0, "heldout_after": 1.5, "heldout_shrink": 0.875}
+    text = report.summary({**d, "ranking": [shrunk]})
+    assert "from 5.00× to 1.50×, 88 % of their excess over the noise" in text
+    assert "cannot confirm" not in text
 
 
 def test_the_report_names_a_candidate_the_held_out_records_rejected():

@@ -25,9 +25,10 @@ the joint compliance, which brings it from 522 069 to 29 863, scored ΔQBIC = +1
 shrink is the share of its excess over the noise that the candidate removes,
 (G_before − G_after)/(G_before − 1).
 
-**Verdict** (:func:`verdict`): the best-ranked candidate if its ΔQBIC < −10 and it
-shrinks the held-out gap; else ``"none"`` if the base fit is at the noise level on fit
-and held-out records (the updating job's test, ratio ≤ 2); else ``"unexplained"``.
+**Verdict** (:func:`verdict`): the best-ranked candidate if its ΔQBIC < −10 and the
+held-out records agree with it (:func:`heldout_agrees`); else ``"none"`` if the base fit
+is at the noise level on fit and held-out records (the updating job's test, ratio ≤ 2);
+else ``"unexplained"``.
 """
 
 from __future__ import annotations
@@ -171,16 +172,30 @@ def at_noise_level(gap: Gap) -> bool:
     return all(r is None or r <= NOISE_RATIO_LIMIT for r in (gap.fit_ratio, gap.heldout_ratio))
 
 
+def heldout_agrees(row: dict) -> bool:
+    """Whether the held-out records agree with a refitted candidate (a ``ranking`` row):
+    it shrinks their gap; or their gap is at the noise level (≤ NOISE_RATIO_LIMIT, the
+    updating job's test) before the refit and stays there after it, so they had no gap
+    to shrink and the refit opens none; or there are none (the criterion decides alone).
+
+    The second case is rule R2 (bench/RESULTS.md). A shrink alone asked the held-out
+    records to confirm an effect they cannot see: a joint five times stiffer than the
+    stiffest machined one moves the fitted modes (the fit records' gap 4.5× → 1.6× the
+    noise level, ΔQBIC −22 700) and leaves the held-out ones at 1.24× before and 1.26×
+    after, which is noise; the verdict was "unexplained", although the gap it names as
+    real is not on the held-out records at all. A refit that raises a held-out gap at
+    the noise level above it (the large EM forces, 1.99× → 2.29×) is still rejected."""
+    before, after = row["heldout_before"], row["heldout_after"]
+    if before is None or after is None:
+        return True
+    return after < before or max(before, after) <= NOISE_RATIO_LIMIT
+
+
 def verdict(base_gap: Gap, ranking: list[dict]) -> str:
     """An effect name, "none" or "unexplained" (module docstring); ``ranking`` best
     first, each with its ``delta_qbic`` and held-out gaps."""
     refitted = [r for r in ranking if r.get("delta_qbic") is not None]
-    if refitted:
-        best = refitted[0]
-        # without held-out records the evidence is the criterion's alone
-        held = best["heldout_before"] is None or best["heldout_after"] is None or \
-            best["heldout_after"] < best["heldout_before"]
-        if best["delta_qbic"] < EVIDENCE and held:
-            return best["effect"]
+    if refitted and refitted[0]["delta_qbic"] < EVIDENCE and heldout_agrees(refitted[0]):
+        return refitted[0]["effect"]
     return "none" if at_noise_level(base_gap) else "unexplained"
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from motorjax.diagnose.attribute import EVIDENCE
+from motorjax.diagnose.attribute import EVIDENCE, heldout_agrees
+from motorjax.fit.job import NOISE_RATIO_LIMIT
 from motorjax.plots import png_bytes, subplots
 
 TOP_FEATURES = 10             # features listed per role in the report
@@ -47,14 +48,28 @@ def summary(d: dict) -> str:
     params = ", ".join(f"{k} = {x:.4g}" for k, x in best["parameters"].items())
     return (f"{level} The gap lies mostly at: {where}. It is caused by **{v}** ({params}): "
             f"adding it lowers the fit records to {best['gap_after']:.2f}× the noise level "
-            f"(ΔQBIC {best['delta_qbic']:.1f}) and the held-out records from "
-            f"{best['heldout_before']:.2f}× to {best['heldout_after']:.2f}×, "
-            f"{100 * best['heldout_shrink']:.0f} % of their excess over the noise.")
+            f"(ΔQBIC {best['delta_qbic']:.1f}){heldout_words(best)}")
+
+
+def heldout_words(row: dict) -> str:
+    """The end of the summary's sentence on a named effect: what the held-out records
+    said about it (:func:`motorjax.diagnose.attribute.heldout_agrees`)."""
+    before, after = row["heldout_before"], row["heldout_after"]
+    if before is None or after is None:
+        return "; there are no held-out records to check it on."
+    if after < before:
+        return (f" and the held-out records from {before:.2f}× to {after:.2f}×, "
+                f"{100 * row['heldout_shrink']:.0f} % of their excess over the noise.")
+    return (f". The held-out records cannot confirm it: their gap is at the noise level "
+            f"before and after ({before:.2f}× → {after:.2f}×, both under "
+            f"{NOISE_RATIO_LIMIT:g}×): they do not see the effect, and the refit opens no "
+            "gap there. Only the fit records support it.")
 
 
 def rejected_by_heldout(d: dict) -> str:
     """A sentence on the refitted candidates that the fit records support (ΔQBIC <
-    EVIDENCE) but the held-out records do not (their gap does not shrink), or "".
+    EVIDENCE) but the held-out records do not (:func:`heldout_agrees`: it raises their
+    gap, from above the noise level or from under it to over it), or "".
 
     Such a refit has found a point that fits the fit records better and predicts the
     records it never saw worse: the fit records alone cannot tell the effect's
@@ -62,8 +77,7 @@ def rejected_by_heldout(d: dict) -> str:
     from the withheld values themselves fits the 10000 RPM spectrum worse than the one
     named here and the held-out speeds far better, bench/RESULTS.md)."""
     rows = [r for r in d["ranking"] if r.get("delta_qbic") is not None
-            and r["delta_qbic"] < EVIDENCE and r["heldout_after"] is not None
-            and r["heldout_before"] is not None and r["heldout_after"] >= r["heldout_before"]]
+            and r["delta_qbic"] < EVIDENCE and not heldout_agrees(r)]
     return "".join(
         f" **{r['effect']}** fits the fit records better (ΔQBIC {r['delta_qbic']:.1f}) but "
         f"raises the held-out gap from {r['heldout_before']:.2f}× to "
