@@ -395,7 +395,8 @@ def _number(x: float) -> str:
 
 
 def case_table(records: list[dict]) -> str:
-    """cases.md: one row per case, its verdict (✗: wrong), the two best screens (and
+    """cases.md: one row per case, its verdict (✗: wrong; the verdict as run where
+    bench/rejudge.py judged it again under a later rule), the two best screens (and
     their profiles' decrease), the refits, and the named (or withheld) effect's ΔQBIC,
     gaps before → after and fitted values."""
     head = ("| case | verdict | best two screens: score (profile) | refitted | ΔQBIC | fit gap "
@@ -420,6 +421,8 @@ def case_table(records: list[dict]) -> str:
         fitted = ", ".join(f"{k.split('.')[-1]} {v:.3g}" for k, v in
                            ((row or {}).get("parameters") or {}).items())
         wrong = "" if s["verdict"] == (effect or "none") else " ✗"
+        if "verdict_as_run" in s:                          # bench/rejudge.py
+            wrong += f" (re-judged; as run: {s['verdict_as_run']})"
         dq = _number(row["delta_qbic"]) if after and row["delta_qbic"] is not None else ""
         rows.append(f"| {r['id']} | {s['verdict']}{wrong} | {screens} | {refitted or '–'} "
                     f"| {dq} | {fit_gap} | {held} | {fitted} | {s['seconds']:.0f}"
