@@ -11,10 +11,10 @@ import time
 from pathlib import Path
 from typing import Callable
 
-from motorjax.schema import ConfigError
+from motorjax.errors import InputError
 
 
-class UsageError(ValueError):
+class UsageError(InputError):
     """A bad command-line value; the message says which and what was expected."""
 
 
@@ -29,15 +29,17 @@ def use_all_cpu_cores() -> None:
 
 
 def run(main: Callable[[list[str] | None], int], argv: list[str] | None = None) -> int:
-    """Run ``main`` and turn user mistakes and file-system faults (a missing file, an
-    output folder that is read-only or full) into ``error: …`` on stderr, exit code 2."""
+    """Run ``main`` and turn user mistakes (:class:`motorjax.errors.InputError`: a bad
+    config, argument, file or record) and file-system faults (a missing file, an output
+    folder that is read-only or full) into ``error: …`` on stderr, exit code 2. Any
+    other exception is motorjax's own fault and keeps its traceback."""
     try:
         return main(argv)
-    except (ConfigError, UsageError, KeyError, ValueError, OSError) as exc:
+    except (InputError, OSError) as exc:
         if isinstance(exc, OSError) and exc.filename is not None and exc.strerror:
             msg = f"{exc.filename}: {exc.strerror}"   # a missing input; a read-only/full folder
         else:
-            msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
+            msg = str(exc)
         print(f"error: {msg}", file=sys.stderr)
         return 2
 

@@ -40,6 +40,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from motorjax.effects import EFFECTS, numeric_fields
+from motorjax.errors import InputError
 from motorjax.excitation import AMPLITUDE_KEYS
 from motorjax.schema import spec_fields
 
@@ -85,7 +86,7 @@ class Parameter:
         """u with to_physical(u) = p; ``closed``: p may sit on a bound (a fitted value,
         which to_physical clips there), else it must lie strictly inside (a start)."""
         if not (self.lo <= p <= self.hi if closed else self.lo < p < self.hi):
-            raise ValueError(f"parameter {self.name}: initial value {p:g} {self.unit} is not "
+            raise InputError(f"parameter {self.name}: initial value {p:g} {self.unit} is not "
                              f"inside its bounds ({self.lo:g}, {self.hi:g})")
         if self.transform == "log":
             s = (math.log(p) - math.log(self.lo)) / (math.log(self.hi) - math.log(self.lo))

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from motorjax.cli import atomic_write_bytes, atomic_write_npz
+from motorjax.errors import InputError
 
 SCHEDULER_ENV = "MOTORJAX_SCHEDULER"
 # one compute thread per worker process: XLA's CPU pools and the BLAS pools
@@ -52,7 +53,7 @@ def dask_client(scheduler: str | None = None, n_workers: int | None = None):
         try:
             return Client(address, timeout=CONNECT_TIMEOUT_S)
         except (OSError, TimeoutError) as exc:
-            raise ValueError(f"Dask scheduler {address!r} (--scheduler or ${SCHEDULER_ENV}): "
+            raise InputError(f"Dask scheduler {address!r} (--scheduler or ${SCHEDULER_ENV}): "
                              f"none answered within {CONNECT_TIMEOUT_S} s ({exc})") from None
     cluster = LocalCluster(n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1,
                            processes=True, env=WORKER_ENV, dashboard_address=":0")
@@ -77,7 +78,7 @@ def claim_folder(out_dir: Path, job: str) -> None:
     out_dir.mkdir(parents=True, exist_ok=True)
     mark = out_dir / JOB_FILE
     if mark.exists() and mark.read_text() != job:
-        raise ValueError(f"{out_dir}: holds the chunks of another job ({mark} differs); "
+        raise InputError(f"{out_dir}: holds the chunks of another job ({mark} differs); "
                          "give a new output folder or remove this one")
     if not mark.exists():
         atomic_write_bytes(mark, job.encode())
@@ -185,7 +186,7 @@ def sweep_parameter_sets(cfg, rpms, parameter_sets: list[dict], out_dir, *,
     for i, values in enumerate(parameter_sets):
         for name in values:
             if name not in PARAMETERS:
-                raise ValueError(f"parameter set {i}: unknown parameter {name!r}; expected "
+                raise InputError(f"parameter set {i}: unknown parameter {name!r}; expected "
                                  f"one of {sorted(PARAMETERS)}")
     blocks = [rpms[k:k + speeds_per_chunk] for k in range(0, rpms.size, speeds_per_chunk)]
     chunks = {f"set{i:05d}_rpm{j:04d}": (cfg, values, block)

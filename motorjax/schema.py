@@ -1,4 +1,5 @@
-"""Config schema machinery: field specs, validation, TOML reading. Imports nothing from motorjax.
+"""Config schema machinery: field specs, validation, TOML reading. Imports nothing from
+motorjax but the error base (:mod:`motorjax.errors`).
 
 A config section is a frozen dataclass whose fields carry a :func:`spec` in their
 metadata (admissible range or choices). :func:`build` turns a TOML table into such a
@@ -28,8 +29,10 @@ from dataclasses import field
 from pathlib import Path
 from typing import Any, Callable, get_args, get_origin, get_type_hints
 
+from motorjax.errors import InputError
 
-class ConfigError(ValueError):
+
+class ConfigError(InputError):
     """A config file is malformed: the message names the file, key and expectation."""
 
 

@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
+from motorjax.errors import InputError
+
 DB_FLOOR_AMPLITUDE = 1e-12
 
 
@@ -65,7 +67,7 @@ def peak_frequency(freq_hz, amplitude_db, lo_hz: float, hi_hz: float):
     is_peak = (a[inner] > a[inner - 1]) & (a[inner] > a[inner + 1])
     idx = inner[is_peak & (f[inner] >= lo_hz) & (f[inner] <= hi_hz)]
     if idx.size == 0:
-        raise ValueError(f"no spectral line between {lo_hz} and {hi_hz} Hz")
+        raise InputError(f"no spectral line between {lo_hz} and {hi_hz} Hz")
     k = int(idx[np.argmax(a[idx])])
     if 0 < k < len(a) - 1:
         y0, y1, y2 = a[k - 1], a[k], a[k + 1]

@@ -23,6 +23,7 @@ import optimistix as optx
 from jax.sharding import NamedSharding, PartitionSpec
 
 from motorjax.bearing.contact import HertzBearing
+from motorjax.errors import InputError
 from motorjax.motor import N_ROTOR, MotorModel
 from motorjax.signal import amplitude_spectrum, to_db
 
@@ -92,7 +93,7 @@ def static_equilibrium(model: MotorModel, *, rtol: float = 1e-10, atol: float = 
 EQUILIBRIUM_STEPS = 200
 
 
-class EquilibriumError(ValueError):
+class EquilibriumError(InputError):
     """No static equilibrium: Newton did not converge (raised where the model's values
     are known; under ``jit`` the same check is an ``equinox.error_if``)."""
 
@@ -211,7 +212,7 @@ class SteadyState(eqx.Module):
 def _check_rpm(rpm):
     r = np.asarray(rpm, dtype=float)
     if not np.all(np.isfinite(r)) or np.any(r <= 0):
-        raise ValueError(f"rpm must be finite and > 0, got {rpm!r}")
+        raise InputError(f"rpm must be finite and > 0, got {rpm!r}")
 
 
 def spectrum_frequencies(model: MotorModel, n_samples: int) -> np.ndarray:
@@ -256,7 +257,7 @@ def steady_state(model: MotorModel, rpm, *, method: str = "fixed", y0=None,
                                          **adaptive_options)
         ok = sol.result == diffrax.RESULTS.successful
         return _finish(model, rpm, signal, ok, n_settle)
-    raise ValueError(f"unknown method {method!r}; expected 'fixed' or 'adaptive'")
+    raise InputError(f"unknown method {method!r}; expected 'fixed' or 'adaptive'")
 
 
 @eqx.filter_jit
@@ -379,7 +380,7 @@ def linear_frf(model: MotorModel, lin: Linearisation, freq_hz, force_node: str,
     the accelerometer (its sensing direction). H(ω) = C (iωI − A)⁻¹ B + D."""
     from motorjax.flexbody.modal import DIRECTIONS
     if response != "accelerometer":
-        raise ValueError("only the accelerometer response is available")
+        raise InputError("only the accelerometer response is available")
     n = N_ROTOR + model.n_modes
     phi_in = model.housing.shapes[model.housing.node_index(force_node), DIRECTIONS[force_dir]]
     b = jnp.zeros(2 * n).at[n + N_ROTOR:].set(phi_in)

@@ -17,7 +17,7 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parents[1] / "motorjax"
 
 LAYERS = (
-    ("schema", "cli"),
+    ("errors", "schema", "cli"),
     ("config",),
     ("bearing", "flexbody", "rotor", "excitation", "signal", "io", "plots", "coupling",
      "effects", "parameters"),

@@ -48,6 +48,27 @@ def test_bad_config_gives_one_line_error(tmp_path):
     assert len(r.stderr.strip().splitlines()) == 1
 
 
+def test_only_input_errors_are_one_line_errors_a_fault_of_motorjax_keeps_its_traceback(capsys):
+    """``motorjax.cli.run`` prints an InputError (and a file-system fault) as one line
+    and returns 2; a plain ValueError or KeyError, a broken invariant inside motorjax,
+    is not dressed up as the user's mistake: it propagates with its traceback."""
+    from motorjax.cli import run
+    from motorjax.errors import InputError
+
+    def failing(exc):
+        def main(argv):
+            raise exc
+        return main
+
+    assert run(failing(InputError("data/x.uff: record 3: expected a spectrum"))) == 2
+    assert capsys.readouterr().err == "error: data/x.uff: record 3: expected a spectrum\n"
+    assert run(failing(FileNotFoundError(2, "No such file or directory", "a.toml"))) == 2
+    assert capsys.readouterr().err == "error: a.toml: No such file or directory\n"
+    for internal in (ValueError("shapes must be (n_nodes, 3, n_modes)"), KeyError("stage")):
+        with pytest.raises(type(internal)):
+            run(failing(internal))
+
+
 def test_rpm_range_includes_stop_and_single_speed():
     np.testing.assert_allclose(parse_rpm_range("6500:10000:50"), np.arange(6500, 10001, 50))
     assert parse_rpm_range("10000:10000:50").tolist() == [10000.0]

@@ -19,6 +19,7 @@ from motorjax.fit.job import (RUNNING_RPM, RunningTarget, fit_spectra, frf_pairs
                               frf_stage_residual, running_residual, running_stage_residual)
 from motorjax.fit.model import FitModel
 from motorjax.io import read_set
+from motorjax.errors import InputError
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / "configs" / "atlas.toml"
@@ -59,9 +60,9 @@ def test_transforms_round_trip_and_keep_inside_bounds():
             # a fitted value on its bound has an internal variable that maps back to it
             back = float(p.to_physical(jnp.asarray(p.to_internal(v, closed=True))))
             assert back == pytest.approx(v, rel=1e-12, abs=1e-15 * abs(p.hi))
-        with pytest.raises(ValueError, match=p.name):
+        with pytest.raises(InputError, match=p.name):
             p.to_internal(p.hi * 2 if p.hi > 0 else 1.0)
-        with pytest.raises(ValueError, match=p.name):        # a start must lie inside
+        with pytest.raises(InputError, match=p.name):        # a start must lie inside
             p.to_internal(p.hi)
 
 

@@ -8,6 +8,7 @@ import pytest
 import scipy.sparse.linalg as sla
 
 from motorjax.flexbody.fe import DEFAULT_MATERIALS, Material, HousingGeometry, assemble, material_table
+from motorjax.errors import InputError
 from motorjax.flexbody.calibration import calibrate, distinct_modes, pair_first_modes
 from motorjax.flexbody.parametric import RESIDUAL_TERMS, ParametricFlexbody
 from motorjax.flexbody.reduce import (ReducedModelError, check_parameters, craig_bampton,
@@ -168,9 +169,9 @@ def test_pairing_takes_the_first_modes_the_test_sees():
     in_plane, out = [0, 2, 4, 5, 6], [1, 3]
     assert pair_first_modes(model, [986.0, 1516.0, 3133.0, 1657.0],
                             candidates=[in_plane] * 3 + [out]) == [0, 2, 4, 1]
-    with pytest.raises(ValueError, match="only 2 distinct"):
+    with pytest.raises(InputError, match="only 2 distinct"):
         pair_first_modes(model, [986.0, 1516.0, 3133.0], candidates=[0, 4, 5])
-    with pytest.raises(ValueError, match="2 candidate lists for 3"):
+    with pytest.raises(InputError, match="2 candidate lists for 3"):
         pair_first_modes(model, [986.0, 1516.0, 3133.0], candidates=[[0], [1]])
 
 
@@ -189,7 +190,7 @@ def test_calibration_identifies_a_known_armature_modulus(stator):
     assert cal.modulus["armature"] == pytest.approx(70e9, rel=1e-6)
     assert np.max(np.abs(cal.error_percent)) < 1e-6
     assert "| 1 |" in cal.table("stator")
-    with pytest.raises(ValueError, match="free material 'copper'"):
+    with pytest.raises(InputError, match="free material 'copper'"):
         calibrate(pf, e, rho, measured, free=("copper",))
 
 
@@ -252,5 +253,5 @@ def test_only_the_motor_housing_has_bearing_seats():
     assert [nd.name for nd in interface_nodes(g, "housing") if nd.rigid_ring] == \
         ["KTA seat", "KT seat"]
     assert set(names["assembly"]) == set(names["housing"]) - {"KTA seat", "KT seat"}
-    with pytest.raises(ValueError, match="unknown part 'cover'"):
+    with pytest.raises(InputError, match="unknown part 'cover'"):
         interface_nodes(g, "cover")

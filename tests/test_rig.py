@@ -17,6 +17,7 @@ from motorjax.rig import RigSettings, hammer_record, jittered_speeds, measure, p
 from motorjax.rig.fidelity import differing_axes
 from motorjax.simulate import sweep
 from motorjax.rig.acquisition import HammerSettings, hammer_test
+from motorjax.errors import InputError
 
 ROOT = Path(__file__).resolve().parent.parent
 TRUTH = ROOT / "configs" / "atlas_truth.toml"
@@ -80,7 +81,7 @@ TINY = RigSettings(hammer=HammerSettings(averages=3), averages=2,
 
 
 def test_a_fit_speed_must_be_one_the_rig_measures():
-    with pytest.raises(ValueError, match=r"fit_rpm \[9000.0\] are not measured; expected "
+    with pytest.raises(InputError, match=r"fit_rpm \[9000.0\] are not measured; expected "
                                          r"speeds among other_rpm \[7000.0, 8500.0\]"):
         RigSettings(fit_rpm=(9000.0,))
 

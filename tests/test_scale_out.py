@@ -14,6 +14,7 @@ import motorjax as mj
 from helpers import run_cli
 from motorjax.sweep import main as sweep_main
 from motorjax.scale_out import WORKER_ENV, dask_client, run_chunks, sweep_parameter_sets
+from motorjax.errors import InputError
 
 ROOT = Path(__file__).resolve().parent.parent
 # the workers cannot import this test module: its functions travel by value
@@ -43,7 +44,7 @@ def test_chunks_are_saved_and_a_rerun_runs_only_the_missing_ones(tmp_path):
 
 def test_a_folder_of_another_job_is_an_error_not_a_resume(tmp_path):
     run_chunks(square, {"a": (1.0,)}, tmp_path, "job one")
-    with pytest.raises(ValueError, match="holds the chunks of another job"):
+    with pytest.raises(InputError, match="holds the chunks of another job"):
         run_chunks(square, {"a": (1.0,)}, tmp_path, "job two")
 
 

@@ -13,6 +13,7 @@ import motorjax as mj
 from motorjax import ConfigError
 from motorjax.signal import order_amplitudes, to_db
 from motorjax.simulate import integrate_fixed, record_lengths, sample_times, sweep
+from motorjax.errors import InputError
 
 ORDERS = np.arange(1, 20)
 RPM = 10000.0
@@ -131,7 +132,7 @@ def test_sweep_reports_a_failed_speed_instead_of_inf(model):
 
 @pytest.mark.parametrize("rpm", [0.0, -100.0, float("nan")])
 def test_bad_rpm_is_rejected(model, rpm):
-    with pytest.raises(ValueError, match="rpm must be finite and > 0"):
+    with pytest.raises(InputError, match="rpm must be finite and > 0"):
         mj.steady_state(model, rpm)
 
 

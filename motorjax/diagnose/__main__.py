@@ -82,10 +82,7 @@ def _thesis(cfg, args) -> int:
                          "tables (docs/diagnosis.md)")
     only = [c.strip() for c in args.candidates.split(",") if c.strip()] \
         if args.candidates else None
-    try:
-        thesis_candidates(cfg, only)         # a bad --candidates fails before any output
-    except ValueError as e:
-        raise UsageError(str(e)) from None
+    thesis_candidates(cfg, only)             # a bad --candidates fails before any output
     log = elapsed_logger()
     with output_folder(args.out, THESIS_OUTPUTS) as out:
         d = diagnose_thesis(cfg, candidates=only, progress=log)

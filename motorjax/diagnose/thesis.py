@@ -55,6 +55,7 @@ import optimistix as optx
 from motorjax.diagnose.attribute import EVIDENCE, Gap, start_inside, verdict
 from motorjax.diagnose.screen import score_statistic, screened_names
 from motorjax.effects import STRUCTURAL, with_effect
+from motorjax.errors import InputError
 from motorjax.fit.features import line_power, model_spacing_hz
 from motorjax.fit.job import jvals
 from motorjax.fit.model import FitModel
@@ -389,7 +390,7 @@ def thesis_candidates(cfg, only=None) -> tuple[list[str], list[str]]:
     if only:
         unknown = [n for n in only if n not in structural + running]
         if unknown:
-            raise ValueError(f"--candidates: {unknown} not candidates of --thesis; expected "
+            raise InputError(f"--candidates: {unknown} not candidates of --thesis; expected "
                              f"some of {structural + running}")
         structural = [n for n in structural if n in only]
         running = [n for n in running if n in only]

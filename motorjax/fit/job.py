@@ -46,6 +46,7 @@ import numpy as np
 
 from motorjax.cli import atomic_write_bytes
 from motorjax.effects import NAMES, STRUCTURAL
+from motorjax.errors import InputError
 from motorjax.excitation import AMPLITUDE_KEYS
 from motorjax.fit.features import (frf_rms_db, frf_standardised_residuals, line_levels,
                                    measured_spacing_hz, model_spacing_hz, noise_floor_power,
@@ -91,7 +92,7 @@ SPACING_SIGMA_HZ = 0.01       # weight of the sideband-spacing residual
 FRF_SIGMA_LN = 0.05           # model-error floor of an FRF ln-magnitude residual (≈ 0.43 dB)
 
 
-class FitError(ValueError):
+class FitError(InputError):
     """A fit that cannot start: the message names the config key or the record."""
 
 

@@ -24,6 +24,7 @@ import jax.numpy as jnp
 from motorjax.assemble import motor_from_config
 from motorjax.effects import NAMES, STRUCTURAL, EffectContext, apply_effects, on_structure, \
     part_moduli
+from motorjax.errors import InputError
 from motorjax.flexbody.housing import FEHousing, density_part, fe_housing, load_part
 from motorjax.flexbody.nodes import ACCELEROMETER
 from motorjax.io import HAMMER_PARTS
@@ -41,7 +42,7 @@ class FitModel:
     @classmethod
     def from_config(cls, cfg) -> "FitModel":
         if cfg.housing.model != "fe":
-            raise ValueError(f"{cfg.source}: the updating job needs housing.model = \"fe\"")
+            raise InputError(f"{cfg.source}: the updating job needs housing.model = \"fe\"")
         parts = {p: load_part(cfg, p)[1:] for p in HAMMER_PARTS}
         structural = {k: v for k, v in cfg.effects.items() if k in STRUCTURAL}
         motor = motor_from_config(dataclasses.replace(cfg, effects=structural))

@@ -10,6 +10,7 @@ import tomllib
 from pathlib import Path
 
 from motorjax.cli import run
+from motorjax.errors import InputError
 from motorjax.flexbody.calibration import FREE_MATERIALS, calibrate_part
 from motorjax.flexbody.housing import load_part
 from motorjax.load import load_config
@@ -35,7 +36,7 @@ def main(argv: list[str] | None = None) -> int:
         measured = modal[f"{args.part.lower()}_measured_hz"]
         out_of_plane = modal["stator_out_of_plane_hz"] if args.part == "stator" else None
     except (FileNotFoundError, KeyError) as exc:
-        raise ValueError(f"{ref_path}: no [modal] {args.part.lower()}_measured_hz or "
+        raise InputError(f"{ref_path}: no [modal] {args.part.lower()}_measured_hz or "
                          f"stator_out_of_plane_hz ({exc})") from None
     cfg = load_config(args.config)
     reduced, body, e, rho = load_part(cfg, args.part)

@@ -29,6 +29,7 @@ import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
+from motorjax.errors import InputError
 from motorjax.flexbody.fe import LAMINATED
 from motorjax.flexbody.nodes import is_armature
 from motorjax.flexbody.parametric import ParametricFlexbody
@@ -66,7 +67,7 @@ def pair_first_modes(model_hz, measured_hz, candidates=None) -> list[int]:
     if candidates is None or len(candidates) == 0 or np.ndim(candidates[0]) == 0:
         per_mode = [every if candidates is None else list(candidates)] * measured.size
     elif len(candidates) != measured.size:
-        raise ValueError(f"{len(candidates)} candidate lists for {measured.size} measured modes")
+        raise InputError(f"{len(candidates)} candidate lists for {measured.size} measured modes")
     else:
         per_mode = [list(c) for c in candidates]
     groups: dict[tuple, list[int]] = {}
@@ -76,7 +77,7 @@ def pair_first_modes(model_hz, measured_hz, candidates=None) -> list[int]:
     for cand, targets in groups.items():
         modes = distinct_modes(model_hz, cand)
         if len(modes) < len(targets):
-            raise ValueError(f"{len(targets)} measured modes but only {len(modes)} distinct "
+            raise InputError(f"{len(targets)} measured modes but only {len(modes)} distinct "
                              f"candidate model modes {list(cand)}")
         for k, j in zip(sorted(targets, key=lambda t: measured[t]), modes):
             out[k] = int(j)
@@ -120,7 +121,7 @@ def calibrate(body: ParametricFlexbody, modulus: dict, density: dict, measured_h
     candidates as in :func:`pair_first_modes`; sources: a label per target."""
     for m in free:
         if m not in body.materials:
-            raise ValueError(f"free material {m!r} is not in the model; expected one of "
+            raise InputError(f"free material {m!r} is not in the model; expected one of "
                              f"{list(body.materials)}")
     measured = np.asarray(measured_hz, dtype=float)
     n_model = int(measured.size + 6)

@@ -52,6 +52,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from motorjax.errors import InputError
+
 # 3 Gauss points per direction: exact for the Hex2 mass and stiffness on affine cells
 # (scikit-fem's default, 2·maxdeg, uses 7 per direction and is 12x slower)
 INTORDER = 5
@@ -232,7 +234,7 @@ def part_mesh(lattice: Lattice, part: str):
     from skfem import MeshHex
 
     if part not in PART_CELLS:
-        raise ValueError(f"unknown part {part!r}; expected one of {list(PART_CELLS)}")
+        raise InputError(f"unknown part {part!r}; expected one of {list(PART_CELLS)}")
     keep = np.isin(lattice.part, PART_CELLS[part])
     ir, it, iz = np.nonzero(keep)
     material = lattice.material[ir, it, iz]

@@ -18,6 +18,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from motorjax.errors import InputError
 from motorjax.flexbody.modal import ModalBody
 from motorjax.flexbody.parametric import ParametricFlexbody
 from motorjax.flexbody.reduce import check_parameters, load_reduced
@@ -81,7 +82,7 @@ class FEHousing:
 
     def material_index(self, material: str) -> int:
         if material not in self.body.materials:
-            raise ValueError(f"material {material!r} is not in the FE housing; expected one "
+            raise InputError(f"material {material!r} is not in the FE housing; expected one "
                              f"of {list(self.body.materials)}")
         return self.body.materials.index(material)
 

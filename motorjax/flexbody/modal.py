@@ -28,6 +28,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from motorjax.errors import InputError
 from motorjax.flexbody.nodes import ACCELEROMETER, SEATS, armature_node
 
 DIRECTIONS = {"x": 0, "y": 1, "z": 2}
@@ -78,7 +79,7 @@ class ModalBody(eqx.Module):
         try:
             return self.node_names.index(name)
         except ValueError:
-            raise KeyError(f"unknown node {name!r}; known nodes: {list(self.node_names)}") from None
+            raise InputError(f"unknown node {name!r}; known nodes: {list(self.node_names)}") from None
 
     def modal_acceleration(self, q, q_dot, modal_force):
         """q̈ = Φᵀ F − 2ζω q̇ − ω² q for the given modal force Φᵀ F [√kg·m/s²]."""
@@ -109,7 +110,7 @@ class ModalBody(eqx.Module):
             return -(w**2) * h
         if kind == "apparent_mass":
             return 1.0 / (-(w**2) * h)
-        raise ValueError(f"unknown FRF kind {kind!r}; expected receptance, mobility, "
+        raise InputError(f"unknown FRF kind {kind!r}; expected receptance, mobility, "
                          "inertance or apparent_mass")
 
 
@@ -169,9 +170,9 @@ def housing_from_config(cfg, shaft) -> ModalBody:
     """
     for mode in cfg.modes:
         if mode.kind == "ring" and mode.order < 2:
-            raise ValueError(f"housing mode {mode.name!r}: a ring mode needs order >= 2")
+            raise InputError(f"housing mode {mode.name!r}: a ring mode needs order >= 2")
         if mode.kind == "seat" and mode.part == "none":
-            raise ValueError(f"housing mode {mode.name!r}: a seat mode needs part KT or KTA")
+            raise InputError(f"housing mode {mode.name!r}: a seat mode needs part KT or KTA")
     names, pos = housing_node_positions(cfg, shaft)
     cg = np.array([0.0, 0.0, cfg.cg_z_m])
     inertia = np.array([cfg.inertia_xx_kg_m2, cfg.inertia_yy_kg_m2, cfg.inertia_zz_kg_m2])

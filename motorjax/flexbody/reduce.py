@@ -34,6 +34,7 @@ import scipy.linalg as la
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 
+from motorjax.errors import InputError
 from motorjax.flexbody.fe import ASSEMBLED, PARTS, FEModel, HousingGeometry, build_lattice, \
     dof_components
 from motorjax.flexbody.nodes import ACCELEROMETER, SEATS, armature_node
@@ -59,7 +60,7 @@ def interface_nodes(geometry: HousingGeometry, part: str) -> list[InterfaceNode]
     120° and 240°: three points pin down the rigid motion, which the Craig–Bampton
     basis needs)."""
     if part not in PARTS:
-        raise ValueError(f"unknown part {part!r}; expected one of {list(PARTS)}")
+        raise InputError(f"unknown part {part!r}; expected one of {list(PARTS)}")
     lat = build_lattice(geometry)
     zm = lat.z_marks
     g = geometry
@@ -310,7 +311,7 @@ def craig_bampton(fe: FEModel, geometry: HousingGeometry, nodes: list[InterfaceN
         modulus_range=dict(modulus_range))
 
 
-class ReducedModelError(ValueError):
+class ReducedModelError(InputError):
     """A reduced-model file is malformed; the message names the file and the field."""
 
 

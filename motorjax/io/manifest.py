@@ -39,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from motorjax.errors import InputError
 from motorjax.io import uff
 
 FRF, COHERENCE, SPECTRUM, RUNUP, TIME = "frf", "coherence", "spectrum", "runup", "time"
@@ -58,7 +59,7 @@ COHERENCE_ROUNDING = 1e-6
 (UFF ASCII keeps 12 digits); anything further is an error, never clipped."""
 
 
-class MeasurementError(ValueError):
+class MeasurementError(InputError):
     """A measurement set that does not meet the contract; the message says where."""
 
 

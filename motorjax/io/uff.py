@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from motorjax.errors import InputError
 from motorjax.io.uff_layout import LayoutError, check_layout
 
 FUNCTION_TYPES = {1: "time", 4: "frf", 6: "coherence", 12: "spectrum"}
@@ -27,7 +28,7 @@ ACCELERATION_LABELS = {f"{u}/{s}": u for u in LENGTH_UNITS for s in ("s^2", "s2"
 FORCE_LABELS = {"N": 1.0}
 
 
-class UFFError(ValueError):
+class UFFError(InputError):
     """A UFF file or record that does not meet what the measurement set expects."""
 
 

@@ -29,6 +29,8 @@ from __future__ import annotations
 
 import re
 
+from motorjax.errors import InputError
+
 INTEGER = re.compile(r" *[-+]?\d+")
 REAL = re.compile(r" *[-+]?((\d+\.\d*|\.\d+)([EeDd][-+]?\d+)?|(?i:nan|inf|infinity))")
 """A real field; NaN and Inf pass here and are reported by the reader with the record."""
@@ -44,7 +46,7 @@ AXIS_FIELDS = (("spec_data_type", 0, 10), ("len_unit_exp", 10, 15), ("force_unit
                ("temp_unit_exp", 20, 25))
 
 
-class LayoutError(ValueError):
+class LayoutError(InputError):
     """A field that does not fill its columns as the UFF definition fixes them."""
 
 

@@ -34,6 +34,7 @@ import numpy as np
 from motorjax.config import MotorConfig
 from motorjax.effects import on_structure, part_moduli
 from motorjax.assemble import motor_from_config
+from motorjax.errors import InputError
 from motorjax.flexbody.housing import load_part, modal_damping
 from motorjax.io import HAMMER_PARTS
 from motorjax.io.manifest import MeasurementSet, Record
@@ -73,7 +74,7 @@ class RigSettings:
     def __post_init__(self):
         stray = [r for r in self.fit_rpm if r not in self.other_rpm]
         if stray:
-            raise ValueError(f"rig settings: fit_rpm {stray} are not measured; expected "
+            raise InputError(f"rig settings: fit_rpm {stray} are not measured; expected "
                              f"speeds among other_rpm {list(self.other_rpm)}")
 
 
@@ -209,7 +210,7 @@ def measure(truth_config, *, seed: int = 0, settings: RigSettings = RigSettings(
 def _accelerometer_dir(cfg) -> str:
     """The FE accelerometer sits on top (y); the radial direction there is y."""
     if cfg.housing.accelerometer_direction not in ("radial", "y"):
-        raise ValueError(f"{cfg.source}: the rig's accelerometer measures radially (y); "
+        raise InputError(f"{cfg.source}: the rig's accelerometer measures radially (y); "
                          f"housing.accelerometer_direction = "
                          f"{cfg.housing.accelerometer_direction!r}")
     return "y"

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.signal
 
+from motorjax.errors import InputError
 from motorjax.signal import h1_coherence
 
 
@@ -99,7 +100,7 @@ def running_spectrum(signals, sim_hz: float, rng: np.random.Generator,
     signals = np.atleast_2d(np.asarray(signals, dtype=float))
     factor = int(round(sim_hz / s.analyser_hz))
     if factor < 1 or abs(factor * s.analyser_hz - sim_hz) > 1e-6 * sim_hz:
-        raise ValueError(f"simulator rate {sim_hz} Hz is not a multiple of the analyser's "
+        raise InputError(f"simulator rate {sim_hz} Hz is not a multiple of the analyser's "
                          f"{s.analyser_hz} Hz")
     x = scipy.signal.decimate(signals, factor, ftype="fir", axis=-1) if factor > 1 else signals
     x = x + s.sensor_noise_m_s2 * rng.standard_normal(x.shape)
