@@ -315,6 +315,11 @@ def test_a_spectrum_on_another_frequency_grid_is_an_error_not_a_cut(fm, data):
     uneven = dataclasses.replace(rec, x=rec.x ** 1.01, id="uneven")
     with pytest.raises(FitError, match="uniform grid"):
         RunningTarget.from_record(uneven)
+    # a spectrum with no line beside 2X at all (monotonic there): an error naming it
+    flat = dataclasses.replace(rec, data=np.linspace(1.0, 2.0, rec.x.size), id="flat")
+    with pytest.raises(FitError, match=r"record 'flat' \(10000 RPM\): sideband search around "
+                                       r"2X = 333.333 Hz: no spectral line between"):
+        RunningTarget.from_record(flat)
 
 
 def test_a_density_factor_moves_the_fitted_parts_modes_as_the_config_does(cfg, fm):

@@ -222,7 +222,11 @@ class RunningTarget:
                            f"grid 0, df, 2 df, … of an FFT; got {rec.x[0]:g}, {rec.x[1]:g}, …")
         shaft = rec.rpm / 60.0
         floor = noise_floor_power(rec.x, rec.data)
-        spacing = measured_spacing_hz(rec.x, rec.data, shaft)
+        try:
+            spacing = measured_spacing_hz(rec.x, rec.data, shaft)
+        except InputError as exc:                # no local maximum beside 2X at all
+            raise FitError(f"record {rec.id!r} ({rec.rpm:g} RPM): sideband search around "
+                           f"2X = {2 * shaft:g} Hz: {exc}") from None
         feats = {k: float(v) for k, v in spectrum_features(rec.x, rec.data, shaft, spacing,
                                                            floor).items()}
         floor_db = 10 * np.log10(floor)
