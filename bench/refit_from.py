@@ -7,8 +7,10 @@ Run:  python bench/refit_from.py CASE EFFECT '{"field": value, ...}' [--iteratio
 What it tells: whether a miss of bench/diagnosis.py is the refit's start or the fit
 records' preference. The refit is the diagnosis' own (:func:`motorjax.diagnose.attribute.refit`)
 from the case's base fit, the effect's fields started at the values given [SI] (the
-withheld ones, say) instead of the screen's step; printed: the fitted fields, the stage
-costs before and after, the held-out gap before and after and its shrink.
+withheld ones, say) instead of the screen's step, a running one from both of its starts
+(the base fit's class values and the updating job's, the lower cost kept); printed:
+the start kept, the fitted fields, the stage costs before and after, the held-out gap
+before and after and its shrink.
 """
 
 from __future__ import annotations
@@ -59,11 +61,11 @@ def main():
     # the refit reads the effect, its fields and stages from the screen, not its statistic
     screened = Screen(args.effect, names, float("nan"), float("nan"), start, (),
                       effect_stages(args.effect))
-    vals, fm_c = refit(cfg, data, values, base, screened, averages, args.iterations,
+    vals, fm_c, kept = refit(cfg, data, values, base, screened, averages, args.iterations,
                        progress=print, start=start)
     after = gap_of(fm_c, data, vals, base, averages)
     print(json.dumps({"case": args.case, "effect": args.effect, "start": start,
-                      "fitted": {n: vals[n] for n in names},
+                      "kept_start": kept, "fitted": {n: vals[n] for n in names},
                       "stage_costs_before": before.stage_costs,
                       "stage_costs_after": after.stage_costs,
                       "heldout_before": before.heldout_ratio,

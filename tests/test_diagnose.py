@@ -13,7 +13,8 @@ import pytest
 
 from motorjax import load_config
 from motorjax.diagnose import diagnose, report
-from motorjax.diagnose.job import larger_estimate, needed_decrease, worth_refitting
+from motorjax.diagnose.job import chosen_for_refit, larger_estimate, needed_decrease, \
+    worth_refitting
 from motorjax.diagnose.profile import largest_on_scale
 from motorjax.diagnose.screen import score_statistic
 from motorjax.io import MeasurementSet, read_set
@@ -461,3 +462,52 @@ def test_a_refit_starts_where_the_larger_estimate_of_its_decrease_came_from():
     assert larger_estimate(screened, {"race_waviness": {"decrease": 2.0, "best": best}}) \
         == (9.43, screened["step"])
     assert larger_estimate(screened, None) == (9.43, screened["step"])
+
+
+def test_the_best_three_screens_are_refitted_whatever_their_score():
+    """contact_angle-large-3 of the benchmark: the class's base fit took the large
+    contact angle up in its unbalance and EM amplitudes, so at that point the contact
+    angle screened 6.0 (p = 0.05), second of five and under the 29.3 its gate needs,
+    and only the EM forces (18.3) passed the gate; its refit from the job's start named
+    it (ΔQBIC −267). The best three are refitted, the gated ones beyond them too, and a
+    candidate no stage with fit records can fit is not."""
+    n = 15535
+    row = lambda effect, score, p, k: {"effect": effect, "screen_score": score,  # noqa: E731
+                                      "p_value": p, "step": {}, "chord": [],
+                                      "parameters": [f"p{i}" for i in range(k)]}
+    screens = [row("rotor_em_forces", 18.3, 1e-4, 3), row("contact_angle", 6.0, 0.05, 2),
+               row("race_waviness", 4.0, 0.05, 1), row("misalignment", 3.0, 0.4, 3),
+               row("outer_race_defect", 2.0, 0.16, 1)]
+    assert 6.0 < needed_decrease(2, n)
+    assert [s["effect"] for s in worth_refitting(screens, n)] == ["rotor_em_forces"]
+    chosen = chosen_for_refit(screens, n, {}, 3, ["components", "assembly", "running"])
+    assert [s["effect"] for s in chosen] == ["rotor_em_forces", "contact_angle",
+                                             "race_waviness"]
+    # the gate still adds a fourth: a defect whose profile found 45 noise units
+    found = {"outer_race_defect": {"decrease": 45.0, "best": {}}}
+    assert [s["effect"] for s in chosen_for_refit(screens, n, found, 3, ["running"])] == \
+        ["rotor_em_forces", "contact_angle", "race_waviness", "outer_race_defect"]
+    # hammer tests alone: no running candidate is refitted, the joints are
+    joints = row("joint_compliance", 0.5, 0.5, 2)
+    assert [s["effect"] for s in chosen_for_refit(screens + [joints], n, {}, 3,
+                                                  ["assembly"])] == ["joint_compliance"]
+
+
+def test_a_running_refit_also_starts_where_the_updating_job_started():
+    """The second start of a running refit (motorjax.diagnose.attribute.job_start): the
+    class's free running parameters at the main job's [fit.initial] (−30 % unbalance,
+    the EM amplitudes ±30 %), not at the base fit's compensating values; the effect's
+    fields and the fixed parameters stay where they were."""
+    from motorjax.diagnose.attribute import job_start
+
+    cfg = load_config(FIT_CONFIG)
+    values = {"unbalance_kg_m": 4.76e-5, "tangential_6x_n": 2.11, "radial_8x_n": 2.96,
+              "clearance_m": 1.8e-5, "contact_angle.delta_angle_rad": 0.063}
+    free = ["unbalance_kg_m", "tangential_6x_n", "radial_8x_n",
+            "contact_angle.delta_angle_rad"]
+    start = job_start(cfg, values, free, ("contact_angle.delta_angle_rad",))
+    assert start["unbalance_kg_m"] == pytest.approx(9.1e-6, rel=1e-6)
+    assert start["tangential_6x_n"] == pytest.approx(2.6, rel=1e-6)
+    assert start["radial_8x_n"] == pytest.approx(2.1, rel=1e-6)
+    assert start["contact_angle.delta_angle_rad"] == 0.063
+    assert start["clearance_m"] == 1.8e-5

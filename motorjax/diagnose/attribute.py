@@ -3,8 +3,16 @@
 **Refit.** The candidate's effect is switched on and its screened parameters are freed
 beside the model class's, started where the screen put it (or at its profile's best
 point, where the profile found the larger decrease, :mod:`motorjax.diagnose.profile`);
-the stages from the one that fits the effect onwards run again from the base fit's
-values (:func:`refit`).
+the stages from the one that fits the effect onwards run again (:func:`refit`). A
+running candidate is refitted from two starts of the class's running parameters, the
+lower cost kept: the base fit's values, next to the minimum where the class is right,
+and the updating job's own start (``[fit.initial]`` over the config), where the base
+fit began. The second is needed because a class that lacks the effect compensates for
+it: on contact_angle-large-3 (bench/RESULTS.md) the base fit put the unbalance at
+3.7× the twin's and 1X 11 dB too high to mimic the larger contact angle's harmonics, and
+the contact angle's refit from there stayed in that basin (ΔQBIC +5.6 on seed 1),
+while from the job's start it reached Δα = 0.204 rad for 0.2, the unbalance within 1 %,
+running cost 324 → 25 (ΔQBIC −267).
 
 **Criterion.** A quasi-likelihood BIC (Schwarz 1978; the quasi form divides the χ² by
 an overdispersion ĉ, Lebreton et al., Ecol. Monogr. 62, 1992):
@@ -44,11 +52,13 @@ from motorjax.diagnose.screen import BaseStage, Screen
 from motorjax.effects import EFFECTS, with_effect
 from motorjax.fit.job import NOISE_RATIO_LIMIT, STAGES, FitError, fit, jvals
 from motorjax.fit.model import FitModel
-from motorjax.fit.optimise import levenberg_marquardt
+from motorjax.fit.optimise import compiled, levenberg_marquardt
 from motorjax.fit.settings import FitSettings
 from motorjax.io import HELDOUT
-from motorjax.parameters import PARAMETERS, internal_values
+from motorjax.parameters import PARAMETERS, config_values, internal_values
 
+BASE_START = "the base fit"          # the running refit's two starts (module docstring)
+JOB_START = "the job's start"
 EVIDENCE = -10.0              # ΔQBIC below this: very strong evidence (Kass & Raftery 1995)
 START_FLOOR = 1e-4            # an effect starts at least this × the top of its range
 
@@ -92,18 +102,20 @@ def gap_of(fm, data, values: dict, base: list[BaseStage], averages: int,
 
 def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, averages: int,
           max_iterations: int, progress=lambda m: None, start: dict | None = None
-          ) -> tuple[dict, FitModel]:
-    """(values, FitModel) after refitting with the candidate's effect (module docstring),
-    its parameters started at ``start`` (default: the screen's step).
+          ) -> tuple[dict, FitModel, str]:
+    """(values, FitModel, the start kept) after refitting with the candidate's effect
+    (module docstring), its parameters started at ``start`` (default: the screen's step).
 
     A structural effect may move modes, so it goes through the updating job itself,
     with its start search (:func:`motorjax.fit.fit`), over the stages from the one that
     fits the effect onwards; a running effect is refitted in the running stage by
     Levenberg–Marquardt on the diagnosis' running features (the defect lines
-    included, which the job does not fit)."""
+    included, which the job does not fit), from :data:`BASE_START` and from
+    :data:`JOB_START`, ``max_iterations`` each at the job's tolerance, the lower cost
+    kept."""
     cfg_c = with_effect(cfg, screened.effect)
     fm = FitModel.from_config(cfg_c)
-    effect_stage = next(s.name for s in STAGES if screened.effect in s.effects)
+    effect_stage = fitting_stage(screened.effect)
     order = [b.name for b in base]
     if effect_stage not in order:
         raise FitError(f"{screened.effect}: the data have no {effect_stage} records to fit it")
@@ -125,15 +137,40 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
         res = fit(cfg_c, data, settings=settings, progress=lambda m: progress(
             f"refit {screened.effect}: {m}"))
         vals.update({n: p["value"] for n, p in res.parameters.items()})
-        return vals, fm
+        return vals, fm, BASE_START
     fixed = jvals({k: v for k, v in vals.items() if k not in free})
-    res = stage_residual(fm, "running", data, free, fixed, averages)
-    u0 = internal_values(free, vals)
-    st, _ = levenberg_marquardt(res, u0, max_iterations=max_iterations, progress=lambda s:
-                                progress(f"refit {screened.effect}, running: iteration "
-                                         f"{s.iteration}, cost {s.cost:.6g}"))
+    functions = compiled(stage_residual(fm, "running", data, free, fixed, averages))
+    job = cfg.fit or FitSettings()
+    best = None
+    for label, start_vals in ((BASE_START, vals),
+                              (JOB_START, job_start(cfg, vals, free, screened.names))):
+        st, _ = levenberg_marquardt(None, internal_values(free, start_vals),
+                                    max_iterations=max_iterations, tol=job.tolerance,
+                                    functions=functions, progress=lambda s, label=label:
+                                    progress(f"refit {screened.effect}, running, from "
+                                             f"{label}: iteration {s.iteration}, cost "
+                                             f"{s.cost:.6g}"))
+        if best is None or st.cost < best[1].cost:
+            best = (label, st)
+    label, st = best
     vals.update({n: float(PARAMETERS[n].to_physical(st.u[i])) for i, n in enumerate(free)})
-    return vals, fm
+    progress(f"refit {screened.effect}: kept the start from {label} (cost {st.cost:.6g})")
+    return vals, fm, label
+
+
+def fitting_stage(effect: str) -> str:
+    """The updating job's stage that fits ``effect`` (:data:`motorjax.fit.job.STAGES`)."""
+    return next(s.name for s in STAGES if effect in s.effects)
+
+
+def job_start(cfg, values: dict, free: list, effect_names) -> dict:
+    """``values`` with the free class parameters (not ``effect_names``) at the updating
+    job's start: the config's ``[fit.initial]`` over its own values, inside the bounds."""
+    initial = config_values(cfg)
+    initial.update((cfg.fit or FitSettings()).initial)
+    out = dict(values)
+    out.update({n: start_inside(n, initial[n]) for n in free if n not in effect_names})
+    return out
 
 
 def start_inside(name: str, value: float, effect: bool = False) -> float:

@@ -6,10 +6,18 @@
    (:mod:`motorjax.diagnose.localize`).
 3. **Screening** of every candidate of the effect library that the model class does not
    have, at the fitted point, all in one model (:mod:`motorjax.diagnose.screen`).
-4. **Refits** of the ``top`` best-screened candidates (all of them for ``top=None``: the
-   brute force the screen is measured against), ranked by ΔQBIC, with the gap on fit
-   and held-out records before and after; the verdict (:mod:`motorjax.diagnose.attribute`).
-   A candidate is refitted if its screen score reaches the χ² decrease the verdict
+4. **Refits** of the ``top`` best-screened candidates whatever their score, and of any
+   other the gate below passes (all of them for ``top=None``: the brute force the
+   screen is measured against), ranked by ΔQBIC, with the gap on fit and held-out
+   records before and after; the verdict (:mod:`motorjax.diagnose.attribute`). The
+   ``top`` are refitted unconditionally (:func:`chosen_for_refit`) because a class that
+   lacks an effect compensates for it at the base fit, and the score there can be
+   blind to it: on the benchmark's large contact angle (bench/RESULTS.md) the contact
+   angle screened 6.0, second of five and under the 29.3 its gate needs, and its refit
+   from the job's start named it (ΔQBIC −267, held-out shrink 85 %); the large EM
+   forces screened 14.3 (p = 0.0025, over the 0.002 below) and their refit reached
+   ΔQBIC −693. Beyond the ``top``,
+   a candidate is refitted if its screen score reaches the χ² decrease the verdict
    needs, k ln n − EVIDENCE (:func:`needed_decrease`): the score is that decrease to
    first order, and a refit that cannot be named costs minutes (a running one 5–10).
    The best-screened candidate is refitted too if its score is significant at
@@ -59,7 +67,7 @@ import numpy as np
 
 from motorjax.cli import atomic_write_bytes
 from motorjax.diagnose.attribute import EVIDENCE, Gap, at_noise_level, \
-    common_overdispersion, delta_qbic, gap_of, heldout_shrink, refit, verdict
+    common_overdispersion, delta_qbic, fitting_stage, gap_of, heldout_shrink, refit, verdict
 from motorjax.diagnose.gap import blocks
 from motorjax.diagnose.localize import localize, mode_features, residual_map
 from motorjax.diagnose.profile import PROFILE_LEVEL, profile
@@ -73,7 +81,7 @@ from motorjax.io import FIT, HAMMER_PARTS, HELDOUT
 TOP = 3                       # candidates refitted after the screen
 SCREEN_LEVEL = 0.01           # the best screen is refitted if p < this / candidates
 STEPS = 3                     # effects added one at a time at most (forward selection)
-REFIT_ITERATIONS = 12         # per stage: the refit starts next to its minimum
+REFIT_ITERATIONS = 12         # per stage, from the base fit: it starts next to its minimum
 STATE = ".diagnose_state.json"
 
 
@@ -200,24 +208,28 @@ def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
             seconds[f"profile:{s['effect']}"] = time.perf_counter() - t0
             save()
     profiles = {e: p for e, p in state["profiles"].items() if e in names}
-    chosen = screens if top is None else worth_refitting(screens, gap0.n_fit, profiles)[:top]
+    chosen = screens if top is None else chosen_for_refit(screens, gap0.n_fit, profiles, top,
+                                                          [b.name for b in base])
     for s in chosen:
         start = larger_estimate(s, profiles)[1]
         done = state["refits"].get(s["effect"])
-        if done is None or done.get("start", s["step"]) != start:
+        # a refit saved before the job's start existed ("from" missing) runs again
+        if done is None or done.get("start", s["step"]) != start or "from" not in done:
             progress(f"refitting {s['effect']} (screen score {s['screen_score']:.4g})")
             sc = Screen.from_json(s)
             t0 = time.perf_counter()
             try:
-                vals, fm_c = refit(cfg, data, values, base, sc, averages, REFIT_ITERATIONS,
-                                   progress, start=start)
+                vals, fm_c, kept = refit(cfg, data, values, base, sc, averages,
+                                         REFIT_ITERATIONS, progress, start=start)
             except FitError as exc:             # e.g. no records of the stage that fits it
-                state["refits"][s["effect"]] = {"error": str(exc), "start": start}
+                state["refits"][s["effect"]] = {"error": str(exc), "start": start,
+                                                "from": None}
             else:
                 gap1 = gap_of(fm_c, data, vals, base, averages)
                 state["refits"][s["effect"]] = {
                     "parameters": {n: vals[n] for n in sc.names}, "gap": gap1.to_json(),
-                    "values": {n: float(v) for n, v in vals.items()}, "start": start}
+                    "values": {n: float(v) for n, v in vals.items()}, "start": start,
+                    "from": kept}
             seconds[f"refit:{s['effect']}"] = time.perf_counter() - t0      # failed ones too
             save()
     # the chosen candidates' refits only: a state may hold others (a brute force's, or
@@ -253,6 +265,16 @@ def base_point(cfg, base_fit: dict) -> tuple:
     values = fm.initial_values()
     values.update({n: p["value"] for n, p in base_fit["parameters"].items()})
     return fm, values
+
+
+def chosen_for_refit(screens: list, n: int, profiles: dict | None, top: int,
+                     fitted_stages) -> list:
+    """The ``top`` best screens whatever their score, of the candidates that a stage in
+    ``fitted_stages`` (those with fit records) can fit, then every other one the gate
+    passes (:func:`worth_refitting`), in that order (module docstring, step 4)."""
+    fittable = [s for s in screens if fitting_stage(s["effect"]) in fitted_stages]
+    first = fittable[:top]
+    return first + [s for s in worth_refitting(fittable, n, profiles) if s not in first]
 
 
 def worth_refitting(screens: list, n: int, profiles: dict | None = None) -> list:
@@ -317,7 +339,7 @@ def _ranking(screens: list, refits: dict, qbic: dict, gap0, profiles: dict) -> l
             "heldout_after": after and after["heldout_noise_ratio"],
             "heldout_shrink": None if not r else heldout_shrink(gap0, Gap.from_json(after)),
             "delta_qbic": qbic.get(s["effect"]), "parameters": r and r["parameters"],
-            "refit_error": error})
+            "refit_from": r and r.get("from"), "refit_error": error})
     refitted = sorted((x for x in rows if x["delta_qbic"] is not None),
                       key=lambda x: x["delta_qbic"])
     return refitted + [x for x in rows if x["delta_qbic"] is None]
