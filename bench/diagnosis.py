@@ -97,8 +97,11 @@ SEEDS = (0, 1)
 NULL_SEEDS = tuple(range(100, 108))
 # the validation sets (--validation N): (noise seed, null seeds) no change to the method
 # was made after seeing, each run as the method stood at its run (bench/RESULTS.md).
-# Set 2 judges rule R2 (motorjax.diagnose.attribute.heldout_agrees), made after set 1.
-VALIDATION_SETS = {1: ((2,), tuple(range(108, 112))), 2: ((3,), tuple(range(112, 116)))}
+# Set 2 judges rule R2 (motorjax.diagnose.attribute.heldout_agrees), made after set 1;
+# set 3 judges rule R3 (the top three refitted, running refits from two starts), made
+# after set 2.
+VALIDATION_SETS = {1: ((2,), tuple(range(108, 112))), 2: ((3,), tuple(range(112, 116))),
+                   3: ((4,), tuple(range(116, 120)))}
 
 
 def cases(quick: bool, validation: int = 0) -> list[dict]:
