@@ -261,6 +261,23 @@ def test_the_report_says_when_held_out_records_cannot_confirm_the_named_effect()
     text = report.summary({**d, "ranking": [shrunk]})
     assert "from 5.00× to 1.50×, 88 % of their excess over the noise" in text
     assert "cannot confirm" not in text
+    assert "where the updating job starts" not in text
+
+
+def test_the_report_says_when_the_base_fit_had_taken_the_effect_up():
+    """A named effect whose refit kept the updating job's start (rule R3; the benchmark's
+    contact_angle-large-3, its base fit's unbalance 3.7× the twin's) says that the
+    class's fitted values without it are not to be trusted; one that kept the base
+    fit's start does not."""
+    row = {"effect": "contact_angle", "delta_qbic": -266.7, "gap_after": 1.25,
+           "heldout_before": 2.71, "heldout_after": 1.26, "heldout_shrink": 0.85,
+           "parameters": {"contact_angle.delta_angle_rad": 0.2035},
+           "refit_from": "the job's start"}
+    d = {"localization": [], "verdict": "contact_angle", "ranking": [row],
+         "gap": {"fit_noise_ratio": 1.29, "heldout_noise_ratio": 2.71}}
+    assert "had taken part of the effect up" in report.summary(d)
+    base = {**row, "refit_from": "the base fit"}
+    assert "had taken part" not in report.summary({**d, "ranking": [base]})
 
 
 def test_the_report_names_a_candidate_the_held_out_records_rejected():

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from motorjax.diagnose.attribute import EVIDENCE, heldout_agrees
+from motorjax.diagnose.attribute import EVIDENCE, JOB_START, heldout_agrees
 from motorjax.fit.job import NOISE_RATIO_LIMIT
 from motorjax.plots import png_bytes, subplots
 
@@ -48,7 +48,21 @@ def summary(d: dict) -> str:
     params = ", ".join(f"{k} = {x:.4g}" for k, x in best["parameters"].items())
     return (f"{level} The gap lies mostly at: {where}. It is caused by **{v}** ({params}): "
             f"adding it lowers the fit records to {best['gap_after']:.2f}× the noise level "
-            f"(ΔQBIC {best['delta_qbic']:.1f}){heldout_words(best)}")
+            f"(ΔQBIC {best['delta_qbic']:.1f}){heldout_words(best)}{compensation_words(best)}")
+
+
+def compensation_words(row: dict) -> str:
+    """A sentence when the named effect's refit kept the updating job's start
+    (:data:`motorjax.diagnose.attribute.JOB_START`), or "": the base fit had taken part
+    of the effect up in the class's own parameters, so the class's fitted values there
+    are not to be trusted (on the benchmark's large contact angle, an unbalance 3.7× the
+    true one)."""
+    if row.get("refit_from") != JOB_START:
+        return ""
+    return (" Its refit had to start where the updating job starts, not at the base fit:"
+            " without it the model class had taken part of the effect up in its own"
+            " parameters, so its fitted values are not to be trusted until the effect is"
+            " added.")
 
 
 def heldout_words(row: dict) -> str:
@@ -73,9 +87,9 @@ def rejected_by_heldout(d: dict) -> str:
 
     Such a refit has found a point that fits the fit records better and predicts the
     records it never saw worse: the fit records alone cannot tell the effect's
-    parameters from the model class's (on the benchmark's large EM forces, the refit
-    from the withheld values themselves fits the 10000 RPM spectrum worse than the one
-    named here and the held-out speeds far better, bench/RESULTS.md)."""
+    parameters from the model class's (in the benchmark's rotor_em_forces-typical-1 the
+    contact angle's refit reached ΔQBIC −333.6 and raised the held-out gap, shrink
+    −96 %, bench/RESULTS.md)."""
     rows = [r for r in d["ranking"] if r.get("delta_qbic") is not None
             and r["delta_qbic"] < EVIDENCE and not heldout_agrees(r)]
     return "".join(
