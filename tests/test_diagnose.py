@@ -516,13 +516,15 @@ def test_a_running_refit_also_starts_where_the_updating_job_started():
     the EM amplitudes ±30 %), not at the base fit's compensating values; the effect's
     fields and the fixed parameters stay where they were."""
     from motorjax.diagnose.attribute import job_start
+    from motorjax.fit.model import FitModel
 
     cfg = load_config(FIT_CONFIG)
     values = {"unbalance_kg_m": 4.76e-5, "tangential_6x_n": 2.11, "radial_8x_n": 2.96,
               "clearance_m": 1.8e-5, "contact_angle.delta_angle_rad": 0.063}
     free = ["unbalance_kg_m", "tangential_6x_n", "radial_8x_n",
             "contact_angle.delta_angle_rad"]
-    start = job_start(cfg, values, free, ("contact_angle.delta_angle_rad",))
+    start = job_start(FitModel.from_config(cfg), cfg.fit, values, free,
+                      ("contact_angle.delta_angle_rad",))
     assert start["unbalance_kg_m"] == pytest.approx(9.1e-6, rel=1e-6)
     assert start["tangential_6x_n"] == pytest.approx(2.6, rel=1e-6)
     assert start["radial_8x_n"] == pytest.approx(2.1, rel=1e-6)

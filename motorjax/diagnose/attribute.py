@@ -50,12 +50,12 @@ import numpy as np
 from motorjax.diagnose.gap import blocks, noise_ratio, stage_residual
 from motorjax.diagnose.screen import BaseStage, Screen
 from motorjax.effects import EFFECTS, with_effect
-from motorjax.fit.job import NOISE_RATIO_LIMIT, STAGES, FitError, fit, jvals
+from motorjax.fit.job import NOISE_RATIO_LIMIT, STAGES, FitError, fit, jvals, start_values
 from motorjax.fit.model import FitModel
 from motorjax.fit.optimise import compiled, levenberg_marquardt
 from motorjax.fit.settings import FitSettings
 from motorjax.io import HELDOUT
-from motorjax.parameters import PARAMETERS, config_values, internal_values
+from motorjax.parameters import PARAMETERS, internal_values
 
 BASE_START = "the base fit"          # the running refit's two starts (module docstring)
 JOB_START = "the job's start"
@@ -115,6 +115,7 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
     kept."""
     cfg_c = with_effect(cfg, screened.effect)
     fm = FitModel.from_config(cfg_c)
+    job = cfg.fit or FitSettings()
     effect_stage = fitting_stage(screened.effect)
     order = [b.name for b in base]
     if effect_stage not in order:
@@ -132,7 +133,7 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
     if EFFECTS[screened.effect].structural:
         # every value, not only the free ones: the fixed ones are the base fit's (its
         # earlier stages' moduli), not the config's; the refit is judged at ``vals``
-        settings = dataclasses.replace(cfg.fit or FitSettings(), free=tuple(free),
+        settings = dataclasses.replace(job, free=tuple(free),
                                        initial=dict(vals), max_iterations=max_iterations)
         res = fit(cfg_c, data, settings=settings, progress=lambda m: progress(
             f"refit {screened.effect}: {m}"))
@@ -140,10 +141,9 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
         return vals, fm, BASE_START
     fixed = jvals({k: v for k, v in vals.items() if k not in free})
     functions = compiled(stage_residual(fm, "running", data, free, fixed, averages))
-    job = cfg.fit or FitSettings()
     best = None
     for label, start_vals in ((BASE_START, vals),
-                              (JOB_START, job_start(cfg, vals, free, screened.names))):
+                              (JOB_START, job_start(fm, job, vals, free, screened.names))):
         st, _ = levenberg_marquardt(None, internal_values(free, start_vals),
                                     max_iterations=max_iterations, tol=job.tolerance,
                                     functions=functions, progress=lambda s, label=label:
@@ -163,11 +163,10 @@ def fitting_stage(effect: str) -> str:
     return next(s.name for s in STAGES if effect in s.effects)
 
 
-def job_start(cfg, values: dict, free: list, effect_names) -> dict:
+def job_start(fm, settings: FitSettings, values: dict, free: list, effect_names) -> dict:
     """``values`` with the free class parameters (not ``effect_names``) at the updating
-    job's start: the config's ``[fit.initial]`` over its own values, inside the bounds."""
-    initial = config_values(cfg)
-    initial.update((cfg.fit or FitSettings()).initial)
+    job's start (:func:`motorjax.fit.job.start_values`), inside the bounds."""
+    initial = start_values(fm, settings)
     out = dict(values)
     out.update({n: start_inside(n, initial[n]) for n in free if n not in effect_names})
     return out

@@ -134,6 +134,12 @@ def spectrum_record(data, rpm, role=None):
     return recs[0] if recs else None
 
 
+def start_values(fm: FitModel, settings: FitSettings) -> dict:
+    """Every parameter's value where the updating job starts: the config's values
+    (:meth:`FitModel.initial_values`) with ``settings.initial`` over them."""
+    return {**fm.initial_values(), **settings.initial}
+
+
 def stage_free(names, effects, free) -> list:
     """The free parameters a stage fits: its model parameters and its effects' fields."""
     return [n for n in free if n in names or effect_of(n) in effects]
@@ -556,9 +562,7 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
     settings = settings or cfg.fit or FitSettings()
     plan = stages_to_run(settings, data)
     fm = FitModel.from_config(cfg)
-    config_values = fm.initial_values()
-    initial = dict(config_values)
-    initial.update(settings.initial)
+    initial = start_values(fm, settings)
     table = parameter_table(cfg.effects)
     for name in settings.free:
         effect = effect_of(name)
