@@ -114,9 +114,20 @@ class Calibration:
         return "\n".join(lines)
 
 
+# Levenberg–Marquardt tolerances for relative-frequency residuals. The reduced model's
+# eigenfrequencies are reproducible only to about 1e-12 relative (measured on the coarse
+# stator: a 1e-11 change of E moves them non-monotonically by ~1e-12), so an absolute
+# residual tolerance of 1e-12 sits on that floor: steps there are rejected at random and
+# the solve may run out of steps at the solution. 1e-10 (0.1 µHz at 1 kHz) is 100× above
+# the floor and far below any test's frequency resolution.
+FREQUENCY_RTOL = 1e-10
+FREQUENCY_ATOL = 1e-10
+
+
 def calibrate(body: ParametricFlexbody, modulus: dict, density: dict, measured_hz, *,
               free: tuple[str, ...], pairing=None, candidates=None, max_steps: int = 50,
-              rtol: float = 1e-10, atol: float = 1e-12, sources=()) -> Calibration:
+              rtol: float = FREQUENCY_RTOL, atol: float = FREQUENCY_ATOL,
+              sources=()) -> Calibration:
     """Fit the moduli of the ``free`` materials to ``measured_hz`` (see module docstring);
     candidates as in :func:`pair_first_modes`; sources: a label per target."""
     for m in free:
