@@ -98,6 +98,7 @@ def _kt_bpfo(model, rpm):
     return kt.n_balls * rpm / 60.0 * float(kt.cage_ratio())
 
 
+@pytest.mark.slow
 def test_outer_race_defect_line_sits_at_bpfo_and_grows_with_depth(cfg):
     levels = []
     for depth in (0.0, 1e-6, 2e-6):
@@ -153,6 +154,7 @@ def test_lamination_damping_damps_the_axial_modes_more_than_the_in_plane_ones(cf
                                   np.asarray(base.housing.zeta[:6]))
 
 
+@pytest.mark.slow
 def test_misalignment_raises_2x(cfg, base):
     model, signal = base
     mis = mj.motor_from_config(mj.with_effect(cfg, "misalignment", force_2x_n=2.0))

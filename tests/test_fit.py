@@ -108,6 +108,7 @@ def test_frf_loss_gradient_matches_finite_differences(fm, data):
     _fd_check(res, u0)
 
 
+@pytest.mark.slow
 def test_frf_loss_gradient_wrt_effect_parameters_matches_finite_differences(data):
     """Effect fields are updating parameters: the assembly stage of configs/atlas_fit.toml."""
     fm_fx = FitModel.from_config(load_config(ROOT / "configs" / "atlas_fit.toml"))
@@ -224,6 +225,7 @@ def test_bad_inputs_give_clear_errors_and_no_outputs(cfg, tmp_path):
     assert not (out / "fit.json").exists()
 
 
+@pytest.mark.slow
 def test_a_fit_stopped_by_the_iteration_cap_says_so(cfg, frf_data):
     settings = _components_only(cfg, max_iterations=1)
     res = fit(cfg, frf_data, settings=settings, search=False, progress=lambda *_: None)
@@ -232,6 +234,7 @@ def test_a_fit_stopped_by_the_iteration_cap_says_so(cfg, frf_data):
     assert res.to_json()["converged"] is False
 
 
+@pytest.mark.slow
 def test_a_gaussian_prior_pulls_a_parameter_by_its_weight(cfg, frf_data, tmp_path):
     """A tight prior (0.01 % std) at 8 GPa outweighs the stator FRFs, which alone give
     6.415 GPa (the truth); the prior's residual is (E − mean)/std."""

@@ -104,6 +104,7 @@ def test_shipped_reduced_part_matches_full_fe(config_path, part):
     np.testing.assert_allclose(red[band], full[band], rtol=0.005)
 
 
+@pytest.mark.slow
 def test_stator_calibration_reproduces_table_4_4(config_path, reference):
     """The armature and lamination moduli identified from the stator's measured in-plane
     modes alone, the stack's transverse shear modulus from the out-of-plane mode (the

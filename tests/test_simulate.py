@@ -108,6 +108,7 @@ def test_adaptive_diffrax_path_agrees_with_fast_path(model, y0):
     np.testing.assert_allclose(db_a, db_b, atol=0.1)
 
 
+@pytest.mark.slow
 def test_vmapped_sweep_equals_python_loop(model):
     rpms = [7000.0, 8500.0, 10000.0]
     kw = dict(settle_s=0.05, record_s=0.05)
@@ -136,65 +137,56 @@ def test_bad_rpm_is_rejected(model, rpm):
         mj.steady_state(model, rpm)
 
 
-def _order_gradient(model, y0, where, index, order):
-    """d(order amplitude)/d(parameter) by jax.grad and by central differences.
+# the parameters whose derivatives are checked through the simulation, each with the
+# line it moves: (name, where in the model, line frequency as a function of the model)
+DERIVATIVES = (
+    ("unbalance mass", lambda m: m.rotor.unbalance_mass, lambda m: RPM / 60),
+    ("EM tangential 6X", lambda m: m.excitation.amplitudes[0], lambda m: 6 * RPM / 60),
+    ("modal damping, ring n=2", lambda m: m.housing.zeta[8], lambda m: 12 * RPM / 60),
+    # the clearance moves the contact circles (cage speed); the sideband line follows
+    ("clearance, both bearings", lambda m: m.bearings[0].clearance,
+     lambda m: 8 * float(m.bearings[0].cage_ratio()) * RPM / 60 - RPM / 60),  # BPFO − 1X
+)
 
-    ``where`` selects an array of the model; ``index`` one entry of it (None: a scalar).
-    """
+
+def _with_parameters(model, p):
+    """The model with the DERIVATIVES' parameters set to ``p`` (the clearance in both
+    bearings)."""
+    m = eqx.tree_at(lambda m: m.rotor.unbalance_mass, model, p[0])
+    m = eqx.tree_at(lambda m: m.excitation.amplitudes, m, m.excitation.amplitudes.at[0].set(p[1]))
+    m = eqx.tree_at(lambda m: m.housing.zeta, m, m.housing.zeta.at[8].set(p[2]))
+    return eqx.tree_at(lambda m: (m.bearings[0].clearance, m.bearings[1].clearance), m,
+                       (p[3], p[3]))
+
+
+@pytest.mark.slow
+def test_derivatives_through_the_simulation_match_central_differences(model, y0):
+    """Each line's derivative with respect to the parameter that sets it, in the forward
+    mode the updating job's Jacobians use (one ``jax.jacfwd`` for all four), against
+    central differences (h = 1e-4·v; 1e-3·c for the clearance, whose line moves less)."""
     n_settle, n_samples = record_lengths(model, settle_s=0.15, record_s=0.2)
-    base = where(model)
-    pick = (lambda a: a) if index is None else (lambda a: a[index])  # noqa: E731
-    put = (lambda v: v) if index is None else (lambda v: base.at[index].set(v))  # noqa: E731
+    lines = jnp.array([f(model) for _, _, f in DERIVATIVES])
 
-    def loss(v):
-        m = eqx.tree_at(where, model, put(v))
-        sig, _ = integrate_fixed(m, y0, RPM, n_settle, n_samples)
-        return order_amplitudes(sig, model.settings.sample_hz, RPM / 60, [order])[0]
+    def levels(p):
+        sig, _ = integrate_fixed(_with_parameters(model, p), y0, RPM, n_settle, n_samples)
+        return mj.signal.amplitude_at(sig, model.settings.sample_hz, lines)
 
-    v0 = pick(base)
-    g = float(jax.jit(jax.grad(loss))(v0))
-    h = 1e-4 * float(jnp.abs(v0))
-    forward = jax.jit(loss)                          # one compilation for both evaluations
-    return g, (float(forward(v0 + h)) - float(forward(v0 - h))) / (2 * h)
-
-
-@pytest.mark.parametrize("name,where,index,order", [
-    ("unbalance mass", lambda m: m.rotor.unbalance_mass, None, 1),
-    pytest.param("EM tangential 6X", lambda m: m.excitation.amplitudes, 0, 6,
-                 marks=pytest.mark.slow),
-    pytest.param("modal damping, ring n=2", lambda m: m.housing.zeta, 8, 12,
-                 marks=pytest.mark.slow),
-])
-def test_gradients_through_the_simulation(model, y0, name, where, index, order):
-    g, fd = _order_gradient(model, y0, where, index, order)
-    assert np.isfinite(g)
-    # 2 %: central differences at h = 1e-4·v are far closer than that on a smooth line;
-    # 2 % catches a wrong derivative (sign, factor, a path cut) without chasing FD noise
-    assert g == pytest.approx(fd, rel=0.02), name
+    p0 = jnp.array([float(where(model)) for _, where, _ in DERIVATIVES])
+    jac = np.asarray(jax.jit(jax.jacfwd(levels))(p0))
+    assert np.all(np.isfinite(jac))
+    forward = jax.jit(levels)                        # one compilation for every evaluation
+    for i, (name, _, _) in enumerate(DERIVATIVES):
+        h = (1e-3 if name.startswith("clearance") else 1e-4) * float(p0[i])
+        step = jnp.zeros(len(p0)).at[i].set(h)
+        fd = (float(forward(p0 + step)[i]) - float(forward(p0 - step)[i])) / (2 * h)
+        assert jac[i, i] != 0.0, name
+        # 2 %: central differences at these steps are far closer than that on a smooth
+        # line; 2 % catches a wrong derivative (sign, factor, a path cut) without chasing
+        # FD noise
+        assert jac[i, i] == pytest.approx(fd, rel=0.02), name
 
 
-@pytest.mark.slow           # the kernel's gradient at zero clearance: test_bearing.py
-def test_gradient_with_respect_to_clearance(model, y0):
-    """The clearance moves the contact circles (cage speed); the sideband line follows."""
-    n_settle, n_samples = record_lengths(model, settle_s=0.15, record_s=0.2)
-    where = lambda m: (m.bearings[0].clearance, m.bearings[1].clearance)  # noqa: E731
-    cage = float(model.bearings[0].cage_ratio())
-    f_line = 8 * cage * RPM / 60 - RPM / 60          # BPFO − 1X, a sideband of 2X
-
-    def loss(c):
-        m = eqx.tree_at(where, model, (c, c))
-        sig, _ = integrate_fixed(m, y0, RPM, n_settle, n_samples)
-        return mj.signal.amplitude_at(sig, model.settings.sample_hz, jnp.array([f_line]))[0]
-
-    c0 = model.bearings[0].clearance
-    g = float(jax.grad(loss)(c0))
-    h = 1e-3 * float(c0)
-    forward = jax.jit(loss)
-    fd = (float(forward(c0 + h)) - float(forward(c0 - h))) / (2 * h)
-    assert np.isfinite(g) and g != 0.0
-    assert g == pytest.approx(fd, rel=0.02)              # as for the gradients above
-
-
+@pytest.mark.slow
 def test_linearisation_matches_the_vector_field_and_keeps_uncoupled_modes(modal_model):
     model = modal_model
     y0 = mj.static_equilibrium(model)
