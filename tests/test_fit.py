@@ -14,12 +14,15 @@ import motorjax as mj
 from motorjax import ConfigError, load_config
 from motorjax.fit import PARAMETERS, FitError, FitSettings, fit
 from motorjax.fit.__main__ import main as fit_main
-from motorjax.fit.job import (RUNNING_RPM, RunningTarget, fit_spectra, frf_pairs,
+from motorjax.fit.features import measured_spacing_hz
+from motorjax.fit.job import (RUNNING_RPM, SPACING_SIGMA_HZ, RunningTarget, fit_spectra, frf_pairs,
                               model_features, spectrum_record, stages_to_run,
                               frf_stage_residual, running_residual, running_stage_residual)
 from motorjax.fit.model import FitModel
 from motorjax.io import read_set
 from motorjax.errors import InputError
+from motorjax.rig import RigSettings
+from motorjax.rig.acquisition import running_spectrum
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / "configs" / "atlas.toml"
@@ -394,3 +397,28 @@ def test_the_damping_model_error_counts_each_mode_once_and_pools_the_scatter():
     assert mean_damping_error([0.0216], earlier) == pytest.approx(s)
     assert mean_damping_error(earlier, []) == pytest.approx(np.std(earlier, ddof=1) / np.sqrt(8))
     assert mean_damping_error([0.02, 0.03], []) is None          # too few to tell a scatter
+
+
+def test_the_sideband_spacing_weight_is_the_estimators_own_error_on_the_rigs_grid():
+    """SPACING_SIGMA_HZ against what it stands for: the RMS error of the measured 2X
+    sideband spacing (parabola through the peak bin, Hann, 1 Hz grid) over random
+    sub-bin positions of the three lines, through the rig's own analyser chain (its
+    averages, tacho jitter and sensor noise; sidebands 20 dB under the carrier, Fig. 5.4).
+    The weight may not claim more precision than the estimator has, nor under-weight the
+    residual by more than 2x."""
+    rig = RigSettings()
+    rng = np.random.default_rng(7)
+    fs = rig.running.analyser_hz
+    t = np.arange(int(fs)) / fs                        # 1 s: the 1 Hz grid of the rig
+    errors = []
+    for _ in range(100):
+        rpm = RUNNING_RPM + rng.uniform(-30.0, 30.0)
+        ratio = rng.uniform(0.03, 0.09)                # spacing / shaft frequency
+        speeds = rpm + rig.tacho_jitter_rpm * rng.standard_normal(rig.averages)
+        signals = [sum(a * np.cos(2 * np.pi * (2 + k * ratio) * (s / 60) * t + rng.uniform(0, 6.3))
+                       for k, a in ((0, 1.0), (-1, 0.1), (1, 0.1))) for s in speeds]
+        freq, amp = running_spectrum(np.asarray(signals), fs, rng, rig.running)
+        errors.append(measured_spacing_hz(freq, amp, rpm / 60) - ratio * rpm / 60)
+    rms = float(np.sqrt(np.mean(np.square(errors))))
+    assert SPACING_SIGMA_HZ / 2 <= rms <= SPACING_SIGMA_HZ, rms
+

@@ -88,7 +88,11 @@ NOISE_RATIO_LIMIT = 2.0       # a stage whose cost exceeds this × the noise lev
 STARTS = 3                    # local fits per FRF stage, from the best distinct grid points
 RUNNING_RPM = 10000.0         # S1, the thesis' steady state: the fit's spectrum overlay
 LEVEL_SIGMA_DB = 1.0          # weight of a spectral level residual
-SPACING_SIGMA_HZ = 0.01       # weight of the sideband-spacing residual
+SPACING_SIGMA_HZ = 0.01       # the 2X sideband-spacing estimator's RMS error on the rig's
+                              # 1 Hz Hann grid: 0.008 Hz over random line positions
+                              # (tests/test_fit.py); with white noise 0.010 Hz at sidebands
+                              # 26 dB over the floor, 0.017 Hz at 17 dB: a weak pair's
+                              # residual is up to 1.7x too large
 FRF_SIGMA_LN = 0.05           # model-error floor of an FRF ln-magnitude residual (≈ 0.43 dB)
 
 
