@@ -15,8 +15,8 @@ from motorjax import ConfigError, load_config
 from motorjax.fit import PARAMETERS, FitError, FitSettings, fit
 from motorjax.fit.__main__ import main as fit_main
 from motorjax.fit.features import measured_spacing_hz
-from motorjax.fit.job import (RUNNING_RPM, SPACING_SIGMA_HZ, RunningTarget, fit_spectra, frf_pairs,
-                              model_features, spectrum_record, stages_to_run,
+from motorjax.fit.job import (RUNNING_RPM, SPACING_SIGMA_HZ, RunningTarget, fit_spectra,
+                              frf_pairs, model_features, spectrum_record, stages_to_run,
                               frf_stage_residual, running_residual, running_stage_residual)
 from motorjax.fit.model import FitModel
 from motorjax.io import read_set
@@ -415,10 +415,11 @@ def test_the_sideband_spacing_weight_is_the_estimators_own_error_on_the_rigs_gri
         rpm = RUNNING_RPM + rng.uniform(-30.0, 30.0)
         ratio = rng.uniform(0.03, 0.09)                # spacing / shaft frequency
         speeds = rpm + rig.tacho_jitter_rpm * rng.standard_normal(rig.averages)
-        signals = [sum(a * np.cos(2 * np.pi * (2 + k * ratio) * (s / 60) * t + rng.uniform(0, 6.3))
-                       for k, a in ((0, 1.0), (-1, 0.1), (1, 0.1))) for s in speeds]
+        lines = ((0, 1.0), (-1, 0.1), (1, 0.1))       # 2X and its sidebands, 20 dB under
+        signals = [sum(a * np.cos(2 * np.pi * (2 + k * ratio) * (s / 60) * t
+                                  + rng.uniform(0, 2 * np.pi)) for k, a in lines)
+                   for s in speeds]
         freq, amp = running_spectrum(np.asarray(signals), fs, rng, rig.running)
         errors.append(measured_spacing_hz(freq, amp, rpm / 60) - ratio * rpm / 60)
     rms = float(np.sqrt(np.mean(np.square(errors))))
     assert SPACING_SIGMA_HZ / 2 <= rms <= SPACING_SIGMA_HZ, rms
-
