@@ -138,25 +138,32 @@ def test_bad_rpm_is_rejected(model, rpm):
 
 
 # the parameters whose derivatives are checked through the simulation, each with the
-# line it moves: (name, where in the model, line frequency as a function of the model)
+# line it moves: (name, where in the model, index into that array or None, line
+# frequency as a function of the model); a tuple of places is set to one value
 DERIVATIVES = (
-    ("unbalance mass", lambda m: m.rotor.unbalance_mass, lambda m: RPM / 60),
-    ("EM tangential 6X", lambda m: m.excitation.amplitudes[0], lambda m: 6 * RPM / 60),
-    ("modal damping, ring n=2", lambda m: m.housing.zeta[8], lambda m: 12 * RPM / 60),
+    ("unbalance mass", lambda m: m.rotor.unbalance_mass, None, lambda m: RPM / 60),
+    ("EM tangential 6X", lambda m: m.excitation.amplitudes, 0, lambda m: 6 * RPM / 60),
+    ("modal damping, ring n=2", lambda m: m.housing.zeta, 8, lambda m: 12 * RPM / 60),
     # the clearance moves the contact circles (cage speed); the sideband line follows
-    ("clearance, both bearings", lambda m: m.bearings[0].clearance,
-     lambda m: 8 * float(m.bearings[0].cage_ratio()) * RPM / 60 - RPM / 60),  # BPFO − 1X
+    ("clearance, both bearings", lambda m: (m.bearings[0].clearance, m.bearings[1].clearance),
+     None, lambda m: 8 * float(m.bearings[0].cage_ratio()) * RPM / 60 - RPM / 60),  # BPFO − 1X
 )
 
 
+def _value(model, where, index):
+    leaf = where(model)
+    leaf = leaf[0] if isinstance(leaf, tuple) else leaf
+    return leaf if index is None else leaf[index]
+
+
 def _with_parameters(model, p):
-    """The model with the DERIVATIVES' parameters set to ``p`` (the clearance in both
-    bearings)."""
-    m = eqx.tree_at(lambda m: m.rotor.unbalance_mass, model, p[0])
-    m = eqx.tree_at(lambda m: m.excitation.amplitudes, m, m.excitation.amplitudes.at[0].set(p[1]))
-    m = eqx.tree_at(lambda m: m.housing.zeta, m, m.housing.zeta.at[8].set(p[2]))
-    return eqx.tree_at(lambda m: (m.bearings[0].clearance, m.bearings[1].clearance), m,
-                       (p[3], p[3]))
+    """The model with the DERIVATIVES' parameters set to ``p``."""
+    for (_, where, index, _), v in zip(DERIVATIVES, p):
+        old = where(model)
+        new = (tuple(v for _ in old) if isinstance(old, tuple)
+               else v if index is None else old.at[index].set(v))
+        model = eqx.tree_at(where, model, new)
+    return model
 
 
 @pytest.mark.slow
@@ -165,17 +172,17 @@ def test_derivatives_through_the_simulation_match_central_differences(model, y0)
     mode the updating job's Jacobians use (one ``jax.jacfwd`` for all four), against
     central differences (h = 1e-4·v; 1e-3·c for the clearance, whose line moves less)."""
     n_settle, n_samples = record_lengths(model, settle_s=0.15, record_s=0.2)
-    lines = jnp.array([f(model) for _, _, f in DERIVATIVES])
+    lines = jnp.array([f(model) for *_, f in DERIVATIVES])
 
     def levels(p):
         sig, _ = integrate_fixed(_with_parameters(model, p), y0, RPM, n_settle, n_samples)
         return mj.signal.amplitude_at(sig, model.settings.sample_hz, lines)
 
-    p0 = jnp.array([float(where(model)) for _, where, _ in DERIVATIVES])
+    p0 = jnp.array([float(_value(model, where, index)) for _, where, index, _ in DERIVATIVES])
     jac = np.asarray(jax.jit(jax.jacfwd(levels))(p0))
     assert np.all(np.isfinite(jac))
     forward = jax.jit(levels)                        # one compilation for every evaluation
-    for i, (name, _, _) in enumerate(DERIVATIVES):
+    for i, (name, *_) in enumerate(DERIVATIVES):
         h = (1e-3 if name.startswith("clearance") else 1e-4) * float(p0[i])
         step = jnp.zeros(len(p0)).at[i].set(h)
         fd = (float(forward(p0 + step)[i]) - float(forward(p0 - step)[i])) / (2 * h)
