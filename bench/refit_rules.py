@@ -1,0 +1,133 @@
+"""Refit rules replayed on finished benchmark cases: which candidates each rule would
+refit, the verdict it would give, and what it would cost, with no new refit.
+
+Run:  python bench/refit_rules.py DIR [DIR …]     (case files of bench/diagnosis.py)
+
+The refit rule in force, R3 (:func:`motorjax.diagnose.job.chosen_for_refit`), refits
+the three best screens whatever their score. It costs 0.63–0.78 of the brute force
+(bench/RESULTS.md), against a 1/3 target. The rule replayed against it orders the
+candidates by the evidence the gate judges them by (:func:`motorjax.diagnose.job.evidence`:
+the larger of the screen score and the profile's decrease, the profile's alone for a
+chord-screened candidate). It refits the best of them, plus every other whose evidence
+is at least ``ratio`` times the best's. Two bounds are replayed beside them: no refit
+at all (the cost of the base point, screens and profiles alone) and the best candidate
+by evidence alone.
+
+A rule's verdict is :func:`motorjax.diagnose.attribute.verdict` on the ranking rows
+that rule would refit: the brute force's rows where the case has one (every candidate
+refitted from the same starts), else the screened run's. It is replayable only where
+those rows were refitted; elsewhere it is reported as not replayable. The stored ΔQBIC took its
+overdispersion ĉ as the minimum over the base fit's and all the run's refits' gaps, and
+fewer refits can only raise that minimum. So a replayed ΔQBIC is exact where the
+chosen refits include the one that set ĉ, and otherwise lies at most that far from
+zero.
+
+Cost is (base point + screens + profiles + the chosen refits) over (base point +
+every candidate's refit), from the screened run's ``seconds_by_step``. A candidate not
+refitted in that run is costed at the mean of its refits, as in bench/RESULTS.md; a run
+with no refit has no cost ratio.
+
+Printed per rule and directory: the withheld effect's presence in the chosen set, the
+replayed top-1 over the withheld cases, null verdicts other than "none", the mean
+number of refits, and the cost ratio (median, largest, and the sum over the cases of the one over the sum of
+the other).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+from pathlib import Path
+
+from motorjax.diagnose.attribute import Gap, verdict
+from motorjax.diagnose.job import evidence
+
+RATIOS = (0.1, 0.2, 0.3, 0.5)
+
+
+def candidate_evidence(run: dict) -> dict:
+    """effect → the gate's evidence, rebuilt from a run's ranking rows (their screen
+    score, chord fields and profile decrease)."""
+    profiles = {r["effect"]: {"decrease": r["profile_decrease"]} for r in run["rows"]
+                if r.get("profile_decrease") is not None}
+    return {r["effect"]: evidence({**r, "step": r["screen_step"]}, profiles)
+            for r in run["rows"]}
+
+
+def chosen_by_ratio(run: dict, ratio: float) -> list[str]:
+    """The best candidate by evidence and every other with at least ``ratio`` × its."""
+    ev = candidate_evidence(run)
+    best = max(ev.values())
+    return sorted((e for e in ev if ev[e] >= ratio * best), key=lambda e: -ev[e])
+
+
+def chosen_in_run(run: dict) -> list[str]:
+    """The candidates the run refitted (R3's choice, for a case run under R3)."""
+    return [r["effect"] for r in run["rows"]
+            if r["delta_qbic"] is not None or r.get("refit_error")]
+
+
+def replay(run: dict, chosen: list[str]) -> str | None:
+    """The verdict on ``chosen``'s rows alone; None if one of them was not refitted."""
+    rows = [r for r in run["rows"] if r["effect"] in chosen]
+    if any(r["delta_qbic"] is None for r in rows):
+        return None
+    return verdict(Gap.from_json(run["gap"]), sorted(rows, key=lambda r: r["delta_qbic"]))
+
+
+def costs(run: dict, chosen: list[str]) -> tuple[float, float] | None:
+    """(seconds of the screened method with ``chosen`` refitted, of the brute force)."""
+    t = run["seconds_by_step"]
+    refits = {k.split(":", 1)[1]: v for k, v in t.items() if k.startswith("refit:")}
+    if not refits:
+        return None
+    mean = statistics.mean(refits.values())
+    every = [r["effect"] for r in run["rows"]]
+    screens = sum(v for k, v in t.items() if k.startswith(("screen:", "profile:")))
+    return (t["base_point"] + screens + sum(refits.get(e, mean) for e in chosen),
+            t["base_point"] + sum(refits.get(e, mean) for e in every))
+
+
+def summarise(records: list[dict], choose) -> dict:
+    """A rule's counts over ``records`` (``choose``: run → chosen candidates)."""
+    withheld = [r for r in records if r["effect"]]
+    nulls = [r for r in records if not r["effect"]]
+    runs = {r["id"]: (r.get("brute_force", r["screened"]), choose(r["screened"]))
+            for r in records}
+    verdicts = {i: replay(run, chosen) for i, (run, chosen) in runs.items()}
+    timed = [c for c in (costs(r["screened"], runs[r["id"]][1]) for r in records) if c]
+    ratios = [a / b for a, b in timed]
+    return {
+        "withheld_not_chosen": [r["id"] for r in withheld if r["effect"] not in runs[r["id"]][1]],
+        "not_replayable": [i for i, v in verdicts.items() if v is None],
+        "top1": sum(verdicts[r["id"]] == r["effect"] for r in withheld),
+        "withheld": len(withheld),
+        "nulls_named": [r["id"] for r in nulls if verdicts[r["id"]] not in ("none", None)],
+        "nulls": len(nulls),
+        "mean_refits": statistics.mean(len(c) for _, c in runs.values()),
+        "mean_candidates": statistics.mean(len(run["rows"]) for run, _ in runs.values()),
+        "cost_ratio_median": statistics.median(ratios) if ratios else None,
+        "cost_ratio_total": sum(a for a, _ in timed) / sum(b for _, b in timed) if timed else None,
+        "cost_ratio_max": max(ratios) if ratios else None}
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("dirs", nargs="+", type=Path)
+    args = parser.parse_args()
+    rules = [("as run", chosen_in_run), ("no refit (the cost floor)", lambda run: []),
+             ("the best by evidence alone", lambda run: chosen_by_ratio(run, 1.0))] + [
+        (f"evidence >= {q} x best", lambda run, q=q: chosen_by_ratio(run, q)) for q in RATIOS]
+    for folder in args.dirs:
+        paths = sorted(folder.glob("case_*.json"))
+        if not paths:
+            parser.error(f"{folder}: no case_*.json files (bench/diagnosis.py writes them)")
+        records = [json.loads(p.read_text()) for p in paths]
+        for name, choose in rules:
+            print(f"{folder.name}, {name}: {json.dumps(summarise(records, choose))}")
+
+
+if __name__ == "__main__":
+    main()
