@@ -5,7 +5,8 @@
 Each job runs once unbroken, then ``--kills`` times killed with SIGKILL after a time
 drawn uniformly (seeded) over the unbroken run's wall time and resumed with
 ``--resume``. After each kill the output folder must not look finished (its last
-output absent, or every output present); each resumed result must equal the unbroken
+output absent, or every output present; a kill after the last write, while the process
+only exits, is recorded as finished before it); each resumed result must equal the unbroken
 one to 1e-10 relative (motorjax.faults.interrupt.differences). The jobs are small
 (motorjax.faults.interrupt.example_jobs: a fit of about 30 s, a diagnosis of about
 2 minutes on one core). Writes ``bench/results/kill_resume.json``.

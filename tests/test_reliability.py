@@ -312,8 +312,9 @@ def test_a_fit_killed_with_sigkill_resumes_to_the_same_result(tmp_path):
     the jobs run without the session's compilation cache (conftest;
     motorjax.faults.interrupt.uncached_environment). Even so, a run's wall
     time on this 2-core machine depends on what the other core runs (the same fixture
-    has taken 84 to 320 s), so a run can finish before its kill: that kill tested
-    nothing, and the job is run again, killed at half the time (at most three runs)."""
+    has taken 84 to 320 s), so a run can finish, or make its last write and be only
+    exiting, before its kill: that kill tested nothing, and the job is run again, killed
+    at half the time (at most three runs)."""
     job = example_jobs(tmp_path, SHIPPED, ROOT / "configs" / "atlas.toml")["fit"]
     whole = run(job, tmp_path / "unbroken")
     reference = (tmp_path / "unbroken" / "fit.json").read_text()

@@ -79,7 +79,10 @@ def looks_complete(job: Job, out: Path) -> bool:
 def kill_and_resume(job: Job, out: Path, after_s: float, log=None) -> dict:
     """Start ``job``, SIGKILL it ``after_s`` seconds in, check the folder, resume it to
     the end; {"killed_at_s", "finished_before_kill", "complete_after_kill",
-    "resumed_s", "result"}."""
+    "resumed_s", "result"}. A job whose folder looks complete when the kill lands had
+    made its last write and was only exiting (its interpreter's and XLA's teardown
+    takes seconds): it counts as finished before the kill, which then tested nothing.
+    Its result is still returned, to be compared with an unbroken run's."""
     proc = subprocess.Popen(job.command(out, False), stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL, env=uncached_environment())
     try:
@@ -90,8 +93,7 @@ def kill_and_resume(job: Job, out: Path, after_s: float, log=None) -> dict:
         proc.wait()
         finished = False
     complete = looks_complete(job, out)
-    if not finished and complete:
-        raise AssertionError(f"{out}: killed at {after_s:.1f} s, yet it looks complete")
+    finished = finished or complete
     resumed_s = run(job, out, resume=True)
     if log is not None:
         log(f"  killed at {after_s:.1f} s{' (had finished)' if finished else ''}, resumed in "
