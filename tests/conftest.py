@@ -49,6 +49,24 @@ def pytest_configure_node(node):
     for thread in os.listdir(f"/proc/{pid}/task"):
         os.sched_setaffinity(int(thread), {core})
 
+# The test files of the longest runs, longest first (their slowest tests, full suite on
+# 2 cores, 2026-12-21: the fit job's fixture 178-304 s, the notebooks 130-190 s, the
+# diagnosis cases 84-128 s, the SIGKILL fit 63-186 s, the Dask sweeps 47-135 s).
+# xdist's loadfile hands files to its two workers in collection order, so a long file
+# collected late keeps one worker busy after the other has run out of work.
+LONGEST_FIRST = ("test_fit_job.py", "test_notebooks.py", "test_diagnose.py",
+                 "test_reliability.py", "test_scale_out.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Collect the files of LONGEST_FIRST before the others (a stable sort: each file's
+    tests keep their order)."""
+    def rank(item):
+        name = item.path.name
+        return LONGEST_FIRST.index(name) if name in LONGEST_FIRST else len(LONGEST_FIRST)
+    items.sort(key=rank)
+
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
