@@ -242,6 +242,13 @@ def run_case(case: dict, out: Path, scratch: Path, truth_cfg, fit_cfg, brute_for
     return record
 
 
+def refitted(run: dict) -> list[str]:
+    """The candidates a run (``record["screened"]`` or ``record["brute_force"]``)
+    refitted: those with a ΔQBIC, or whose refit failed."""
+    return [r["effect"] for r in run["rows"]
+            if r["delta_qbic"] is not None or r.get("refit_error")]
+
+
 def method_cost(run: dict, screened: bool, with_base_fit: bool = True) -> float | None:
     """The seconds a method needs, from a case's run (``record["screened"]`` or
     ``record["brute_force"]``: its ``seconds_by_step`` and ranking ``rows``): the screens,
@@ -253,8 +260,7 @@ def method_cost(run: dict, screened: bool, with_base_fit: bool = True) -> float 
     seconds). None if a part's time was not recorded (a state saved before timings
     were kept)."""
     t = run["seconds_by_step"]
-    parts = [f"refit:{r['effect']}" for r in run["rows"]
-             if r["delta_qbic"] is not None or r.get("refit_error")]
+    parts = [f"refit:{e}" for e in refitted(run)]
     if screened:
         parts += [k for k in t if k.startswith(("screen:", "profile:"))]
     if with_base_fit:

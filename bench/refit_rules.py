@@ -16,8 +16,8 @@ by evidence alone.
 A rule's verdict is :func:`motorjax.diagnose.attribute.verdict` on the ranking rows
 that rule would refit: the brute force's rows where the case has one (every candidate
 refitted from the same starts), else the screened run's. It is replayable only where
-those rows were refitted; elsewhere it is reported as not replayable. The stored ΔQBIC took its
-overdispersion ĉ as the minimum over the base fit's and all the run's refits' gaps, and
+those rows were refitted; elsewhere it is reported as not replayable. The stored ΔQBIC took
+its overdispersion ĉ as the minimum over the base fit's and all the run's refits' gaps, and
 fewer refits can only raise that minimum. So a replayed ΔQBIC is exact where the
 chosen refits include the one that set ĉ, and otherwise lies at most that far from
 zero.
@@ -29,8 +29,8 @@ with no refit has no cost ratio.
 
 Printed per rule and directory: the withheld effect's presence in the chosen set, the
 replayed top-1 over the withheld cases, null verdicts other than "none", the mean
-number of refits, and the cost ratio (median, largest, and the sum over the cases of the one over the sum of
-the other).
+number of refits, and the cost ratio (median, largest, and summed: the screened
+method's seconds over all cases over the brute force's).
 """
 
 from __future__ import annotations
@@ -39,6 +39,8 @@ import argparse
 import json
 import statistics
 from pathlib import Path
+
+from diagnosis import refitted
 
 from motorjax.diagnose.attribute import Gap, verdict
 from motorjax.diagnose.job import evidence
@@ -60,12 +62,6 @@ def chosen_by_ratio(run: dict, ratio: float) -> list[str]:
     ev = candidate_evidence(run)
     best = max(ev.values())
     return sorted((e for e in ev if ev[e] >= ratio * best), key=lambda e: -ev[e])
-
-
-def chosen_in_run(run: dict) -> list[str]:
-    """The candidates the run refitted (R3's choice, for a case run under R3)."""
-    return [r["effect"] for r in run["rows"]
-            if r["delta_qbic"] is not None or r.get("refit_error")]
 
 
 def replay(run: dict, chosen: list[str]) -> str | None:
@@ -117,7 +113,7 @@ def main():
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("dirs", nargs="+", type=Path)
     args = parser.parse_args()
-    rules = [("as run", chosen_in_run), ("no refit (the cost floor)", lambda run: []),
+    rules = [("as run", refitted), ("no refit (the cost floor)", lambda run: []),
              ("the best by evidence alone", lambda run: chosen_by_ratio(run, 1.0))] + [
         (f"evidence >= {q} x best", lambda run, q=q: chosen_by_ratio(run, q)) for q in RATIOS]
     for folder in args.dirs:
