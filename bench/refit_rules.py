@@ -10,8 +10,10 @@ candidates by the evidence the gate judges them by (:func:`motorjax.diagnose.job
 the larger of the screen score and the profile's decrease, the profile's alone for a
 chord-screened candidate). It refits the best of them, plus every other whose evidence
 is at least ``ratio`` times the best's. Two bounds are replayed beside them: no refit
-at all (the cost of the base point, screens and profiles alone) and the best candidate
-by evidence alone.
+at all (the cost of the base point, screens and profiles alone), the best candidate
+by evidence alone, and the oracle: the withheld effect alone, nothing in a null case.
+The oracle is what a perfect screen would cost, the least any method that screens and
+then refits the effect it names can cost.
 
 A rule's verdict is :func:`motorjax.diagnose.attribute.verdict` on the ranking rows
 that rule would refit: the brute force's rows where the case has one (every candidate
@@ -85,11 +87,16 @@ def costs(run: dict, chosen: list[str]) -> tuple[float, float] | None:
             t["base_point"] + sum(refits.get(e, mean) for e in every))
 
 
+def oracle(record: dict) -> list[str]:
+    """The withheld effect alone, none in a null case: a perfect screen's refit set."""
+    return [record["effect"]] if record["effect"] else []
+
+
 def summarise(records: list[dict], choose) -> dict:
-    """A rule's counts over ``records`` (``choose``: run → chosen candidates)."""
+    """A rule's counts over ``records`` (``choose``: case record → chosen candidates)."""
     withheld = [r for r in records if r["effect"]]
     nulls = [r for r in records if not r["effect"]]
-    runs = {r["id"]: (r.get("brute_force", r["screened"]), choose(r["screened"]))
+    runs = {r["id"]: (r.get("brute_force", r["screened"]), choose(r))
             for r in records}
     verdicts = {i: replay(run, chosen) for i, (run, chosen) in runs.items()}
     timed = [c for c in (costs(r["screened"], runs[r["id"]][1]) for r in records) if c]
@@ -113,9 +120,12 @@ def main():
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("dirs", nargs="+", type=Path)
     args = parser.parse_args()
-    rules = [("as run", refitted), ("no refit (the cost floor)", lambda run: []),
-             ("the best by evidence alone", lambda run: chosen_by_ratio(run, 1.0))] + [
-        (f"evidence >= {q} x best", lambda run, q=q: chosen_by_ratio(run, q)) for q in RATIOS]
+    rules = [("as run", lambda rec: refitted(rec["screened"])),
+             ("no refit (the cost floor)", lambda rec: []),
+             ("the oracle (a perfect screen)", oracle),
+             ("the best by evidence alone", lambda rec: chosen_by_ratio(rec["screened"], 1.0))
+             ] + [(f"evidence >= {q} x best",
+                   lambda rec, q=q: chosen_by_ratio(rec["screened"], q)) for q in RATIOS]
     for folder in args.dirs:
         paths = sorted(folder.glob("case_*.json"))
         if not paths:
