@@ -9,7 +9,7 @@ the three best screens whatever their score. It costs 0.63–0.78 of the brute f
 candidates by the evidence the gate judges them by (:func:`motorjax.diagnose.job.evidence`:
 the larger of the screen score and the profile's decrease, the profile's alone for a
 chord-screened candidate). It refits the best of them, plus every other whose evidence
-is at least ``ratio`` times the best's. Two bounds are replayed beside them: no refit
+is at least ``ratio`` times the best's. Three bounds are replayed beside them: no refit
 at all (the cost of the base point, screens and profiles alone), the best candidate
 by evidence alone, and the oracle: the withheld effect alone, nothing in a null case.
 The oracle is what a perfect screen would cost, the least any method that screens and
