@@ -99,9 +99,10 @@ NULL_SEEDS = tuple(range(100, 108))
 # was made after seeing, each run as the method stood at its run (bench/RESULTS.md).
 # Set 2 judges rule R2 (motorjax.diagnose.attribute.heldout_agrees), made after set 1;
 # set 3 judges rule R3 (the top three refitted, running refits from two starts), made
-# after set 2.
+# after set 2; set 4 judges R3 again, and the sequential refit rule of
+# bench/refit_rules.py replayed on its case files, read off sets 2 and 3.
 VALIDATION_SETS = {1: ((2,), tuple(range(108, 112))), 2: ((3,), tuple(range(112, 116))),
-                   3: ((4,), tuple(range(116, 120)))}
+                   3: ((4,), tuple(range(116, 120))), 4: ((5,), tuple(range(120, 124)))}
 
 
 def cases(quick: bool, validation: int = 0) -> list[dict]:
@@ -471,14 +472,15 @@ def main():
     parser.add_argument("--validation", type=int, nargs="?", const=1, default=0,
                         choices=sorted(VALIDATION_SETS), metavar="N",
                         help="validation set N instead (1, the default: seed 2, null seeds "
-                        "108-111; 2: seed 3, null seeds 112-115)")
+                        "108-111; 2: seed 3, null seeds 112-115; 3: seed 4, 116-119; 4: seed "
+                        "5, 120-123)")
     parser.add_argument("--fit-rpm", type=lambda t: tuple(float(x) for x in t.split(",")),
                         default=(), help="RPM,…: the spectra at these speeds (of 7000, 8500) "
                         "are fit records too, not held out (needs its own --out and --scratch)")
     parser.add_argument("--out", help="the case files, summary and confusion matrix "
                         "(committed; default bench/results/diagnosis, with --validation "
-                        "bench/results/diagnosis_validation, with --validation 2 "
-                        "bench/results/diagnosis_validation2)")
+                        "bench/results/diagnosis_validation, with --validation N ≥ 2 "
+                        "bench/results/diagnosis_validationN)")
     parser.add_argument("--scratch", default="bench/out/diagnosis",
                         help="rig data and diagnosis states (regenerated when missing)")
     parser.add_argument("--summary-only", action="store_true")

@@ -15,6 +15,14 @@ by evidence alone, and the oracle: the withheld effect alone, nothing in a null 
 The oracle is what a perfect screen would cost, the least any method that screens and
 then refits the effect it names can cost.
 
+One sequential rule is replayed too: refit the candidates one at a time in the order of
+their evidence, and stop after the first refit that explains the held-out records as well
+as the fit records, G_held-out ≤ ``c`` · G_fit after that refit (the gaps as ratios to the
+noise level, :class:`motorjax.diagnose.attribute.Gap`), or after three refits (R3's
+budget). An effect that is really there explains data the fit never saw about as well
+as the data it was fitted on; a wrong one that soaks up part of the fit records' gap
+leaves the held-out gap larger. ``c`` is the consistency bound (:data:`CONSISTENCY`).
+
 A rule's verdict is :func:`motorjax.diagnose.attribute.verdict` on the ranking rows
 that rule would refit: the brute force's rows where the case has one (every candidate
 refitted from the same starts), else the screened run's. It is replayable only where
@@ -48,6 +56,8 @@ from motorjax.diagnose.attribute import Gap, verdict
 from motorjax.diagnose.job import evidence
 
 RATIOS = (0.1, 0.2, 0.3, 0.5)
+CONSISTENCY = (1.1, 1.2, 1.4)     # c of the sequential rule (module docstring)
+SEQUENTIAL_BUDGET = 3             # refits at most: R3's
 
 
 def candidate_evidence(run: dict) -> dict:
@@ -64,6 +74,23 @@ def chosen_by_ratio(run: dict, ratio: float) -> list[str]:
     ev = candidate_evidence(run)
     best = max(ev.values())
     return sorted((e for e in ev if ev[e] >= ratio * best), key=lambda e: -ev[e])
+
+
+def sequential(run: dict, c: float) -> list[str]:
+    """The sequential rule's refits (module docstring): by evidence, until one leaves
+    G_held-out ≤ c · G_fit, at most SEQUENTIAL_BUDGET. A candidate the run did not
+    refit ends the sequence with it included, so that :func:`replay` reports the case as
+    not replayable rather than guess its refit."""
+    ev = candidate_evidence(run)
+    rows = {r["effect"]: r for r in run["rows"]}
+    chosen = []
+    for effect in sorted(ev, key=lambda e: -ev[e])[:SEQUENTIAL_BUDGET]:
+        chosen.append(effect)
+        row = rows[effect]
+        if row["delta_qbic"] is None or row["heldout_after"] is None or \
+                row["heldout_after"] <= c * row["gap_after"]:
+            break
+    return chosen
 
 
 def replay(run: dict, chosen: list[str]) -> str | None:
@@ -125,7 +152,9 @@ def main():
              ("the oracle (a perfect screen)", oracle),
              ("the best by evidence alone", lambda rec: chosen_by_ratio(rec["screened"], 1.0))
              ] + [(f"evidence >= {q} x best",
-                   lambda rec, q=q: chosen_by_ratio(rec["screened"], q)) for q in RATIOS]
+                   lambda rec, q=q: chosen_by_ratio(rec["screened"], q)) for q in RATIOS
+             ] + [(f"sequential, c = {c}", lambda rec, c=c: sequential(rec["screened"], c))
+                  for c in CONSISTENCY]
     for folder in args.dirs:
         paths = sorted(folder.glob("case_*.json"))
         if not paths:
