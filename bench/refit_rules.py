@@ -22,6 +22,11 @@ noise level, :class:`motorjax.diagnose.attribute.Gap`), or after three refits (R
 budget). An effect that is really there explains data the fit never saw about as well
 as the data it was fitted on; a wrong one that soaks up part of the fit records' gap
 leaves the held-out gap larger. ``c`` is the consistency bound (:data:`CONSISTENCY`).
+The bound holds trivially where a refit leaves the fit records' gap large (a wrong
+candidate in a case whose withheld effect is structural: G_held-out/G_fit 0.22 in
+validation set 4's typical joint), so a variant goes past a refit only if the verdict
+would name it and it fails the bound: the one way these sets show a screen misleading
+the refits, a compensating effect that explains the fit records and not the held-out.
 
 A rule's verdict is :func:`motorjax.diagnose.attribute.verdict` on the ranking rows
 that rule would refit: the brute force's rows where the case has one (every candidate
@@ -52,7 +57,7 @@ from pathlib import Path
 
 from diagnosis import refitted
 
-from motorjax.diagnose.attribute import Gap, verdict
+from motorjax.diagnose.attribute import EVIDENCE, Gap, heldout_agrees, verdict
 from motorjax.diagnose.job import evidence
 
 RATIOS = (0.1, 0.2, 0.3, 0.5)
@@ -76,11 +81,13 @@ def chosen_by_ratio(run: dict, ratio: float) -> list[str]:
     return sorted((e for e in ev if ev[e] >= ratio * best), key=lambda e: -ev[e])
 
 
-def sequential(run: dict, c: float) -> list[str]:
+def sequential(run: dict, c: float, named_only: bool = False) -> list[str]:
     """The sequential rule's refits (module docstring): by evidence, until one leaves
-    G_held-out ≤ c · G_fit, at most SEQUENTIAL_BUDGET. A candidate the run did not
-    refit ends the sequence with it included, so that :func:`replay` reports the case as
-    not replayable rather than guess its refit."""
+    G_held-out ≤ c · G_fit, at most SEQUENTIAL_BUDGET; ``named_only``: until one that the
+    verdict would not name (ΔQBIC ≥ EVIDENCE, or held-out records that disagree), or one
+    it would name that passes that bound. A candidate the run did not refit ends the
+    sequence with it included, so that :func:`replay` reports the case as not
+    replayable rather than guess its refit."""
     ev = candidate_evidence(run)
     rows = {r["effect"]: r for r in run["rows"]}
     chosen = []
@@ -88,7 +95,8 @@ def sequential(run: dict, c: float) -> list[str]:
         chosen.append(effect)
         row = rows[effect]
         if row["delta_qbic"] is None or row["heldout_after"] is None or \
-                row["heldout_after"] <= c * row["gap_after"]:
+                row["heldout_after"] <= c * row["gap_after"] or \
+                named_only and not (row["delta_qbic"] < EVIDENCE and heldout_agrees(row)):
             break
     return chosen
 
@@ -154,6 +162,9 @@ def main():
              ] + [(f"evidence >= {q} x best",
                    lambda rec, q=q: chosen_by_ratio(rec["screened"], q)) for q in RATIOS
              ] + [(f"sequential, c = {c}", lambda rec, c=c: sequential(rec["screened"], c))
+                  for c in CONSISTENCY
+             ] + [(f"sequential past named refits only, c = {c}",
+                   lambda rec, c=c: sequential(rec["screened"], c, named_only=True))
                   for c in CONSISTENCY]
     for folder in args.dirs:
         paths = sorted(folder.glob("case_*.json"))
