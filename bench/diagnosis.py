@@ -19,7 +19,8 @@ is always present; the rig without its run-up):
   it is one of its three (joint compliance, lamination damping, sensor mass);
 - 8 null cases: the truth as shipped (its joints, lamination and sensor are in the
   model class), 8 noise seeds.
-Each case is diagnosed with the screen choosing the refits (top 3) and, with
+Each case is diagnosed with the screen choosing the refits (the top 3: rule R3, under
+which validation sets 1–4 ran, whatever rule the library has in force) and, with
 ``--brute-force``, once more refitting every candidate (the baseline: the same
 criterion without the screen). The brute force starts from the screened run's state
 (its base fit, and the refits both make, from the same starts), so only the other
@@ -212,7 +213,7 @@ def run_case(case: dict, out: Path, scratch: Path, truth_cfg, fit_cfg, brute_for
         record["rig_seconds"] = time.perf_counter() - t0
     data = read_set(data_dir)
     key = frf_stages_key(model, data_dir)
-    for label, top in (("screened", 3), ("brute_force", None)):
+    for label, rule in (("screened", "top"), ("brute_force", "every")):
         if label in record or (label == "brute_force" and not brute_force):
             continue
         t0 = time.perf_counter()
@@ -229,7 +230,7 @@ def run_case(case: dict, out: Path, scratch: Path, truth_cfg, fit_cfg, brute_for
         def progress(m, label=label, hook=hook):
             hook(m)
             log(f"{case['id']} {label}: {m}")
-        d = diagnose(model, data, top=top, steps=1, out_dir=state_dir, resume=True,
+        d = diagnose(model, data, rule=rule, steps=1, out_dir=state_dir, resume=True,
                      progress=progress)
         ranking = [r["effect"] for r in d["ranking"]]
         record[label] = {"verdict": d["verdict"], "ranking": ranking,

@@ -9,8 +9,8 @@ Here each method runs alone in a new Python process from the same base fit, the 
 user's `python -m motorjax.diagnose` would have:
 
 - **screened**: the base point, the screens, the profiles and the chosen refits
-  (``top=3``);
-- **brute force**: the base point and every candidate's refit (``top=None``; it also
+  (``rule="top"``, R3);
+- **brute force**: the base point and every candidate's refit (``rule="every"``; it also
   screens, to rank the unrefitted, but its cost counts its refits only,
   :func:`diagnosis.method_cost`).
 
@@ -40,7 +40,7 @@ from motorjax.diagnose import diagnose
 from motorjax.diagnose.job import STATE
 from motorjax.io import read_set
 
-METHODS = {"screened": 3, "brute_force": None}       # label: diagnose's ``top``
+METHODS = {"screened": "top", "brute_force": "every"}      # label: diagnose's ``rule``
 
 
 def base_fit_state(scratch: Path, case_id: str) -> dict:
@@ -71,7 +71,7 @@ def run_method(case_id: str, label: str, out: Path, scratch: Path):
         atomic_write_bytes(state_dir / STATE,
                            json.dumps(base_fit_state(scratch, case_id)).encode())
     t0 = time.perf_counter()
-    d = diagnose(model, data, top=METHODS[label], steps=1, out_dir=state_dir, resume=True,
+    d = diagnose(model, data, rule=METHODS[label], steps=1, out_dir=state_dir, resume=True,
                  progress=lambda m: print(f"[{time.perf_counter() - t0:7.1f} s] "
                                           f"{case_id} {label}: {m}", flush=True))
     path = out / f"cost_{case_id}.json"

@@ -61,7 +61,7 @@ def main():
             new = []
             job.evidence = rule
             try:
-                d = job.diagnose(model, data, top=job.TOP, steps=1, out_dir=work,
+                d = job.diagnose(model, data, rule="top", steps=1, out_dir=work,
                                  resume=True, progress=lambda m: new.append(m)
                                  if m.startswith("refitting") else None)
             finally:

@@ -3,7 +3,7 @@ refit, the verdict it would give, and what it would cost, with no new refit.
 
 Run:  python bench/refit_rules.py DIR [DIR …]     (case files of bench/diagnosis.py)
 
-The refit rule in force, R3 (:func:`motorjax.diagnose.job.chosen_for_refit`), refits
+The refit rule in force, R3 (``rule="top"`` of :mod:`motorjax.diagnose.job`), refits
 the three best screens whatever their score. It costs 0.63–0.78 of the brute force
 (bench/RESULTS.md), against a 1/3 target. The rule replayed against it orders the
 candidates by the evidence the gate judges them by (:func:`motorjax.diagnose.job.evidence`:
@@ -15,7 +15,9 @@ by evidence alone, and the oracle: the withheld effect alone, nothing in a null 
 The oracle is what a perfect screen would cost, the least any method that screens and
 then refits the effect it names can cost.
 
-One sequential rule is replayed too: refit the candidates one at a time in the order of
+One sequential rule is replayed too (``rule="sequential"`` of :mod:`motorjax.diagnose.job`,
+its bound :func:`motorjax.diagnose.attribute.explains_heldout`; the replay stops, as not
+replayable, at a candidate the run did not refit): refit the candidates one at a time in the order of
 their evidence, and stop after the first refit that explains the held-out records as well
 as the fit records, G_held-out ≤ ``c`` · G_fit after that refit (the gaps as ratios to the
 noise level, :class:`motorjax.diagnose.attribute.Gap`), or after three refits (R3's
@@ -57,12 +59,12 @@ from pathlib import Path
 
 from diagnosis import refitted
 
-from motorjax.diagnose.attribute import EVIDENCE, Gap, heldout_agrees, verdict
-from motorjax.diagnose.job import evidence
+from motorjax.diagnose.attribute import EVIDENCE, Gap, explains_heldout, heldout_agrees, \
+    verdict
+from motorjax.diagnose.job import TOP, evidence
 
 RATIOS = (0.1, 0.2, 0.3, 0.5)
 CONSISTENCY = (1.1, 1.2, 1.4)     # c of the sequential rule (module docstring)
-SEQUENTIAL_BUDGET = 3             # refits at most: R3's
 
 
 def candidate_evidence(run: dict) -> dict:
@@ -83,7 +85,7 @@ def chosen_by_ratio(run: dict, ratio: float) -> list[str]:
 
 def sequential(run: dict, c: float, named_only: bool = False) -> list[str]:
     """The sequential rule's refits (module docstring): by evidence, until one leaves
-    G_held-out ≤ c · G_fit, at most SEQUENTIAL_BUDGET; ``named_only``: until one that the
+    G_held-out ≤ c · G_fit, at most TOP; ``named_only``: until one that the
     verdict would not name (ΔQBIC ≥ EVIDENCE, or held-out records that disagree), or one
     it would name that passes that bound. A candidate the run did not refit ends the
     sequence with it included, so that :func:`replay` reports the case as not
@@ -91,11 +93,11 @@ def sequential(run: dict, c: float, named_only: bool = False) -> list[str]:
     ev = candidate_evidence(run)
     rows = {r["effect"]: r for r in run["rows"]}
     chosen = []
-    for effect in sorted(ev, key=lambda e: -ev[e])[:SEQUENTIAL_BUDGET]:
+    for effect in sorted(ev, key=lambda e: -ev[e])[:TOP]:
         chosen.append(effect)
         row = rows[effect]
         if row["delta_qbic"] is None or row["heldout_after"] is None or \
-                row["heldout_after"] <= c * row["gap_after"] or \
+                explains_heldout(row["gap_after"], row["heldout_after"], c) or \
                 named_only and not (row["delta_qbic"] < EVIDENCE and heldout_agrees(row)):
             break
     return chosen

@@ -13,8 +13,9 @@ import pytest
 
 from motorjax import load_config
 from motorjax.diagnose import diagnose, report
+from motorjax.diagnose.attribute import explains_heldout
 from motorjax.diagnose.job import chosen_for_refit, larger_estimate, needed_decrease, \
-    worth_refitting
+    refitted_by_rule, worth_refitting
 from motorjax.diagnose.profile import largest_on_scale
 from motorjax.diagnose.screen import score_statistic
 from motorjax.io import MeasurementSet, read_set
@@ -508,6 +509,74 @@ def test_the_best_three_screens_are_refitted_whatever_their_score():
     joints = row("joint_compliance", 0.5, 0.5, 2)
     assert [s["effect"] for s in chosen_for_refit(screens + [joints], n, {}, 3,
                                                   ["assembly"])] == ["joint_compliance"]
+
+
+def _screen(effect, score, chord=()):
+    return {"effect": effect, "screen_score": score, "p_value": 0.5, "step": {},
+            "chord": list(chord), "parameters": ["p"]}
+
+
+def _sequential(screens, profiles, gaps, stages=("components", "assembly", "running")):
+    """The sequential rule's refits with ``gaps`` (effect → (G_fit, G_held-out) after its
+    refit, None: the refit failed) standing in for the refits; (chosen, refitted)."""
+    refitted = []
+
+    def refit_of(s):
+        refitted.append(s["effect"])
+        g = gaps[s["effect"]]
+        return {"error": "failed"} if g is None else \
+            {"gap": {"fit_noise_ratio": g[0], "heldout_noise_ratio": g[1]}}
+    chosen = refitted_by_rule("sequential", screens, 15535, profiles, list(stages), refit_of)
+    return [s["effect"] for s in chosen], refitted
+
+
+def test_the_sequential_rule_stops_at_the_first_refit_that_explains_the_held_out_records():
+    """contact_angle-large-4 of validation set 3 (bench/results/diagnosis_validation3):
+    by the gate's evidence the EM forces came first (score 17.6), and their refit left
+    G_fit 1.27 and G_held-out 1.90 (1.50 ×: a compensation the held-out speeds do not
+    share), so the rule goes on; the contact angle's (score 6.13) left 1.26 and 1.28
+    and it stops there. In a null case (null-116: the defect's profile 10.2 on a chord
+    leads) the first refit leaves 1.21 and 1.26, and it stops at once."""
+    screens = [_screen("rotor_em_forces", 17.6), _screen("contact_angle", 6.13),
+               _screen("outer_race_defect", 1.19, chord=["d"]), _screen("race_waviness", 0.99)]
+    gaps = {"rotor_em_forces": (1.269, 1.901), "contact_angle": (1.261, 1.281),
+            "outer_race_defect": (1.300, 2.645), "race_waviness": (1.30, 2.6)}
+    assert not explains_heldout(*gaps["rotor_em_forces"])
+    assert explains_heldout(*gaps["contact_angle"])
+    assert _sequential(screens, {}, gaps) == (["rotor_em_forces", "contact_angle"],) * 2
+    null = [_screen("outer_race_defect", 33.2, chord=["d"]), _screen("race_waviness", 10.8,
+                                                                     chord=["a"]),
+            _screen("misalignment", 1.76)]
+    found = {"outer_race_defect": {"decrease": 10.2, "best": {}},
+             "race_waviness": {"decrease": 2.92, "best": {}}}
+    gaps = {"outer_race_defect": (1.211, 1.259), "race_waviness": (1.211, 1.271),
+            "misalignment": (1.211, 1.274)}
+    assert _sequential(null, found, gaps) == (["outer_race_defect"],) * 2
+
+
+def test_the_sequential_rule_goes_on_past_a_failed_refit_and_stops_at_three():
+    """A refit that failed, or a case without held-out records, has nothing to check
+    the bound on: the rule goes on, to the three best by evidence at most (R3's budget),
+    and never refits a candidate that no stage with fit records can fit."""
+    screens = [_screen(e, 10.0 - i) for i, e in enumerate(
+        ("rotor_em_forces", "contact_angle", "race_waviness", "misalignment"))]
+    screens.append(_screen("joint_compliance", 50.0))
+    no_heldout = dict.fromkeys(("rotor_em_forces", "contact_angle", "race_waviness",
+                                "misalignment"), (1.3, None))
+    assert _sequential(screens, {}, dict(no_heldout, rotor_em_forces=None),
+                       stages=["running"])[0] == ["rotor_em_forces", "contact_angle",
+                                                  "race_waviness"]
+    # the gate's evidence orders them, a chord's by its profile alone (0 without one)
+    chord = [_screen("outer_race_defect", 90.0, chord=["d"])] + screens[:2]
+    assert _sequential(chord, {}, dict(no_heldout, outer_race_defect=(1.3, 1.3)),
+                       stages=["running"])[0] == ["rotor_em_forces", "contact_angle",
+                                                  "outer_race_defect"]
+
+
+def test_an_unknown_refit_rule_is_a_clear_error():
+    from motorjax.fit.job import FitError
+    with pytest.raises(FitError, match="refit rule 'best': expected one of"):
+        diagnose(load_config(FIT_CONFIG), None, rule="best")
 
 
 def test_a_running_refit_also_starts_where_the_updating_job_started():

@@ -1,9 +1,10 @@
-"""``python -m motorjax.diagnose CONFIG --data DIR [--out DIR] [--candidates a,b] [--resume]``
+"""``python -m motorjax.diagnose CONFIG --data DIR [--out DIR] [--candidates a,b] [--refits RULE] [--resume]``
 or ``python -m motorjax.diagnose CONFIG --thesis [--out DIR]``.
 
 Diagnoses the sim-to-real gap of CONFIG's model class on a measurement set: fits the
 model class (the updating job), localises the residual gap, screens every effect of
-the library the model class lacks (score test), refits the best three, ranks them by
+the library the model class lacks (score test), refits the best three (``--refits``:
+another rule), ranks them by
 ΔQBIC with the gap on held-out records before and after, and gives the verdict: an
 effect name, ``none`` (the gap is at the noise level) or ``unexplained``
 (:mod:`motorjax.diagnose.job`). Progress on stdout; the state is saved after the base
@@ -26,6 +27,7 @@ from pathlib import Path
 
 from motorjax.cli import (UsageError, atomic_write_bytes, data_dir_of, elapsed_logger,
                           job_parser, output_folder, run)
+from motorjax.diagnose.job import RULE, RULES       # the package imports the job anyway
 
 OUTPUTS = ("diagnosis.json", "report.md", "residual_map.png", "ranking.png")
 THESIS_OUTPUTS = ("diagnosis.json", "report.md", "assembly_modes.png", "ranking.png",
@@ -40,6 +42,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--steps", type=int, default=None,
                         help="effects the forward selection adds at most (default 3; 1: the "
                              "first verdict alone)")
+    parser.add_argument("--refits", choices=RULES, default=RULE,
+                        help=f"which screened candidates are refitted (default {RULE}: the "
+                             "three best and any the gate passes; sequential: one at a time "
+                             "by evidence, until one explains the held-out records as well "
+                             "as the fit records; every: all, the brute force)")
     parser.add_argument("--thesis", action="store_true",
                         help="diagnose the gap on the thesis' measured numbers (Tables "
                              "4.2–4.5, the sidebands of Fig. 5.4) instead of a measurement set")
@@ -62,8 +69,8 @@ def main(argv: list[str] | None = None) -> int:
         raise UsageError(f"--steps {steps}: expected a whole number ≥ 1")
     log = elapsed_logger()
     with output_folder(args.out, OUTPUTS) as out:
-        d = diagnose(cfg, data, candidates=only, out_dir=out, resume=args.resume,
-                     progress=log, steps=steps)
+        d = diagnose(cfg, data, candidates=only, rule=args.refits, out_dir=out,
+                     resume=args.resume, progress=log, steps=steps)
         atomic_write_bytes(out / "residual_map.png", report.residual_map_png(
             d["residual_map"], f"Gap of {Path(cfg.source).name} on {data.name} after its fit"))
         atomic_write_bytes(out / "ranking.png", report.ranking_png(d))

@@ -60,6 +60,7 @@ from motorjax.parameters import PARAMETERS, internal_values
 BASE_START = "the base fit"          # the running refit's two starts (module docstring)
 JOB_START = "the job's start"
 EVIDENCE = -10.0              # ΔQBIC below this: very strong evidence (Kass & Raftery 1995)
+CONSISTENCY = 1.2             # c of explains_heldout: G_held-out ≤ c · G_fit
 START_FLOOR = 1e-4            # an effect starts at least this × the top of its range
 
 
@@ -225,6 +226,21 @@ def heldout_agrees(row: dict) -> bool:
     if before is None or after is None:
         return True
     return after < before or max(before, after) <= NOISE_RATIO_LIMIT
+
+
+def explains_heldout(fit_ratio: float | None, heldout_ratio: float | None,
+                     c: float = CONSISTENCY) -> bool:
+    """Whether a refit explains the held-out records as well as the fit records it was
+    fitted on: G_held-out ≤ c · G_fit, both gaps as ratios to the noise level (1 at
+    it). An effect that is really there explains data the fit never saw about as well
+    as the data it was fitted on; a wrong one that soaks up part of the fit records' gap
+    leaves the held-out gap larger. On the benchmark's validation sets 2 and 3 (56
+    cases, bench/RESULTS.md) the refits of the withheld effect gave G_held-out/G_fit
+    0.98–1.06, wrong ones with ΔQBIC < 0 1.07–3.14 (the large contact angle's
+    EM forces 1.50); c = 1.1–1.4 told them apart alike. False without
+    held-out records or without a gap (a failed refit): nothing to check."""
+    return fit_ratio is not None and heldout_ratio is not None and \
+        heldout_ratio <= c * fit_ratio
 
 
 def verdict(base_gap: Gap, ranking: list[dict]) -> str:

@@ -6,11 +6,19 @@
    (:mod:`motorjax.diagnose.localize`).
 3. **Screening** of every candidate of the effect library that the model class does not
    have, at the fitted point, all in one model (:mod:`motorjax.diagnose.screen`).
-4. **Refits** of the ``top`` best-screened candidates whatever their score, and of any
-   other the gate below passes (all of them for ``top=None``: the brute force the
-   screen is measured against), ranked by ΔQBIC, with the gap on fit and held-out
-   records before and after; the verdict (:mod:`motorjax.diagnose.attribute`). The
-   ``top`` are refitted unconditionally (:func:`chosen_for_refit`) because a class that
+4. **Refits**, ranked by ΔQBIC with the gap on fit and held-out records before and
+   after, and the verdict (:mod:`motorjax.diagnose.attribute`). Which candidates are
+   refitted is the ``rule`` (:data:`RULES`): ``"every"``, all of them (the brute force
+   the screen is measured against); ``"top"``, the TOP best-screened whatever their
+   score and any other the gate below passes (:func:`chosen_for_refit`, rule R3 of
+   bench/RESULTS.md, in force); ``"sequential"``, one at a time in the order of the
+   gate's evidence, stopping after the first refit that explains the held-out records
+   as well as the fit records (:func:`motorjax.diagnose.attribute.explains_heldout`),
+   at most TOP (:func:`refit_order`). Replayed on the benchmark's validation sets 2
+   and 3 (bench/refit_rules.py) the sequential rule gave R3's verdict in all 56 cases
+   with 1.04 refits per case, a third of R3's; it was read off those sets, so R3 stays
+   in force until validation set 4 has judged it. The
+   TOP are refitted unconditionally under R3 because a class that
    lacks an effect compensates for it at the base fit, and the score there can be
    blind to it: on the benchmark's large contact angle (bench/RESULTS.md) the contact
    angle screened 6.0, second of five and under the 29.3 its gate needs, and its refit
@@ -67,7 +75,8 @@ import numpy as np
 
 from motorjax.cli import atomic_write_bytes
 from motorjax.diagnose.attribute import EVIDENCE, Gap, at_noise_level, \
-    common_overdispersion, delta_qbic, fitting_stage, gap_of, heldout_shrink, refit, verdict
+    common_overdispersion, delta_qbic, explains_heldout, fitting_stage, gap_of, \
+    heldout_shrink, refit, verdict
 from motorjax.diagnose.gap import blocks
 from motorjax.diagnose.localize import localize, mode_features, residual_map
 from motorjax.diagnose.profile import PROFILE_LEVEL, profile
@@ -78,7 +87,9 @@ from motorjax.fit.model import FitModel
 from motorjax.fit.settings import FitSettings
 from motorjax.io import FIT, HAMMER_PARTS, HELDOUT
 
-TOP = 3                       # candidates refitted after the screen
+TOP = 3                       # candidates refitted after the screen (R3), or at most
+RULES = ("top", "sequential", "every")        # the refit rules (module docstring, step 4)
+RULE = "top"                  # in force
 SCREEN_LEVEL = 0.01           # the best screen is refitted if p < this / candidates
 STEPS = 3                     # effects added one at a time at most (forward selection)
 REFIT_ITERATIONS = 12         # per stage, from the base fit: it starts next to its minimum
@@ -101,14 +112,17 @@ def candidates_of(cfg, only=None) -> list[str]:
     return out
 
 
-def diagnose(cfg, data, *, candidates=None, top: int | None = TOP, out_dir=None,
+def diagnose(cfg, data, *, candidates=None, rule: str = RULE, out_dir=None,
              resume: bool = False, progress=print, steps: int = STEPS) -> dict:
     """diagnosis.json's content (module docstring; contract in docs/diagnosis.md):
-    ``steps`` effects at most are added one at a time (1: the first verdict alone)."""
+    ``rule`` chooses the refits (:data:`RULES`); ``steps`` effects at most are added one
+    at a time (1: the first verdict alone)."""
+    if rule not in RULES:
+        raise FitError(f"refit rule {rule!r}: expected one of {list(RULES)}")
     t0 = time.perf_counter()
     names = candidates_of(cfg, candidates)
     out = Path(out_dir) if out_dir is not None else None
-    chain = [_step(cfg, data, names, top, out, resume, progress, search=True)]
+    chain = [_step(cfg, data, names, rule, out, resume, progress, search=True)]
     while len(chain) < steps:
         last = chain[-1]
         best = next((r for r in last["ranking"] if r["effect"] == last["verdict"]), None)
@@ -119,7 +133,7 @@ def diagnose(cfg, data, *, candidates=None, top: int | None = TOP, out_dir=None,
         cfg = with_selected(cfg, best["effect"], last["refit_values"][best["effect"]])
         k = len(chain) + 1
         progress(f"step {k}: {best['effect']} joins the model class; diagnosing what is left")
-        chain.append(_step(cfg, data, names, top, None if out is None else out / f"step_{k}",
+        chain.append(_step(cfg, data, names, rule, None if out is None else out / f"step_{k}",
                            resume, lambda m, k=k: progress(f"step {k}: {m}"), search=False))
     return dict(combined(chain), seconds=time.perf_counter() - t0)
 
@@ -152,7 +166,7 @@ def combined(chain: list[dict]) -> dict:
     return out
 
 
-def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
+def _step(cfg, data, names: list, rule: str, out: Path | None, resume: bool, progress,
           search: bool) -> dict:
     """Steps 1–4 of the module docstring on ``cfg``'s model class."""
     settings = cfg.fit or FitSettings()
@@ -208,30 +222,34 @@ def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
             seconds[f"profile:{s['effect']}"] = time.perf_counter() - t0
             save()
     profiles = {e: p for e, p in state["profiles"].items() if e in names}
-    chosen = screens if top is None else chosen_for_refit(screens, gap0.n_fit, profiles, top,
-                                                          [b.name for b in base])
-    for s in chosen:
+
+    def refit_of(s) -> dict:
+        """``s``'s refit, run or taken from the state (one saved before the job's start
+        existed, "from" missing, runs again)."""
         start = larger_estimate(s, profiles)[1]
         done = state["refits"].get(s["effect"])
-        # a refit saved before the job's start existed ("from" missing) runs again
-        if done is None or done.get("start", s["step"]) != start or "from" not in done:
-            progress(f"refitting {s['effect']} (screen score {s['screen_score']:.4g})")
-            sc = Screen.from_json(s)
-            t0 = time.perf_counter()
-            try:
-                vals, fm_c, kept = refit(cfg, data, values, base, sc, averages,
-                                         REFIT_ITERATIONS, progress, start=start)
-            except FitError as exc:             # e.g. no records of the stage that fits it
-                state["refits"][s["effect"]] = {"error": str(exc), "start": start,
-                                                "from": None}
-            else:
-                gap1 = gap_of(fm_c, data, vals, base, averages)
-                state["refits"][s["effect"]] = {
-                    "parameters": {n: vals[n] for n in sc.names}, "gap": gap1.to_json(),
-                    "values": {n: float(v) for n, v in vals.items()}, "start": start,
-                    "from": kept}
-            seconds[f"refit:{s['effect']}"] = time.perf_counter() - t0      # failed ones too
-            save()
+        if done is not None and done.get("start", s["step"]) == start and "from" in done:
+            return done
+        progress(f"refitting {s['effect']} (screen score {s['screen_score']:.4g})")
+        sc = Screen.from_json(s)
+        t0 = time.perf_counter()
+        try:
+            vals, fm_c, kept = refit(cfg, data, values, base, sc, averages,
+                                     REFIT_ITERATIONS, progress, start=start)
+        except FitError as exc:             # e.g. no records of the stage that fits it
+            state["refits"][s["effect"]] = {"error": str(exc), "start": start, "from": None}
+        else:
+            gap1 = gap_of(fm_c, data, vals, base, averages)
+            state["refits"][s["effect"]] = {
+                "parameters": {n: vals[n] for n in sc.names}, "gap": gap1.to_json(),
+                "values": {n: float(v) for n, v in vals.items()}, "start": start,
+                "from": kept}
+        seconds[f"refit:{s['effect']}"] = time.perf_counter() - t0      # failed ones too
+        save()
+        return state["refits"][s["effect"]]
+
+    chosen = refitted_by_rule(rule, screens, gap0.n_fit, profiles, [b.name for b in base],
+                              refit_of)
     # the chosen candidates' refits only: a state may hold others (a brute force's, or
     # one chosen under an earlier rule)
     used = {s["effect"]: state["refits"][s["effect"]] for s in chosen}
@@ -246,7 +264,7 @@ def _step(cfg, data, names: list, top, out: Path | None, resume: bool, progress,
                                               "parameters": base_fit["parameters"]},
             "gap": gap0.to_json(), "overdispersion": c_hat,
             "localization": located[FIT] + located[HELDOUT] + modes,
-            "ranking": ranking, "verdict": verdict(gap0, ranking),
+            "ranking": ranking, "verdict": verdict(gap0, ranking), "refit_rule": rule,
             "residual_map": {"frf": {"records": rmap["frf"][0],
                                      "bands_hz": [list(b) for b in rmap["frf"][1]],
                                      "gap_db": _nulls(rmap["frf"][2])},
@@ -267,14 +285,48 @@ def base_point(cfg, base_fit: dict) -> tuple:
     return fm, values
 
 
+def refitted_by_rule(rule: str, screens: list, n: int, profiles: dict | None,
+                     fitted_stages, refit_of) -> list:
+    """The screens ``rule`` refits (module docstring, step 4), in the order refitted;
+    ``refit_of(screen)`` runs or resumes a refit and returns its state entry (with its
+    ``gap``, or its ``error``), which the sequential rule stops on."""
+    if rule == "every":
+        chosen = screens
+    elif rule == "top":
+        chosen = chosen_for_refit(screens, n, profiles, TOP, fitted_stages)
+    else:
+        done = []
+        for s in refit_order(screens, profiles, fitted_stages)[:TOP]:
+            done.append(s)
+            gap = refit_of(s).get("gap")
+            if gap and explains_heldout(gap["fit_noise_ratio"], gap["heldout_noise_ratio"]):
+                break
+        return done
+    for s in chosen:
+        refit_of(s)
+    return chosen
+
+
+def fittable(screens: list, fitted_stages) -> list:
+    """The screens of the candidates a stage in ``fitted_stages`` (those with fit
+    records) can fit."""
+    return [s for s in screens if fitting_stage(s["effect"]) in fitted_stages]
+
+
 def chosen_for_refit(screens: list, n: int, profiles: dict | None, top: int,
                      fitted_stages) -> list:
-    """The ``top`` best screens whatever their score, of the candidates that a stage in
-    ``fitted_stages`` (those with fit records) can fit, then every other one the gate
-    passes (:func:`worth_refitting`), in that order (module docstring, step 4)."""
-    fittable = [s for s in screens if fitting_stage(s["effect"]) in fitted_stages]
-    first = fittable[:top]
-    return first + [s for s in worth_refitting(fittable, n, profiles) if s not in first]
+    """The ``top`` best screens whatever their score, of the :func:`fittable`
+    candidates, then every other one the gate passes (:func:`worth_refitting`), in that
+    order (module docstring, step 4)."""
+    can = fittable(screens, fitted_stages)
+    first = can[:top]
+    return first + [s for s in worth_refitting(can, n, profiles) if s not in first]
+
+
+def refit_order(screens: list, profiles: dict | None, fitted_stages) -> list:
+    """The :func:`fittable` screens by the gate's :func:`evidence`, largest first: the
+    sequential rule's order (module docstring, step 4)."""
+    return sorted(fittable(screens, fitted_stages), key=lambda s: -evidence(s, profiles))
 
 
 def worth_refitting(screens: list, n: int, profiles: dict | None = None) -> list:
