@@ -251,18 +251,20 @@ def refitted(run: dict) -> list[str]:
             if r["delta_qbic"] is not None or r.get("refit_error")]
 
 
-def method_cost(run: dict, screened: bool, with_base_fit: bool = True) -> float | None:
+def method_cost(run: dict, screened: bool, with_base_fit: bool = True,
+                refits: list[str] | None = None) -> float | None:
     """The seconds a method needs, from a case's run (``record["screened"]`` or
     ``record["brute_force"]``: its ``seconds_by_step`` and ranking ``rows``): the screens,
     profiles and the chosen refits (``screened``), or every candidate's refit (the brute
-    force, which needs no screen); ``with_base_fit``: also the base fit and the base
+    force, which needs no screen); ``refits``: those candidates' refits instead of the
+    run's (bench/refit_rules.py); ``with_base_fit``: also the base fit and the base
     point (its stage Jacobians and gap), which both methods start from. Without them it
     is the attribution's cost alone, the base point counted to the screen (its
     Jacobians serve the screen only; the brute force needs the gap alone, a few
     seconds). None if a part's time was not recorded (a state saved before timings
     were kept)."""
     t = run["seconds_by_step"]
-    parts = [f"refit:{e}" for e in refitted(run)]
+    parts = [f"refit:{e}" for e in (refitted(run) if refits is None else refits)]
     if screened:
         parts += [k for k in t if k.startswith(("screen:", "profile:"))]
     if with_base_fit:

@@ -39,14 +39,18 @@ fewer refits can only raise that minimum. So a replayed ΔQBIC is exact where th
 chosen refits include the one that set ĉ, and otherwise lies at most that far from
 zero.
 
-Cost is (base point + screens + profiles + the chosen refits) over (base point +
-every candidate's refit), from the screened run's ``seconds_by_step``. A candidate not
-refitted in that run is costed at the mean of its refits, as in bench/RESULTS.md; a run
-with no refit has no cost ratio.
+Cost is :func:`diagnosis.method_cost`'s, the benchmark's own account, both ways it
+reports: with the base fit and the base point that both methods start from (the whole
+job), and the attribution alone, the base point counted to the screen (its stage
+Jacobians serve the screen; the brute force needs the base gap alone, a few seconds).
+A candidate not refitted in that run is costed at the mean of its refits, as in
+bench/RESULTS.md; a run with no refit has no cost ratio. Until 2026-12-22 this replay
+counted the base point to both methods and the base fit to neither, a mixture of the
+two that put the sequential rule 0.01–0.02 lower than the attribution alone.
 
 Printed per rule and directory: the withheld effect's presence in the chosen set, the
 replayed top-1 over the withheld cases, null verdicts other than "none", the mean
-number of refits, and the cost ratio (median, largest, and summed: the screened
+number of refits, and the two cost ratios (median, largest, and summed: the screened
 method's seconds over all cases over the brute force's).
 """
 
@@ -57,7 +61,7 @@ import json
 import statistics
 from pathlib import Path
 
-from diagnosis import refitted
+from diagnosis import method_cost, refitted
 
 from motorjax.diagnose.attribute import EVIDENCE, Gap, explains_heldout, heldout_agrees, \
     verdict
@@ -111,17 +115,21 @@ def replay(run: dict, chosen: list[str]) -> str | None:
     return verdict(Gap.from_json(run["gap"]), sorted(rows, key=lambda r: r["delta_qbic"]))
 
 
-def costs(run: dict, chosen: list[str]) -> tuple[float, float] | None:
-    """(seconds of the screened method with ``chosen`` refitted, of the brute force)."""
+def costs(run: dict, chosen: list[str], with_base_fit: bool) -> tuple[float, float] | None:
+    """(seconds of the screened method with ``chosen`` refitted, of the brute force),
+    by :func:`diagnosis.method_cost`'s account: with the base fit and base point both
+    start from, or the attribution alone (the base point counted to the screen: its
+    stage Jacobians serve the screen only). A candidate the run did not refit costs the
+    mean of its refits; a run with no refit has no cost."""
     t = run["seconds_by_step"]
     refits = {k.split(":", 1)[1]: v for k, v in t.items() if k.startswith("refit:")}
     if not refits:
         return None
     mean = statistics.mean(refits.values())
     every = [r["effect"] for r in run["rows"]]
-    screens = sum(v for k, v in t.items() if k.startswith(("screen:", "profile:")))
-    return (t["base_point"] + screens + sum(refits.get(e, mean) for e in chosen),
-            t["base_point"] + sum(refits.get(e, mean) for e in every))
+    priced = dict(run, seconds_by_step={**{f"refit:{e}": mean for e in every}, **t})
+    return (method_cost(priced, True, with_base_fit, chosen),
+            method_cost(priced, False, with_base_fit, every))
 
 
 def oracle(record: dict) -> list[str]:
@@ -136,8 +144,16 @@ def summarise(records: list[dict], choose) -> dict:
     runs = {r["id"]: (r.get("brute_force", r["screened"]), choose(r))
             for r in records}
     verdicts = {i: replay(run, chosen) for i, (run, chosen) in runs.items()}
-    timed = [c for c in (costs(r["screened"], runs[r["id"]][1]) for r in records) if c]
-    ratios = [a / b for a, b in timed]
+    cost = {}
+    for key, with_base in (("cost_ratio", True), ("attribution_cost_ratio", False)):
+        timed = [c for c in (costs(r["screened"], runs[r["id"]][1], with_base)
+                             for r in records) if c]
+        ratios = [a / b for a, b in timed]
+        cost.update({
+            f"{key}_median": statistics.median(ratios) if ratios else None,
+            f"{key}_total": sum(a for a, _ in timed) / sum(b for _, b in timed)
+            if timed else None,
+            f"{key}_max": max(ratios) if ratios else None})
     return {
         "withheld_not_chosen": [r["id"] for r in withheld if r["effect"] not in runs[r["id"]][1]],
         "not_replayable": [i for i, v in verdicts.items() if v is None],
@@ -147,9 +163,7 @@ def summarise(records: list[dict], choose) -> dict:
         "nulls": len(nulls),
         "mean_refits": statistics.mean(len(c) for _, c in runs.values()),
         "mean_candidates": statistics.mean(len(run["rows"]) for run, _ in runs.values()),
-        "cost_ratio_median": statistics.median(ratios) if ratios else None,
-        "cost_ratio_total": sum(a for a, _ in timed) / sum(b for _, b in timed) if timed else None,
-        "cost_ratio_max": max(ratios) if ratios else None}
+        **cost}
 
 
 def main():
