@@ -134,11 +134,17 @@ def test_a_withheld_joint_compliance_is_named_and_shrinks_the_held_out_gap(tmp_p
     """The assembly hammer tests of the higher-fidelity truth (compliant joints, 2e-13
     m³/N); the model class is the main job's without joint_compliance. The diagnosis
     localises the gap on the assembly FRFs, names joint_compliance and shrinks the
-    held-out KTA drive point's gap; the outputs follow the contract."""
+    held-out KTA drive point's gap; the outputs follow the contract. Under the
+    sequential refit rule (the default's refits are the same here: of the candidates,
+    only the joints can be fitted to assembly hammer tests), whose refit of the joints
+    explains the held-out records as well as the fit records, so the rule stops there."""
     data = _hammer_set(load_config(TRUTH), ("assembly",), seed=5)
     cfg = _model_class("joint_compliance", ["damping_ratio", "lamination_damping.loss_factor"])
-    d = diagnose(cfg, data, out_dir=tmp_path, progress=lambda *_: None)
-    assert d["verdict"] == "joint_compliance"
+    d = diagnose(cfg, data, rule="sequential", out_dir=tmp_path, progress=lambda *_: None)
+    assert d["verdict"] == "joint_compliance" and d["refit_rule"] == "sequential"
+    assert [r["effect"] for r in d["ranking"] if r["delta_qbic"] is not None] == \
+        ["joint_compliance"]
+    assert explains_heldout(d["ranking"][0]["gap_after"], d["ranking"][0]["heldout_after"])
     best = d["ranking"][0]
     assert best["effect"] == "joint_compliance" and best["delta_qbic"] < -10
     assert best["heldout_shrink"] > 0.7
