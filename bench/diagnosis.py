@@ -19,8 +19,9 @@ is always present; the rig without its run-up):
   it is one of its three (joint compliance, lamination damping, sensor mass);
 - 8 null cases: the truth as shipped (its joints, lamination and sensor are in the
   model class), 8 noise seeds.
-Each case is diagnosed with the screen choosing the refits (the top 3: rule R3, under
-which validation sets 1–4 ran, whatever rule the library has in force) and, with
+Each case is diagnosed with the screen choosing the refits (``--rule``: the top 3, rule
+R3, under which validation sets 1–4 ran, whatever rule the library has in force, or the
+sequential rule, run live) and, with
 ``--brute-force``, once more refitting every candidate (the baseline: the same
 criterion without the screen). The brute force starts from the screened run's state
 (its base fit, and the refits both make, from the same starts), so only the other
@@ -60,7 +61,7 @@ import numpy as np
 import motorjax as mj
 from motorjax.cli import atomic_write_bytes
 from motorjax.diagnose import diagnose
-from motorjax.diagnose.job import STATE
+from motorjax.diagnose.job import RULES, STATE
 from motorjax.diagnose.screen import effect_stages
 from motorjax.effects import NAMES, with_effect
 from motorjax.fit.job import STAGES
@@ -197,7 +198,7 @@ def share_frf_stages(key: str, scratch: Path, state_dir: Path, log):
 
 
 def run_case(case: dict, out: Path, scratch: Path, truth_cfg, fit_cfg, brute_force: bool,
-             log, fit_rpm: tuple = ()) -> dict:
+             log, fit_rpm: tuple = (), rule: str = "top") -> dict:
     path = out / f"case_{case['id']}.json"
     record = json.loads(path.read_text()) if path.exists() else {**case}
     if "screened" in record and ("brute_force" in record or not brute_force):
@@ -213,7 +214,7 @@ def run_case(case: dict, out: Path, scratch: Path, truth_cfg, fit_cfg, brute_for
         record["rig_seconds"] = time.perf_counter() - t0
     data = read_set(data_dir)
     key = frf_stages_key(model, data_dir)
-    for label, rule in (("screened", "top"), ("brute_force", "every")):
+    for label, run_rule in (("screened", rule), ("brute_force", "every")):
         if label in record or (label == "brute_force" and not brute_force):
             continue
         t0 = time.perf_counter()
@@ -230,10 +231,10 @@ def run_case(case: dict, out: Path, scratch: Path, truth_cfg, fit_cfg, brute_for
         def progress(m, label=label, hook=hook):
             hook(m)
             log(f"{case['id']} {label}: {m}")
-        d = diagnose(model, data, rule=rule, steps=1, out_dir=state_dir, resume=True,
+        d = diagnose(model, data, rule=run_rule, steps=1, out_dir=state_dir, resume=True,
                      progress=progress)
         ranking = [r["effect"] for r in d["ranking"]]
-        record[label] = {"verdict": d["verdict"], "ranking": ranking,
+        record[label] = {"verdict": d["verdict"], "rule": run_rule, "ranking": ranking,
                          "rows": d["ranking"], "gap": d["gap"],
                          "seconds": time.perf_counter() - t0, "frf_stages_key": key,
                          "resumed": resumed,     # seconds of a resumed run: not its cost
@@ -282,7 +283,7 @@ def run_over_dask(chosen: list, out: Path, scratch: Path, truth_cfg, fit_cfg, ar
     todo = [c for c in chosen if not (out / f"case_{c['id']}.json").exists() or
             "screened" not in json.loads((out / f"case_{c['id']}.json").read_text())]
     tasks = {c["id"]: (c, out.resolve(), scratch.resolve(), truth_cfg, fit_cfg,
-                       args.brute_force, print, args.fit_rpm) for c in todo}
+                       args.brute_force, print, args.fit_rpm, args.rule) for c in todo}
     with dask_client(args.scheduler, args.workers) as client:
         log(f"{len(todo)} cases over {len(client.scheduler_info()['workers'])} Dask worker(s)")
         for case_id, record in each_completed(client, run_case, tasks,
@@ -477,6 +478,10 @@ def main():
                         help="validation set N instead (1, the default: seed 2, null seeds "
                         "108-111; 2: seed 3, null seeds 112-115; 3: seed 4, 116-119; 4: seed "
                         "5, 120-123)")
+    parser.add_argument("--rule", choices=[r for r in RULES if r != "every"], default="top",
+                        help="the screened run's refit rule (motorjax.diagnose.job.RULES; "
+                        "default top, R3, under which validation sets 1-4 ran; sequential "
+                        "needs its own --out and --scratch)")
     parser.add_argument("--fit-rpm", type=lambda t: tuple(float(x) for x in t.split(",")),
                         default=(), help="RPM,…: the spectra at these speeds (of 7000, 8500) "
                         "are fit records too, not held out (needs its own --out and --scratch)")
@@ -499,6 +504,11 @@ def main():
     out = Path(args.out or "bench/results/diagnosis" + {0: "", 1: "_validation"}.get(
         args.validation, f"_validation{args.validation}"))
     scratch = Path(args.scratch)
+    if args.rule != "top" and (args.out is None or
+                               args.scratch == parser.get_default("scratch")):
+        parser.error(f"--rule {args.rule}: give it its own --out and --scratch (the case "
+                     "files and states of the sets run under R3 stay as they are, and no "
+                     "base fit is shared with them)")
     if args.fit_rpm and (args.out is None or args.scratch == parser.get_default("scratch")):
         parser.error("--fit-rpm changes the rig data: give it its own --out and --scratch")
     out.mkdir(parents=True, exist_ok=True)
@@ -524,7 +534,7 @@ def main():
         else:
             for c in mine:
                 run_case(c, out, scratch, truth_cfg, fit_cfg, args.brute_force, log,
-                         args.fit_rpm)
+                         args.fit_rpm, args.rule)
         records = [json.loads(p.read_text()) for p in sorted(out.glob("case_*.json"))]
     summary = summarise(records)
     atomic_write_bytes(out / "summary.json", json.dumps(summary, indent=1).encode())
