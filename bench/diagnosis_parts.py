@@ -30,7 +30,7 @@ import numpy as np
 from diagnosis import case_configs, cases
 
 import motorjax as mj
-from motorjax.diagnose.job import base_point
+from motorjax.diagnose.job import STATE, base_point
 from motorjax.diagnose.profile import profile
 from motorjax.diagnose.screen import SECANT_STEP, Screen, base_stages, candidate_residuals
 from motorjax.fit.settings import FitSettings
@@ -55,7 +55,7 @@ def main():
     if args.case not in by_id:
         parser.error(f"{args.case}: not a case of validation set {args.validation}")
     scratch = Path(args.scratch)
-    state_path = scratch / f"state_{args.case}_screened" / ".diagnose_state.json"
+    state_path = scratch / f"state_{args.case}_screened" / STATE
     if not state_path.exists():
         parser.error(f"{state_path}: no state (run bench/diagnosis.py on the case first)")
     state = json.loads(state_path.read_text())

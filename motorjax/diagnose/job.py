@@ -87,7 +87,7 @@ from motorjax.fit.model import FitModel
 from motorjax.fit.settings import FitSettings
 from motorjax.io import FIT, HAMMER_PARTS, HELDOUT
 
-TOP = 3                       # candidates refitted after the screen (R3), or at most
+TOP = 3                       # refitted after the screen (R3); the sequential rule: at most
 RULES = ("top", "sequential", "every")        # the refit rules (module docstring, step 4)
 RULE = "top"                  # in force
 SCREEN_LEVEL = 0.01           # the best screen is refitted if p < this / candidates
