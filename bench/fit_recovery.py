@@ -18,13 +18,16 @@ compliance, scattered damping and EM amplitudes, nuisance parameters moved). The
 measures it with noise seed k (no run-up: the job does not use it). Then:
 1. the main job, configs/atlas_fit.toml as shipped: the same default start for every case;
 2. the floor: the same job started at the case's truth, without the start search. What
-   it misses is model-form error, not a wrong minimum; the target of a parameter is
-   max(issue 5's tolerance, 1.5 × its floor error).
-A case succeeds when every identifiable parameter meets its target. Reported per
-case: errors, converged, the cost over the noise level, time, and whether the truth
-lies within ±2σ. One JSON file per case in bench/results/fit_recovery/ (committed: the
-benchmark resumes where it stopped, in a later checkout too); the rig data in
-bench/out/fit_recovery/ (not committed).
+   it misses is model-form error, not a wrong minimum; it is reported beside each case
+   as the model-form share of its error, never used as a limit.
+A case succeeds when every identifiable parameter meets its tolerance (:data:`TOLERANCE`:
+moduli 3 %, damping 20 %, unbalance 5 %, EM amplitudes 10 %, joint compliances 25 %)
+and the assembly's cross FRF ends within 1 dB rms (:data:`CROSS_FRF_DB`). Reported per
+case: each parameter's error and its floor, converged, the cost over the noise level,
+time, and whether the truth lies within ±2σ. One JSON file per case in
+bench/results/fit_recovery/ (committed: the benchmark resumes where it stopped, in a
+later checkout too; a case file of another job version, without ``damping``, runs
+again); the rig data in bench/out/fit_recovery/ (not committed).
 """
 
 from __future__ import annotations
@@ -45,11 +48,13 @@ from motorjax.io import FIT, read_set, write_set
 from motorjax.parameters import MODULI, PARAMETERS
 from motorjax.rig import RigSettings, mean_damping, measure
 
-# issue 5's tolerances (docs/updating.md)
-TOLERANCE = {**{m: 0.03 for m in MODULI}, "damping_ratio": 0.20, "unbalance_kg_m": 0.05,
-             **{k: 0.10 for k in AMPLITUDE_KEYS}}
 JOINTS = ("joint_compliance.kt_compliance_m3_per_n", "joint_compliance.kta_compliance_m3_per_n")
 LOSS = "lamination_damping.loss_factor"
+# issue 5's tolerances (docs/updating.md) and issue 39's for the joints
+TOLERANCE = {**{m: 0.03 for m in MODULI}, "damping_ratio": 0.20, "unbalance_kg_m": 0.05,
+             **{k: 0.10 for k in AMPLITUDE_KEYS}, **{j: 0.25 for j in JOINTS}}
+CROSS_FRF = "fit FRF rms dB: frf/assembly/accelerometer:y/KT hammer:z"
+CROSS_FRF_DB = 1.0            # issue 39: the assembly's cross FRF after the fit
 
 
 def draw_truth(k: int, base_cfg, truth_cfg):
@@ -94,7 +99,7 @@ def identifiable(data) -> list[str]:
         order = key.split("_")[1].upper()
         if target.features.get(f"order {order}", -np.inf) > floor:
             out.append(key)
-    return out + list(JOINTS) + [LOSS]
+    return out
 
 
 def errors(result, truth: dict) -> dict:
@@ -111,8 +116,13 @@ def within_2sigma(result, truth: dict, key: str = "std") -> dict:
 def run_case(k: int, out: Path, scratch: Path, cfg_fit, base_cfg, truth_cfg, log) -> dict:
     path = out / f"case_{k:02d}.json"
     if path.exists():
-        return json.loads(path.read_text())
+        done = json.loads(path.read_text())
+        if "damping" in done["default"]:
+            return done
     cfg, truth = draw_truth(k, base_cfg, truth_cfg)
+    for f in ("kt_density_scale", "kta_density_scale", "stator_density_scale",
+              "lamination_shear_modulus_pa"):
+        truth[f] = getattr(cfg.flexbody, f)
     t0 = time.perf_counter()
     mset, _ = measure(cfg, seed=k, settings=RigSettings(runup_rpm=()), progress=lambda m: None)
     write_set(scratch / f"rig_{k:02d}", mset, file_of=lambda r: f"{r.kind}_{r.part}.uff")
@@ -134,6 +144,8 @@ def run_case(k: int, out: Path, scratch: Path, cfg_fit, base_cfg, truth_cfg, log
                        "converged": res.converged, "messages": res.messages,
                        "noise_ratio": {st["stage"]: st["noise_ratio"] for st in res.stages},
                        "heldout": {k: v for k, v in res.metrics.items() if k.startswith("heldout")},
+                       "cross_frf_db": res.metrics[CROSS_FRF]["after"],
+                       "damping": res.damping,
                        "seconds": time.perf_counter() - t0}
         log(f"case {k} {label}: converged {res.converged}, {runs[label]['seconds']:.0f} s")
     record = {"case": k, "truth": truth, "identifiable": identifiable(data), "rig_seconds": t_rig,
@@ -143,19 +155,25 @@ def run_case(k: int, out: Path, scratch: Path, cfg_fit, base_cfg, truth_cfg, log
 
 
 def summarise(cases: list[dict]) -> dict:
-    """Targets from the floors, the success rate and the 2σ coverage (module docstring)."""
+    """The success rate against the tolerances, per parameter too, and the 2σ coverage
+    (module docstring); the floors beside them."""
     for c in cases:                         # the identifiable parameters that are free
-        c["identifiable"] = [n for n in c["identifiable"] if n in c["default"]["errors"]]
+        c["identifiable"] = list(dict.fromkeys(n for n in c["identifiable"]
+                                               if n in c["default"]["errors"]))
     names = sorted({n for c in cases for n in c["identifiable"]})
     floor = {n: float(np.max([abs(c["floor"]["errors"][n]) for c in cases
                               if n in c["identifiable"]])) for n in names}
-    target = {n: max(TOLERANCE.get(n, 0.0), 1.5 * floor[n]) for n in names}
     rows, ok = [], 0
     for c in cases:
-        miss = [n for n in c["identifiable"] if abs(c["default"]["errors"][n]) > target[n]]
+        miss = [n for n in c["identifiable"] if abs(c["default"]["errors"][n]) > TOLERANCE[n]]
+        if c["default"]["cross_frf_db"] > CROSS_FRF_DB:
+            miss.append("cross FRF")
         ok += not miss
         rows.append({"case": c["case"], "miss": miss, "converged": c["default"]["converged"],
                      "false_convergence": bool(miss) and c["default"]["converged"]})
+    per_parameter = {n: float(np.mean([abs(c["default"]["errors"][n]) <= TOLERANCE[n]
+                                       for c in cases if n in c["identifiable"]]))
+                     for n in names}
     def coverage(key):
         by_name = {n: [c["default"][key][n] for c in cases
                        if n in c["identifiable"] and c["default"][key][n] is not None]
@@ -167,8 +185,10 @@ def summarise(cases: list[dict]) -> dict:
     _, noise_only = coverage("within_2sigma_noise")
     same = [max(abs(c["default"]["values"][n] / c["floor"]["values"][n] - 1)
                 for n in c["identifiable"]) for c in cases]
-    return {"cases": len(cases), "targets": target, "floors": floor, "rows": rows,
-            "success_rate": ok / len(cases),
+    return {"cases": len(cases), "tolerances": {n: TOLERANCE[n] for n in names},
+            "worst_floor_errors": floor, "rows": rows, "success_rate": ok / len(cases),
+            "success_rate_by_parameter": per_parameter,
+            "converged_rate": float(np.mean([c["default"]["converged"] for c in cases])),
             "coverage_2sigma": float(np.mean(allc)) if allc else None,
             "coverage_2sigma_noise_alone": float(np.mean(noise_only)) if noise_only else None,
             "coverage_2sigma_by_parameter": {n: float(np.mean(v)) if v else None
@@ -177,27 +197,26 @@ def summarise(cases: list[dict]) -> dict:
 
 
 def markdown(cases: list[dict], summary: dict) -> str:
-    """Per-case table for bench/RESULTS.md: worst error by group, convergence, cost over
-    the noise level, time, 2σ coverage, and whether the default start reached the floor."""
-    groups = {"moduli": [m for m in MODULI], "damping": ["damping_ratio"],
-              "unbalance": ["unbalance_kg_m"], "EM": list(AMPLITUDE_KEYS),
-              "joints": list(JOINTS), "loss factor": [LOSS]}
-    head = ("| case | " + " | ".join(f"{g} max error %" for g in groups) +
-            " | converged | cost / noise (components, assembly) | time default / floor (s) "
-            "| within 2σ | default − floor, max % | within targets |")
-    lines = [head, "|" + "---|" * (len(groups) + 7)]
-    for c, row, diff in zip(cases, summary["rows"], summary["default_vs_floor_max_relative_difference"]):
-        d = c["default"]
-        cells = []
-        for names in groups.values():
-            errs = [abs(d["errors"][n]) for n in names if n in c["identifiable"]]
-            cells.append(f"{100 * max(errs):.1f}" if errs else "–")
+    """Per-case table for bench/RESULTS.md: each identifiable parameter's error (its
+    floor, the fit started at the truth, in brackets), the cross FRF, convergence, the
+    cost over the noise level, time and 2σ coverage, against the raw tolerances."""
+    names = [n for n in TOLERANCE if any(n in c["identifiable"] for c in cases)]
+    short = lambda n: n.replace("joint_compliance.", "").replace("_m3_per_n", "") \
+        .replace("_modulus_pa", " E").replace("_n", "")  # noqa: E731
+    head = ("| case | " + " | ".join(f"{short(n)} (±{100 * TOLERANCE[n]:.0f} %)" for n in names)
+            + f" | cross FRF dB (≤ {CROSS_FRF_DB:g}) | converged | cost / noise (components, "
+            "assembly) | time default / floor (s) | within 2σ | within tolerances |")
+    lines = [head, "|" + "---|" * (len(names) + 7)]
+    for c, row in zip(cases, summary["rows"]):
+        d, fl = c["default"], c["floor"]
+        cells = [f"{100 * d['errors'][n]:+.1f} ({100 * fl['errors'][n]:+.1f})"
+                 if n in c["identifiable"] else "–" for n in names]
         cover = [v for n, v in d["within_2sigma"].items() if n in c["identifiable"] and v is not None]
         nr = d["noise_ratio"]
-        lines.append(f"| {c['case']} | " + " | ".join(cells) + f" | {d['converged']} | "
+        lines.append(f"| {c['case']} | " + " | ".join(cells) +
+                     f" | {d['cross_frf_db']:.2f} | {d['converged']} | "
                      f"{nr.get('components', 0):.2f}, {nr.get('assembly', 0):.2f} | "
-                     f"{d['seconds']:.0f} / {c['floor']['seconds']:.0f} | "
-                     f"{sum(cover)}/{len(cover)} | {100 * diff:.2f} | "
+                     f"{d['seconds']:.0f} / {fl['seconds']:.0f} | {sum(cover)}/{len(cover)} | "
                      f"{'yes' if not row['miss'] else 'no: ' + ', '.join(row['miss'])} |")
     return "\n".join(lines)
 

@@ -189,6 +189,8 @@ MODEL_PARAMETERS = (
 
 MODULI = tuple(p.name for p in MODEL_PARAMETERS if p.materials)
 """The FE material moduli among the model's parameters."""
+DENSITY_SCALES = tuple(p.name for p in MODEL_PARAMETERS if p.density_of)
+"""The parts' density factors (the weighed masses over the config's) among them."""
 
 _UNIT_SUFFIXES = (("_m3_per_n", "m³/N"), ("_n_per_m", "N/m"), ("_kg", "kg"), ("_rad", "rad"),
                   ("_m", "m"), ("_n", "N"))

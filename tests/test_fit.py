@@ -375,7 +375,7 @@ def test_the_consider_covariance_covers_a_fixed_parameter_known_only_to_its_std(
 @pytest.mark.parametrize("table, match", [
     ("armature_modulus_pa = 1e9", "fit.consider.armature_modulus_pa': a considered parameter "
                                   "must be a known parameter that is not in fit.free"),
-    ("kt_density_scale = -0.01", "fit.consider.kt_density_scale': expected its std > 0"),
+    ("screw_modulus_pa = -1e9", "fit.consider.screw_modulus_pa': expected its std > 0"),
     ("no_such_thing = 0.01", "fit.consider.no_such_thing'")])
 def test_a_considered_parameter_must_be_known_fixed_and_have_a_positive_std(tmp_path, table,
                                                                             match):

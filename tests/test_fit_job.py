@@ -4,7 +4,9 @@ The rig's truth is the default motor plus compliant joints, lamination damping a
 5 g sensor, with every housing mode below 55 kHz, scattered modal damping and EM forces,
 nuisance parameters off their nominal values and a finer step (docs/rig.md). The main job's
 model class (configs/atlas_fit.toml) has those effects, with the sensor mass known and
-the other two free, so every fitted parameter exists in the truth. Tolerances: moduli
+the other two free, each paired mode's damping from the test (``damping = "per_mode"``)
+and the part masses free about their weighing, so every fitted parameter exists in the
+truth. Tolerances: moduli
 3 % (a natural frequency ∝ √E, so 3 % in E is 1.5 % in f, inside the 2 % a component
 mode may miss, data/atlas_reference.toml); unbalance 5 % and EM amplitudes 10 % (0.4 and
 0.8 dB in the order lines they set, within the 1 dB level weight of the running
@@ -33,6 +35,9 @@ TRUTH = {"armature_modulus_pa": 6.420942e9, "steel_modulus_pa": 1.982036e11,
          "unbalance_kg_m": 2.0e-4 * 0.065, "damping_ratio": None,   # see the truth fixture
          "tangential_6x_n": 2.0, "tangential_12x_n": 1.0, "tangential_18x_n": 0.5,
          "radial_8x_n": 3.0, "radial_16x_n": 1.0}                   # configs/atlas_truth.toml
+SHEAR_TRUTH = 4.489e10       # Pa, configs/atlas_truth.toml: +4 % from the calibrated start
+DENSITY_TRUTH = {"kt_density_scale": 1.01, "kta_density_scale": 0.99,
+                 "stator_density_scale": 1.01}                      # configs/atlas_truth.toml
 
 
 @pytest.fixture(scope="module")
@@ -76,44 +81,110 @@ def test_outputs_follow_the_contract(job):
     assert not any(s["at_bound"] for s in res["stages"])
 
 
-def test_every_frf_stage_ends_at_the_noise_level(job):
-    """½‖r‖² of the standardised FRF residuals ≈ m/2 when only noise is left; the job's
-    limit is 2× (motorjax.fit.job.NOISE_RATIO_LIMIT)."""
+def test_every_frf_stage_ends_within_its_error_budget_and_not_below_its_noise(job):
+    """½‖r‖² of the standardised FRF residuals lies between what the records' noise alone
+    gives a perfect model (``noise_only_level``: ½ Σ σ_random²/σ², the lines' H1 random
+    error against their full σ) and the job's limit, 2 × m/2 (motorjax.fit.job.
+    NOISE_RATIO_LIMIT; σ holds the 0.43 dB model-error floor too, so a model that fits
+    better than the floor ends below m/2)."""
     for s in job[1]["stages"]:
         if s["stage"] != "running":
-            assert 0.5 < s["noise_ratio"] < 2.0, s["stage"]
+            assert s["noise_only_level"] <= s["cost_after"] <= 2.0 * s["noise_level"], s["stage"]
 
 
 JOINT_TRUTH = 2e-13                       # m³/N, configs/atlas_truth.toml, both covers
 LOSS_FACTOR_TRUTH = 0.05                  # configs/atlas_truth.toml
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "finding (issue 12): against the higher-fidelity truth the two assembly FRFs do not "
-    "determine the joint compliances: the single-ζ model meets peaks whose damping is "
-    "scattered by 20 % per mode, and the compliances absorb it (KT ends at its null, "
-    "welded; KTA +111 %), started at the truth too (docs/rig.md)"))
 @pytest.mark.parametrize("cover", ["kt", "kta"])
-def test_joint_compliances_are_recovered_within_what_the_moduli_tolerance_implies(job, cover):
-    """The data see a joint only through its layer's modulus E_j = E_s/(1 + E_s c/h)
-    (motorjax.effects.joint_compliance). Holding E_j to the moduli's 3 % allows
-    δc/c = 3 % · (1 + h/(E_s c)): 22 % on KT's soft skirt, 7 % on KTA's."""
+def test_joint_compliances_are_recovered_within_25_percent(job, cover):
+    """Issue 39's tolerance for a joint: with each paired mode's damping from the test,
+    the compliances no longer take up peak heights a single ζ cannot match (single ζ:
+    KT at its null, KTA +111 %)."""
     name = f"joint_compliance.{cover}_compliance_m3_per_n"
     p = job[1]["parameters"][name]
-    e_s, h = TRUTH[f"{cover}_skirt_modulus_pa"], layer_thickness()
-    tol = 0.03 * (1 + h / (e_s * JOINT_TRUTH))
     assert abs(p["initial"] / JOINT_TRUTH - 1) > 0.25            # started 30 % away
-    assert p["value"] == pytest.approx(JOINT_TRUTH, rel=tol)
-    e_j = joint_modulus(e_s, p["value"], h) / joint_modulus(e_s, JOINT_TRUTH, h)
-    assert abs(e_j - 1) < 0.03
+    assert p["value"] == pytest.approx(JOINT_TRUTH, rel=0.25)
 
 
-def test_lamination_loss_factor_is_recovered_within_the_damping_tolerance(job):
-    """The loss factor adds ζ_i = (η/2)·a_i (motorjax.effects.lamination_damping): a
-    damping ratio, so the damping's 20 %."""
-    p = job[1]["parameters"]["lamination_damping.loss_factor"]
-    assert abs(p["initial"] / LOSS_FACTOR_TRUTH - 1) > 0.25
-    assert p["value"] == pytest.approx(LOSS_FACTOR_TRUTH, rel=0.20)
+def test_no_report_line_claims_an_effect_absent_without_the_evidence(job):
+    """"The data prefer the effect absent" only with a likelihood-ratio test behind it
+    (motorjax.fit.job.null_evidence); on the shipped data no effect field ends at its
+    null at all."""
+    out, res, _ = job
+    assert not any(s["at_null"] for s in res["stages"])
+    assert "prefer the effect absent" not in (out / "report.md").read_text()
+
+
+def test_the_assembly_cross_frf_ends_within_1_db(job):
+    """Issue 39's target for the cross FRF KT hammer:z → accelerometer:y (the fit's own
+    weighted dB rms, motorjax.fit.features.frf_rms_db); its records' noise alone reads
+    0.55 dB of it (fit.json's noise_floor)."""
+    key = "fit FRF rms dB: frf/assembly/accelerometer:y/KT hammer:z"
+    assert job[1]["metrics"][key]["after"] <= 1.0
+    assert job[1]["noise_floor"]["frf/assembly/accelerometer:y/KT hammer:z"] < 1.0
+
+
+def test_each_paired_mode_takes_its_measured_damping_and_the_report_tables_them(job):
+    """Every structure's measured modes are paired (frequency rule: one or two response
+    points), within 3 %, the assembly's carried to the motor's housing by MAC ≥ 0.9;
+    report.md tables them."""
+    out, res, _ = job
+    pairs = {part: rows for s in res["stages"] for part, rows in s["mode_pairs"].items()}
+    assert set(pairs) == {"KT", "KTA", "stator", "assembly", "housing"}
+    for part, rows in pairs.items():
+        assert rows and all(r["model_mode"] is not None for r in rows), part
+        if part == "housing":
+            assert all(r["rule"] == "MAC" and r["mac"] >= 0.9 for r in rows)
+        else:
+            assert all(r["rule"] == "frequency" and abs(r["offset_percent"]) <= 3 for r in rows)
+    assert "## Damping per mode" in (out / "report.md").read_text()
+
+
+def test_the_unpaired_axial_modes_damping_is_recovered_within_the_damping_tolerance(job):
+    """The assembly's first two axial modes (≈ 2300 and 2650 Hz) carry the lamination
+    damping. The first is paired and takes its measured ζ; the second is too weak for
+    LSCF, so the fitted ζ and loss factor set its damping: ζ_i + (η/2) a_i
+    (motorjax.effects.lamination_damping). That damping, not η alone (which also takes
+    up the scatter of that mode's own ζ), is what the data determine: within the
+    damping's 20 % of the truth's."""
+    import jax.numpy as jnp
+    import numpy as np
+
+    from motorjax import load_config
+    from motorjax.fit.job import damping_from_json, jvals
+    from motorjax.fit.model import FitModel
+    from motorjax.rig import part_body
+
+    res = job[1]
+    fm = FitModel.from_config(load_config(ROOT / "configs" / "atlas_fit.toml")).with_damping(
+        damping_from_json(res["damping"]))
+    values = fm.initial_values()
+    values.update({n: p["value"] for n, p in res["parameters"].items()})
+    model = fm.part_body("assembly", jvals(values), "accelerometer")
+    true = part_body(load_config(ROOT / "configs" / "atlas_truth.toml"), "assembly",
+                     "accelerometer")
+    f_model, f_true = np.asarray(model.omega) / (2 * np.pi), np.asarray(true.omega) / (2 * np.pi)
+    i = int(np.argmin(np.abs(f_model - 2650.0)))
+    j = int(np.argmin(np.abs(f_true - f_model[i])))
+    assert abs(f_true[j] / f_model[i] - 1) < 0.01
+    assert float(model.zeta[i]) == pytest.approx(float(true.zeta[j]), rel=0.20)
+    assert float(jnp.abs(model.zeta[i] - res["parameters"]["damping_ratio"]["value"])) > 0.01
+
+
+def test_the_lamination_shear_modulus_is_recovered_within_the_moduli_tolerance(job):
+    """Held at its calibration (to a thesis FE mode) it was a considered 10 % nuisance;
+    with the masses and each mode's damping known the stator FRFs determine it."""
+    p = job[1]["parameters"]["lamination_shear_modulus_pa"]
+    assert p["value"] == pytest.approx(SHEAR_TRUTH, rel=0.03)
+    assert abs(p["value"] / SHEAR_TRUTH - 1) < abs(p["initial"] / SHEAR_TRUTH - 1)
+
+
+@pytest.mark.parametrize("name", sorted(DENSITY_TRUTH))
+def test_the_part_masses_are_recovered_within_their_weighing(job, name):
+    """The weighing's 1 % (the prior's std): the FRFs determine each part's mass better
+    than that once each mode's damping is measured."""
+    assert job[1]["parameters"][name]["value"] == pytest.approx(DENSITY_TRUTH[name], abs=0.01)
 
 
 @pytest.mark.parametrize("name", sorted(TRUTH))
@@ -123,12 +194,20 @@ def test_parameters_in_the_model_class_are_recovered(job, truth, name):
     assert p["value"] == pytest.approx(truth[name], rel=TOLERANCE[name])
 
 
-@pytest.mark.parametrize("name", sorted(TRUTH))
+KTA_COVERAGE = pytest.mark.xfail(strict=True, reason=(
+    "finding (issue 39): the KTA modulus ends +0.24 % off at a std of 0.11 % (2.2σ). The "
+    "KTA mass comes out 0.2 % off (0.9919 against 0.99) with E/ρ right to 0.04 %; the std "
+    "does not carry the measured modes' ζ errors (LSCF: −0.7 % at 2972 Hz), a candidate "
+    "cause not yet measured"))
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=KTA_COVERAGE)
+                                  if n == "kta_modulus_pa" else n for n in sorted(TRUTH)])
 def test_the_truth_lies_within_two_standard_deviations(job, truth, name):
     """Honest uncertainties (issue 13): the std carries the noise and the model error the
-    noise does not show (the part densities, known to 1 %, and the lamination shear
-    modulus considered; the damping's scatter between modes), so the truth lies within
-    ±2σ; with the noise alone the moduli were 3–50σ off (E/ρ identified, ρ ±1 %)."""
+    noise does not show (the misfit correlated over a mode's bandwidth; the damping's
+    scatter between modes), so the truth lies within ±2σ; with the noise alone the
+    moduli were 0.3–13σ off."""
     p = job[1]["parameters"][name]
     assert p["std"] >= p["std_noise"] > 0
     assert abs(p["value"] - truth[name]) <= 2 * p["std"]

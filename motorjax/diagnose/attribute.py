@@ -102,8 +102,8 @@ def gap_of(fm, data, values: dict, base: list[BaseStage], averages: int,
 
 
 def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, averages: int,
-          max_iterations: int, progress=lambda m: None, start: dict | None = None
-          ) -> tuple[dict, FitModel, str]:
+          max_iterations: int, progress=lambda m: None, start: dict | None = None,
+          damping: dict | None = None) -> tuple[dict, FitModel, str]:
     """(values, FitModel, the start kept) after refitting with the candidate's effect
     (module docstring), its parameters started at ``start`` (default: the screen's step).
 
@@ -113,9 +113,9 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
     Levenberg–Marquardt on the diagnosis' running features (the defect lines
     included, which the job does not fit), from :data:`BASE_START` and from
     :data:`JOB_START`, ``max_iterations`` each at the job's tolerance, the lower cost
-    kept."""
+    kept. ``damping``: the base fit's measured modes, which the refit keeps."""
     cfg_c = with_effect(cfg, screened.effect)
-    fm = FitModel.from_config(cfg_c)
+    fm = FitModel.from_config(cfg_c).with_damping(damping or {})
     job = cfg.fit or FitSettings()
     effect_stage = fitting_stage(screened.effect)
     order = [b.name for b in base]
@@ -137,7 +137,8 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
         settings = dataclasses.replace(job, free=tuple(free),
                                        initial=dict(vals), max_iterations=max_iterations)
         res = fit(cfg_c, data, settings=settings, progress=lambda m: progress(
-            f"refit {screened.effect}: {m}"))
+            f"refit {screened.effect}: {m}"), damping=damping)
+        fm = fm.with_damping(res.mode_damping())
         vals.update({n: p["value"] for n, p in res.parameters.items()})
         return vals, fm, BASE_START
     fixed = jvals({k: v for k, v in vals.items() if k not in free})

@@ -2,8 +2,9 @@
 
 The diagnosis works on the residuals the updating job minimises, one block per record:
 
-* an FRF record: the ln-magnitude residual of each line 100–3200 Hz divided by its
-  standard error (model-error floor and H1 random error, :mod:`motorjax.fit.features`),
+* an FRF record: the ln-magnitude residual of each line 100–3200 Hz with coherent
+  signal divided by its standard error (model-error floor and H1 random error,
+  :mod:`motorjax.fit.features`),
   the model seen through the hammer test's exponential window;
 * a spectrum record: each feature's level error over the 1 dB level weight (orders
   1X–19X, sidebands, resonance bands, the overall level, **and the bearing defect lines**
@@ -24,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from motorjax.fit.features import FRF_BAND_HZ, defect_lines_hz
+from motorjax.fit.features import defect_lines_hz, informative_lines
 from motorjax.fit.job import (LEVEL_SIGMA_DB, SPACING_SIGMA_HZ, STAGES, RunningTarget,
                               fit_spectra, frf_pairs, frf_stage_residual, running_residual,
                               running_stage_residual)
@@ -63,7 +64,7 @@ def blocks(fm, data, values: dict, role: str, averages: int) -> list[Block]:
         r = np.asarray(frf_stage_residual(fm, [(rec, coh)], [], values, averages,
                                           data.exponential_window_s)(np.zeros(0)))
         f = np.asarray(rec.x)
-        band = (f >= FRF_BAND_HZ[0]) & (f <= FRF_BAND_HZ[1])
+        band = informative_lines(coh.data, f, averages)          # the lines r holds
         h = np.asarray(fm.hammer_frf(rec, values, data.exponential_window_s))
         err = 20 * np.log10(np.abs(h[band]) / np.abs(np.asarray(rec.data)[band]))
         out.append(Block(rec.id, role, "frf", rec.part, None, tuple(map(float, f[band])), r,

@@ -82,7 +82,7 @@ from motorjax.diagnose.localize import localize, mode_features, residual_map
 from motorjax.diagnose.profile import PROFILE_LEVEL, profile
 from motorjax.diagnose.screen import Screen, base_stages, screen_all
 from motorjax.effects import NAMES, with_effect
-from motorjax.fit.job import FitError, fit, frf_pairs
+from motorjax.fit.job import FitError, damping_from_json, fit, frf_pairs
 from motorjax.fit.model import FitModel
 from motorjax.fit.settings import FitSettings
 from motorjax.io import FIT, HAMMER_PARTS, HELDOUT
@@ -193,6 +193,7 @@ def _step(cfg, data, names: list, rule: str, out: Path | None, resume: bool, pro
         save()
     base_fit = state["base"]
     fm, values = base_point(cfg, base_fit)
+    damping = fm.damping
     averages = settings.frf_averages
     progress("base point: stage Jacobians and the gap")
     t0 = time.perf_counter()
@@ -207,7 +208,7 @@ def _step(cfg, data, names: list, rule: str, out: Path | None, resume: bool, pro
     if todo:
         progress(f"screening {', '.join(todo)} (one model with them all, at their null)")
         t0 = time.perf_counter()
-        for s in screen_all(cfg, data, values, base, todo, averages):
+        for s in screen_all(cfg, data, values, base, todo, averages, damping):
             state["screens"][s.effect] = s.to_json()
         seconds[f"screen:{'+'.join(todo)}"] = time.perf_counter() - t0
         save()
@@ -218,7 +219,8 @@ def _step(cfg, data, names: list, rule: str, out: Path | None, resume: bool, pro
             progress(f"profiling {s['effect']} along its screen step")
             t0 = time.perf_counter()
             state["profiles"][s["effect"]] = profile(cfg, data, values, base,
-                                                     Screen.from_json(s), averages).to_json()
+                                                     Screen.from_json(s), averages,
+                                                     damping).to_json()
             seconds[f"profile:{s['effect']}"] = time.perf_counter() - t0
             save()
     profiles = {e: p for e, p in state["profiles"].items() if e in names}
@@ -235,7 +237,8 @@ def _step(cfg, data, names: list, rule: str, out: Path | None, resume: bool, pro
         t0 = time.perf_counter()
         try:
             vals, fm_c, kept = refit(cfg, data, values, base, sc, averages,
-                                     REFIT_ITERATIONS, progress, start=start)
+                                     REFIT_ITERATIONS, progress, start=start,
+                                     damping=damping)
         except FitError as exc:             # e.g. no records of the stage that fits it
             state["refits"][s["effect"]] = {"error": str(exc), "start": start, "from": None}
         else:
@@ -277,9 +280,10 @@ def _step(cfg, data, names: list, rule: str, out: Path | None, resume: bool, pro
 
 
 def base_point(cfg, base_fit: dict) -> tuple:
-    """(the config's FitModel, every parameter's value at the base fit): the initial
-    values, with the fitted ones (``base_fit``, a saved ``FitResult.to_json()``) over them."""
-    fm = FitModel.from_config(cfg)
+    """(the config's FitModel with the base fit's measured modes, every parameter's value
+    at the base fit): the initial values, with the fitted ones (``base_fit``, a saved
+    ``FitResult.to_json()``) over them."""
+    fm = FitModel.from_config(cfg).with_damping(damping_from_json(base_fit.get("damping")))
     values = fm.initial_values()
     values.update({n: p["value"] for n, p in base_fit["parameters"].items()})
     return fm, values

@@ -89,11 +89,12 @@ def largest_on_scale(decrease, t_max: float, factor: float = PROFILE_FACTOR,
     return seen
 
 
-def profile(cfg, data, values: dict, base: list, screened, averages: int) -> Profile:
+def profile(cfg, data, values: dict, base: list, screened, averages: int,
+            damping: dict | None = None) -> Profile:
     """D(t) along ``screened``'s step (a :class:`~motorjax.diagnose.screen.Screen`) at
     the fitted ``values`` (module docstring)."""
     names, specs, theta0, acting = candidate_residuals(cfg, data, values, base,
-                                                       [screened.effect], averages)
+                                                       [screened.effect], averages, damping)
     acting = [(b, r_of) for b, r_of, _ in acting]
     step = np.asarray([screened.step[n] for n in names])
     lo = np.asarray([min(p.lo, t0) for p, t0 in zip(specs, theta0)])

@@ -152,7 +152,8 @@ def with_effects(cfg, effects):
     return cfg
 
 
-def candidate_residuals(cfg, data, values: dict, base: list, effects, averages: int):
+def candidate_residuals(cfg, data, values: dict, base: list, effects, averages: int,
+                        damping: dict | None = None):
     """(names, specs, θ₀, [(stage, r(θ), columns)]) of one model: the model class with
     every effect of ``effects`` added at its null values. θ is all their screened
     parameters, in order; r(θ) is the residual of a stage some of them act on, the
@@ -160,10 +161,12 @@ def candidate_residuals(cfg, data, values: dict, base: list, effects, averages: 
     of θ of the effects that act on it. An effect at its null leaves the model as it
     is, so r(θ₀) is the base fit's residual, and r along the columns of one effect,
     the others at their null, is that effect's alone: the candidates share one model,
-    one compiled residual and one forward pass per stage."""
+    one compiled residual and one forward pass per stage. ``damping``: the base fit's
+    measured modes (:meth:`motorjax.fit.FitResult.mode_damping`), which every candidate
+    model keeps."""
     effects = tuple(effects)
     names = tuple(n for e in effects for n in screened_names(e))
-    fm = FitModel.from_config(with_effects(cfg, effects))
+    fm = FitModel.from_config(with_effects(cfg, effects)).with_damping(damping or {})
     specs = [PARAMETERS[n] for n in names]
     theta0 = np.asarray([p.read(fm.cfg) for p in specs])
     out = []
@@ -183,7 +186,8 @@ def candidate_residuals(cfg, data, values: dict, base: list, effects, averages: 
     return names, specs, theta0, out
 
 
-def effect_columns(cfg, data, values: dict, base: list, effects, averages: int) -> tuple:
+def effect_columns(cfg, data, values: dict, base: list, effects, averages: int,
+                   damping: dict | None = None) -> tuple:
     """(names, specs, θ₀, [(stage, r₀, columns, J_θ)], secant, chord) for the screen of
     ``effects`` together (:func:`candidate_residuals`): per stage, r₀, the indices of
     θ that act on it and their columns, each the derivative, or the secant where the
@@ -192,7 +196,7 @@ def effect_columns(cfg, data, values: dict, base: list, effects, averages: int) 
     forward-mode Jacobian per stage, its primal r₀ with it, and one residual per field
     for its secant."""
     names, specs, theta0, acting = candidate_residuals(cfg, data, values, base, effects,
-                                                       averages)
+                                                       averages, damping)
     delta = SECANT_STEP * np.asarray([p.hi for p in specs])
     stages, secant, chord = [], set(), set()
     for b, r_of, cols in acting:
@@ -216,13 +220,14 @@ def effect_columns(cfg, data, values: dict, base: list, effects, averages: int) 
     return names, specs, theta0, stages, secant - chord, chord
 
 
-def screen_all(cfg, data, values: dict, base: list, effects, averages: int) -> list:
+def screen_all(cfg, data, values: dict, base: list, effects, averages: int,
+               damping: dict | None = None) -> list:
     """The score test (:class:`Screen`) of each of ``effects`` (none in ``cfg``'s model
     class) at the fitted ``values`` (module docstring), from one model that has them
     all (:func:`effect_columns`). Each effect's statistic uses its own columns only,
     the others at their null: the same test as screening it alone."""
     names, specs, theta0, stages, secant, chord = effect_columns(cfg, data, values, base,
-                                                                 effects, averages)
+                                                                 effects, averages, damping)
     delta = SECANT_STEP * np.asarray([p.hi for p in specs])
     # within the field's admissible range: θ₀ + θ ∈ [lo, hi]; a field whose range starts
     # at its null (log transform, motorjax.parameters) or that enters quadratically (the

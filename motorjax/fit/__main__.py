@@ -74,21 +74,23 @@ def write_outputs(out: Path, result, cfg, data, log) -> None:
     from motorjax.io import FIT, HAMMER_PARTS
     from motorjax.fit.model import FitModel
 
-    fm = FitModel.from_config(cfg)
+    start = FitModel.from_config(cfg)                   # the model before the fit
+    fitted = start.with_damping(result.mode_damping())  # its measured modes' ζ after it
     before = {k: jnp.asarray(v["initial"]) for k, v in result.parameters.items()}
     after = {k: jnp.asarray(v["value"]) for k, v in result.parameters.items()}
     curves, coherence = [], {}
     for rec, coh in frf_pairs(data, HAMMER_PARTS, FIT):
         coherence[rec.id] = coh.data
         hs = [np.asarray(fm.hammer_frf(rec, v, data.exponential_window_s))
-              for v in (before, after)]
+              for fm, v in ((start, before), (fitted, after))]
         curves.append((rec.id, rec.x, rec.data, *hs))
     if curves:
         atomic_write_bytes(out / "frf_overlay.png", report.frf_overlay_png(curves))
     s1 = spectrum_record(data, RUNNING_RPM, FIT)
     if s1 is not None:
         target = RunningTarget.from_record(s1)
-        spectra = [np.asarray(model_features(fm, v, target)[2][1]) for v in (before, after)]
+        spectra = [np.asarray(model_features(fm, v, target)[2][1])
+                   for fm, v in ((start, before), (fitted, after))]
         atomic_write_bytes(out / "spectrum_overlay.png",
                            report.spectrum_overlay_png(s1.x, s1.data, *spectra, s1.rpm))
     atomic_write_bytes(out / "report.md",

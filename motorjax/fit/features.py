@@ -23,9 +23,13 @@ FRFs: ln-magnitude residuals over a band, each divided by its standard error
 
 the second term being the random error of |Ĥ1| from n_avg averages at coherence γ²
 (Bendat & Piersol, Random Data, 4th ed., 2010, Eq. 9.73), so antiresonances and noisy
-lines count little and a line with γ² = 0.1 (where the noise lifts |Ĥ1| by ~10 dB)
-carries 1/30 the weight of a clean one. The reported FRF metric is the √γ²-weighted
-RMS in dB.
+lines count little. γ² there is the true coherence, and the estimate γ̂² of n_avg
+averages is biased upward, E[γ̂²] ≈ γ² + (1 − γ²)²/n_avg (Bendat & Piersol, Sec. 9.3.3):
+a line with no coherent signal at all reads γ̂² ≈ 1/n_avg = 0.1, not 0. Each line's γ²
+is therefore the debiased estimate (:func:`debiased_coherence`), and a line whose γ̂²
+is at that floor carries no weight: its |Ĥ1| is the noise's (on the rig's cross FRF of
+the assembly, 100–500 Hz reads 20 dB above the noise-free truth at γ̂² ≈ 0.07).
+The reported FRF metric (:func:`frf_rms_db`) is the RMS in dB with the same weights.
 """
 
 from __future__ import annotations
@@ -113,23 +117,76 @@ def _band_log_error(h_model, h_measured, coherence, freq_hz, band):
                                          - np.log(np.abs(np.asarray(h_measured)[keep])))
 
 
-def frf_residuals(h_model, h_measured, coherence, freq_hz, band=FRF_BAND_HZ):
-    """√γ² · (ln|H_model| − ln|H_measured|) over the band (one per line)."""
-    g2, err = _band_log_error(h_model, h_measured, coherence, freq_hz, band)
-    return np.sqrt(np.clip(g2, 0.0, 1.0)) * err
+def debiased_coherence(coherence, averages: int) -> np.ndarray:
+    """The coherence γ² whose n-average estimate is expected to read ``coherence``:
+    the root in [0, 1] of γ̂² = γ² + (1 − γ²)²/n (the estimate's bias, Bendat & Piersol,
+    Random Data, 4th ed., 2010, Sec. 9.3.3), 0 where γ̂² ≤ 1/n (no coherent signal)."""
+    g = np.clip(np.asarray(coherence, dtype=float), 0.0, 1.0)
+    n = float(averages)
+    if n <= 1:
+        return g
+    b, c = n - 2.0, 1.0 - n * g          # x² + (n − 2) x + (1 − n γ̂²) = 0
+    return np.clip(0.5 * (-b + np.sqrt(b * b - 4.0 * c)), 0.0, 1.0)
+
+
+def frf_line_sigma(coherence, averages: int, sigma_model: float) -> np.ndarray:
+    """σ_i of each line's ln-magnitude residual (module docstring): the model-error floor
+    and the H1 random error at the debiased coherence; inf where it is 0."""
+    g2 = debiased_coherence(coherence, averages)
+    return np.where(g2 > 0, np.sqrt(sigma_model**2 + random_variance(coherence, averages)),
+                    np.inf)
+
+
+def informative_lines(coherence, freq_hz, averages: int, band=FRF_BAND_HZ) -> np.ndarray:
+    """Mask over the record's lines: in the band, with coherent signal (debiased γ² > 0)."""
+    f = np.asarray(freq_hz)
+    return (f >= band[0]) & (f <= band[1]) & (debiased_coherence(coherence, averages) > 0)
 
 
 def frf_standardised_residuals(h_model, h_measured, coherence, freq_hz, averages: int,
                                 sigma_model: float, band=FRF_BAND_HZ):
-    """(ln|H_model| − ln|H_measured|) / σ_i over the band (module docstring)."""
-    g2, err = _band_log_error(h_model, h_measured, coherence, freq_hz, band)
-    g2 = np.clip(g2, 1e-6, 1.0)
-    return err / np.sqrt(sigma_model**2 + (1.0 - g2) / (2.0 * averages * g2))
+    """(ln|H_model| − ln|H_measured|) / σ_i over the :func:`informative_lines` (module
+    docstring: a line without coherent signal says nothing about the model)."""
+    keep = informative_lines(coherence, freq_hz, averages, band)
+    g2 = np.asarray(coherence)[keep]
+    err = jnp.log(jnp.abs(jnp.asarray(h_model)[keep])) - np.log(np.abs(np.asarray(h_measured)[keep]))
+    return err / frf_line_sigma(g2, averages, sigma_model)
 
 
-def frf_rms_db(h_model, h_measured, coherence, freq_hz, band=FRF_BAND_HZ) -> float:
-    """Coherence-weighted RMS of 20 log10|H_model/H_measured| over the band [dB]."""
+def frf_rms_db(h_model, h_measured, coherence, freq_hz, averages: int, sigma_model: float,
+               band=FRF_BAND_HZ) -> float:
+    """RMS of 20 log10|H_model/H_measured| over the band [dB], each line weighted by
+    1/σ_i² (:func:`frf_line_sigma`): the fit's own residual, in dB."""
     g2, err = _band_log_error(h_model, h_measured, coherence, freq_hz, band)
-    w = np.sqrt(np.clip(g2, 0.0, 1.0))
-    r = np.asarray(w * err)
-    return float(20 / np.log(10) * np.sqrt(np.sum(r**2) / np.sum(w**2)))
+    w = frf_line_sigma(g2, averages, sigma_model) ** -2.0
+    return float(20 / np.log(10) * np.sqrt(np.sum(w * np.asarray(err) ** 2) / np.sum(w)))
+
+
+def frf_noise_rms_db(coherence, freq_hz, averages: int, sigma_model: float,
+                     band=FRF_BAND_HZ) -> float:
+    """What :func:`frf_rms_db` reads for a model without error, from the records' own
+    noise: the same weighted RMS of the H1 random error alone [dB]."""
+    f = np.asarray(freq_hz)
+    g2 = np.asarray(coherence)[(f >= band[0]) & (f <= band[1])]
+    sigma = frf_line_sigma(g2, averages, sigma_model)
+    w = sigma ** -2.0
+    return float(20 / np.log(10) * np.sqrt(np.sum(w * random_variance(g2, averages))
+                                            / np.sum(w)))
+
+
+def frf_noise_cost(coherence, freq_hz, averages: int, sigma_model: float,
+                   band=FRF_BAND_HZ) -> float:
+    """E[½‖r‖²] of a record's standardised residuals (:func:`frf_standardised_residuals`)
+    for a model without error: ½ Σ σ_random,i² / σ_i² over its informative lines."""
+    keep = informative_lines(coherence, freq_hz, averages, band)
+    g2 = np.asarray(coherence)[keep]
+    return float(0.5 * np.sum(random_variance(g2, averages)
+                              / frf_line_sigma(g2, averages, sigma_model) ** 2))
+
+
+def random_variance(coherence, averages: int) -> np.ndarray:
+    """The H1 random error's share of σ_i², (1 − γ²)/(2 n γ²) at the debiased γ² of each
+    line's measured ``coherence`` (module docstring); 0 where the line carries no
+    weight (no coherent signal)."""
+    g2 = debiased_coherence(coherence, averages)
+    return np.where(g2 > 0, (1.0 - g2) / (2.0 * averages * np.where(g2 > 0, g2, 1.0)), 0.0)

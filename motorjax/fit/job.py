@@ -20,13 +20,29 @@ see it and would let it drift to a bound).
 
 After each stage the values carry over. The uncertainty of a stage's parameters is the
 Gauss–Newton covariance C_u = s² (JᵀJ)⁻¹ with s² = ‖r‖²/(m − n) (the noise, scaled by
-the reduced χ²) plus two model-error terms the noise does not show, both in an FRF
-stage's fit.json entry under ``model_error``:
+the reduced χ², at least 1 in an FRF stage) plus the model-error terms the noise does
+not show, in an FRF stage's fit.json entry under ``model_error``:
 
 * the consider covariance of the parameters held fixed but known only to a std
-  (``[fit.consider]``: the part densities, say; :func:`consider_covariance`);
+  (``[fit.consider]``; :func:`consider_covariance`);
 * for the one modal damping ratio, the standard error of a mean of the stage's
-  identified modes' damping (:func:`motorjax.fit.modal.mean_damping_error`).
+  identified modes' damping (:func:`motorjax.fit.modal.mean_damping_error`);
+* the misfit correlated along each record over a mode's bandwidth, which the
+  independent-line covariance cannot see (:func:`correlated_misfit_covariance`).
+
+With ``[fit] damping = "per_mode"`` (the default) each FRF stage first identifies its
+structures' modes (LSCF; a stage after the first also looks for stable poles at the
+model's visible modes, whose moduli the earlier stage fitted), and every model mode
+paired with one takes its measured ζ (:mod:`motorjax.fit.mode_damping`); the fitted
+``damping_ratio`` is then the unpaired modes'. After the assembly stage the motor's
+housing takes the assembly's measured modes, carried over by MAC.
+
+An effect's field that ends at the null end of its range is tested, not assumed: the
+stage is fitted again with the field held at its start value, and the likelihood ratio
+2 Δcost / s² against χ²₁ (95 %) says whether the data prefer the effect absent or do
+not determine it (:func:`null_evidence`). Parameters correlated beyond
+:data:`SPLIT_CORRELATION` are reported by the combination the data determine and the
+one they do not (:func:`determined_combinations`).
 
 Mapped to the physical parameters they give the standard deviations (``std``; the noise
 part alone is ``std_noise``) and correlations; |ρ| > 0.95 marks parameters the data
@@ -48,17 +64,21 @@ from motorjax.cli import atomic_write_bytes
 from motorjax.effects import NAMES, STRUCTURAL
 from motorjax.errors import InputError
 from motorjax.excitation import AMPLITUDE_KEYS
-from motorjax.fit.features import (frf_rms_db, frf_standardised_residuals, line_levels,
-                                   measured_spacing_hz, model_spacing_hz, noise_floor_power,
-                                   spectrum_features)
+from motorjax.fit.features import (frf_noise_cost, frf_noise_rms_db, frf_rms_db,
+                                   frf_standardised_residuals, informative_lines,
+                                   line_levels, measured_spacing_hz, model_spacing_hz,
+                                   noise_floor_power, spectrum_features)
+from motorjax.fit.mode_damping import (ModeDamping, housing_damping, measured_damping,
+                                       pairing_table, record_dofs, visible_model_modes)
 from motorjax.fit.modal import distinct_damping, mean_damping_error, median_damping, \
     record_modes
 from motorjax.fit.model import FitModel
+from motorjax.flexbody.nodes import ACCELEROMETER
 from motorjax.fit.search import multi_starts
 from motorjax.fit.optimise import LMState, NonFiniteError, compiled, levenberg_marquardt
 from motorjax.fit.settings import FitSettings
 from motorjax.io import COHERENCE, FIT, FRF, HAMMER_PARTS, MOTOR, ROLES, SPECTRUM
-from motorjax.parameters import MODULI, PARAMETERS, effect_of, internal_values, \
+from motorjax.parameters import DENSITY_SCALES, MODULI, PARAMETERS, effect_of, internal_values, \
     parameter_table
 from motorjax.simulate import record_lengths, static_equilibrium, steady_state
 
@@ -77,7 +97,8 @@ class Stage:
 
 JOINTS = ("joint_compliance.kt_compliance_m3_per_n", "joint_compliance.kta_compliance_m3_per_n")
 STAGES = (
-    Stage("components", (*MODULI, "damping_ratio"), ("sensor_mass",), ("KT", "KTA", "stator"),
+    Stage("components", (*MODULI, *DENSITY_SCALES, "damping_ratio"), ("sensor_mass",),
+          ("KT", "KTA", "stator"),
           MODULI),
     Stage("assembly", ("damping_ratio",), ("joint_compliance", "lamination_damping"),
           ("assembly",), JOINTS),
@@ -94,6 +115,8 @@ SPACING_SIGMA_HZ = 0.01       # the 2X sideband-spacing estimator's RMS error on
                               # 26 dB over the floor, 0.017 Hz at 17 dB: a weak pair's
                               # residual is up to 1.7x too large
 FRF_SIGMA_LN = 0.05           # model-error floor of an FRF ln-magnitude residual (≈ 0.43 dB)
+NULL_LR_LEVEL = 3.841         # χ²₁ at 95 %: an effect held at its start fits worse beyond it
+SPLIT_CORRELATION = 0.95      # |ρ| beyond it: the data determine a combination, not each one
 
 
 class FitError(InputError):
@@ -109,11 +132,23 @@ class FitResult:
     seconds: float
     stages: list = field(default_factory=list)
     messages: list = field(default_factory=list)
+    damping: dict = field(default_factory=dict)      # structure → ModeDamping.to_json()
+    noise_floor: dict = field(default_factory=dict)  # FRF metric of the records' noise alone
 
     def to_json(self) -> dict:
         return {"parameters": self.parameters, "metrics": self.metrics,
                 "converged": self.converged, "iterations": self.iterations,
-                "seconds": self.seconds, "stages": self.stages, "messages": self.messages}
+                "seconds": self.seconds, "stages": self.stages, "messages": self.messages,
+                "damping": self.damping, "noise_floor": self.noise_floor}
+
+    def mode_damping(self) -> dict:
+        """structure → :class:`ModeDamping` of the fit's measured modes (per_mode)."""
+        return damping_from_json(self.damping)
+
+
+def damping_from_json(d: dict) -> dict:
+    """structure → :class:`ModeDamping` from fit.json's ``damping``."""
+    return {k: ModeDamping.from_json(v) for k, v in (d or {}).items()}
 
 
 # ----------------------------------------------------------------------------- data
@@ -182,6 +217,132 @@ def stages_to_run(settings: FitSettings, data) -> list[tuple[int, Stage, list]]:
             raise FitError(f"fit.free has {free} but the measurement set {data.name!r} has "
                            f"{what} with role fit")
     return out
+
+
+# ------------------------------------------------------------------ per-mode damping
+
+def measured_modes(fm: FitModel, pairs, window_s) -> dict:
+    """{record or structure: [[f_Hz, ζ], ...]} of the stage's measured modes: the
+    structures' per-mode damping where the job identified it, else LSCF per record."""
+    parts = list(dict.fromkeys(rec.part for rec, _ in pairs))
+    if all(fm.damping.get(p) is not None for p in parts):
+        return {p: [[m.frequency_hz, m.damping_ratio] for m in fm.damping[p].modes]
+                for p in parts}
+    return {k: [[m.frequency_hz, m.damping_ratio] for m in ms]
+            for k, ms in record_modes(pairs, window_s).items()}
+
+
+def sensor_node(cfg) -> str:
+    """Where the accelerometer (and its mass) sits on the motor's housing."""
+    sensor = cfg.effects.get("sensor_mass")
+    return sensor.node if sensor is not None else ACCELEROMETER
+
+
+def identify_stage_modes(fm: FitModel, spec: Stage, data, values: dict,
+                         look_at_model: bool) -> dict:
+    """structure → :class:`ModeDamping` of the stage's parts not yet identified: LSCF on
+    their fit records; with ``look_at_model`` also at the model's visible modes at
+    ``values`` (an earlier stage fitted the moduli that set them)."""
+    pairs = [q for q in frf_pairs(data, spec.parts, FIT) if q[0].part not in fm.damping]
+    if not pairs:
+        return {}
+    near = None
+    if look_at_model:
+        v = jvals(values)
+        near = {rec.id: visible_model_modes(fm.part_body(rec.part, v, rec.response[0]),
+                                            record_dofs(rec)) for rec, _ in pairs}
+    return measured_damping(pairs, data.exponential_window_s, near)
+
+
+def with_housing_damping(fm: FitModel, values: dict) -> FitModel:
+    """``fm`` with the motor's housing taking the assembly's measured modes (by MAC,
+    :func:`motorjax.fit.mode_damping.housing_damping`) at ``values``; ``fm`` itself
+    without measured assembly modes."""
+    if "assembly" not in fm.damping:
+        return fm
+    v, node = jvals(values), sensor_node(fm.cfg)
+    bare = fm.with_damping({"housing": None})
+    carried = housing_damping(bare.part_body("assembly", v, node),
+                              bare.part_body("housing", v, node,
+                                             n_modes=fm.cfg.flexbody.n_modes),
+                              fm.damping["assembly"])
+    return fm.with_damping({"housing": carried})
+
+
+def mode_pairs(fm: FitModel, parts, values: dict) -> dict:
+    """structure → the pairs of its measured and model modes at ``values``
+    (:func:`motorjax.fit.mode_damping.pairing_table`), for fit.json and report.md."""
+    v, node = jvals(values), sensor_node(fm.cfg)
+    out = {}
+    for part in parts:
+        if fm.damping.get(part) is None:
+            continue
+        if part == "housing":
+            body = fm.part_body("housing", v, node, n_modes=fm.cfg.flexbody.n_modes)
+        else:
+            rec_node = fm.damping[part].modes[0].dofs[0][0] if fm.damping[part].modes and \
+                fm.damping[part].modes[0].dofs else node
+            body = fm.part_body(part, v, rec_node)
+        out[part] = pairing_table(body, fm.damping[part])
+    return out
+
+
+# ---------------------------------------------------------------- evidence, splits
+
+def null_evidence(stage: "StageProblem", free: list, u_best, cost_best: float, name: str,
+                  start_value: float, settings: FitSettings) -> dict:
+    """Whether the data prefer ``name`` (an effect field at its null end) absent: the
+    stage refitted with it held at ``start_value``, every other free parameter free,
+    from the optimum. The likelihood ratio LR = 2 (cost_held − cost_best) / s², s² the
+    reduced χ² at the optimum, at least 1 (the residuals are standardised; Wilks 1938),
+    against χ²₁ at 95 % (:data:`NULL_LR_LEVEL`)."""
+    i = free.index(name)
+    u_held = float(PARAMETERS[name].to_internal(start_value))
+    residual = stage.residual
+
+    def held(w):
+        return residual(jnp.concatenate([w[:i], jnp.atleast_1d(u_held), w[i:]]))
+
+    w0 = np.delete(np.asarray(u_best, dtype=float), i)
+    if w0.size:
+        cost_held = levenberg_marquardt(held, w0, max_iterations=settings.max_iterations,
+                                        tol=settings.tolerance)[0].cost
+    else:
+        r = np.asarray(held(jnp.zeros(0)))
+        cost_held = 0.5 * float(r @ r)
+    s2 = max(2.0 * cost_best / max(stage.n_data - len(free), 1), 1.0)
+    lr = 2.0 * (cost_held - cost_best) / s2
+    return {"held_at": start_value, "cost_held": cost_held, "cost_best": cost_best,
+            "likelihood_ratio": lr, "prefer_absent": bool(lr > NULL_LR_LEVEL)}
+
+
+def determined_combinations(free: list, values: dict, std: dict, corr) -> list[dict]:
+    """For each pair of free parameters correlated beyond :data:`SPLIT_CORRELATION`: the
+    combination of their logarithms the data determine and the one they do not, from
+    the 2 × 2 covariance of (ln p_i, ln p_j) = ρ (σ_i/p_i)(σ_j/p_j): its eigenvectors,
+    with their std (a relative std, as a fraction)."""
+    out = []
+    for i, a in enumerate(free):
+        for j in range(i + 1, len(free)):
+            b, rho = free[j], corr[i][j]
+            if rho is None or abs(rho) <= SPLIT_CORRELATION or std.get(a) is None or \
+                    std.get(b) is None:
+                continue
+            s = np.array([std[a] / abs(values[a]), std[b] / abs(values[b])])
+            cov = np.array([[s[0] ** 2, rho * s[0] * s[1]], [rho * s[0] * s[1], s[1] ** 2]])
+            lam, vec = np.linalg.eigh(cov)
+            combos = [{"ln_weights": {a: float(vec[0, k]), b: float(vec[1, k])},
+                       "std": float(np.sqrt(max(lam[k], 0.0)))} for k in (0, 1)]
+            out.append({"parameters": [a, b], "correlation": float(rho),
+                        "determined": combos[0], "undetermined": combos[1]})
+    return out
+
+
+def combination_text(c: dict) -> str:
+    """"ln a + 0.93 ln b" for a combination's weights, the first weight scaled to 1."""
+    (a, wa), (b, wb) = c["ln_weights"].items()
+    k = wb / wa if wa else np.inf
+    return f"ln {a} {'+' if k >= 0 else '−'} {abs(k):.2g} ln {b}"
 
 
 # ------------------------------------------------------------------------ residuals
@@ -331,14 +492,15 @@ def with_prior(residual, names, prior: dict):
 
 # -------------------------------------------------------------------------- metrics
 
-def metrics(fm: FitModel, values: dict, data) -> dict:
-    """Scalar measures of model–data agreement (fit and held-out records)."""
+def metrics(fm: FitModel, values: dict, data, averages: int) -> dict:
+    """Scalar measures of model–data agreement (fit and held-out records); an FRF's is
+    :func:`motorjax.fit.features.frf_rms_db` at ``averages`` hammer averages."""
     out = {}
     for role in ROLES:
         for rec, coh in frf_pairs(data, HAMMER_PARTS, role):
             h = fm.hammer_frf(rec, values, data.exponential_window_s)
             out[f"{role} FRF rms dB: {rec.id}"] = frf_rms_db(np.asarray(h), rec.data, coh.data,
-                                                            rec.x)
+                                                            rec.x, averages, FRF_SIGMA_LN)
     for rec in data.records:
         if rec.kind != SPECTRUM or rec.part != MOTOR:
             continue
@@ -362,6 +524,13 @@ def metrics(fm: FitModel, values: dict, data) -> dict:
 
 # ------------------------------------------------------------------------------ job
 
+def frf_noise_floor(data, averages: int) -> dict:
+    """record id → what its FRF metric reads for an error-free model: the records' own
+    random error (:func:`motorjax.fit.features.frf_noise_rms_db`)."""
+    return {rec.id: frf_noise_rms_db(coh.data, rec.x, averages, FRF_SIGMA_LN)
+            for role in ROLES for rec, coh in frf_pairs(data, HAMMER_PARTS, role)}
+
+
 def _du_dp(names, u) -> np.ndarray:
     """dp/du of each parameter's transform at u (central difference)."""
     h = 1e-6
@@ -370,14 +539,20 @@ def _du_dp(names, u) -> np.ndarray:
                        for i, n in enumerate(names)])
 
 
-def _covariance(j, r_cost, n_res, names, u, model_cov_u=None):
+def _covariance(j, r_cost, n_res, names, u, model_cov_u=None, calibrated: bool = False):
     """(std in physical units, correlation, std of the noise part alone) from the
     Gauss–Newton covariance s² (JᵀJ)⁺, s² = ‖r‖²/(m − n), plus the model-error covariance
     ``model_cov_u`` (internal variables; :func:`consider_covariance`,
-    :func:`motorjax.fit.modal.mean_damping_error`)."""
+    :func:`motorjax.fit.modal.mean_damping_error`). ``calibrated``: the residuals are
+    divided by their standard errors (the FRF stages), so s² only inflates the
+    covariance, s² = max(1, ‖r‖²/(m − n)): a fit below its error budget does not make
+    the parameters better known than the budget says (as the Particle Data Group's scale
+    factor S = max(1, √χ²_red), Review of Particle Physics, Introduction: averages)."""
     n = len(names)
     dof = max(n_res - n, 1)
     s2 = 2.0 * r_cost / dof
+    if calibrated:
+        s2 = max(s2, 1.0)
     cov_noise = s2 * np.linalg.pinv(j.T @ j)  # pseudo-inverse: a saturated (at-bound)
                                                # parameter has a zero column
     cov_u = cov_noise if model_cov_u is None else cov_noise + model_cov_u
@@ -390,6 +565,36 @@ def _covariance(j, r_cost, n_res, names, u, model_cov_u=None):
         corr = cov_p / np.outer(std, std)
         std_noise = np.sqrt(np.abs(np.diag(cov_noise))) * np.abs(d)
     return std, corr, std_noise
+
+
+def correlated_misfit_covariance(j, r, blocks) -> np.ndarray:
+    """The covariance of the fitted u that a misfit correlated along each record leaves:
+    the sandwich (JᵀJ)⁺ B (JᵀJ)⁺ with B = Σ_blocks Σ_|l|≤L (1 − |l|/(L+1)) Σ_i g_i g_{i+l}ᵀ,
+    g_i = r_i J_i, over each block of (lines, lag L) (Newey & West, Econometrica 55,
+    1987, 703). The FRF residuals' model error is smooth in frequency, not independent
+    from line to line, so the Gauss–Newton covariance, which counts each line as an
+    independent datum, understates it; the lag is a mode's half-power bandwidth in lines
+    (:func:`misfit_lag_lines`). Blocks after the last (the priors) count with lag 0."""
+    a = np.linalg.pinv(j.T @ j)
+    g = j * np.asarray(r)[:, None]
+    b, start = np.zeros((j.shape[1], j.shape[1])), 0
+    spans = list(blocks) + [(g.shape[0] - sum(n for n, _ in blocks), 0)]
+    for n, lag in spans:
+        gb = g[start:start + n]
+        start += n
+        b += gb.T @ gb
+        for lg in range(1, min(lag, n - 1) + 1):
+            c = gb[lg:].T @ gb[:-lg]
+            b += (1.0 - lg / (lag + 1.0)) * (c + c.T)
+    return a @ b @ a
+
+
+def misfit_lag_lines(measured: dict, step_hz: float) -> int:
+    """The lag of :func:`correlated_misfit_covariance`: the median half-power bandwidth
+    2 ζ_k f_k of the stage's measured modes ({key: [[f_Hz, ζ], ...]}) in lines of
+    ``step_hz``; 0 without measured modes."""
+    bw = [2.0 * z * f for ms in measured.values() for f, z in ms]
+    return int(round(float(np.median(bw)) / step_hz)) if bw else 0
 
 
 def consider_covariance(j, j_consider, std_consider_u) -> np.ndarray:
@@ -418,6 +623,8 @@ class StageProblem:
     consider_residual: object = None               # [u, θ] ↦ r, θ the considered ones
     consider_u: np.ndarray | None = None           # θ (internal variables)
     consider_std_u: np.ndarray | None = None       # their std (internal variables)
+    noise_only: float | None = None                # E[½‖r‖²] of the noise alone (FRF stages)
+    blocks: tuple = ()                             # (lines, misfit lag) per FRF record
     functions: tuple = field(init=False)           # compiled(residual), shared by the starts
 
     def __post_init__(self):
@@ -440,17 +647,16 @@ def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSe
         pairs = frf_pairs(data, spec.parts, FIT)
         fitted_before = {n for st in state["stages"] for n in st["free"]}
         if "damping_ratio" in free:
-            modes = record_modes(pairs, data.exponential_window_s)
-            search["measured_modes"] = {k: [[m.frequency_hz, m.damping_ratio] for m in ms]
-                                        for k, ms in modes.items()}
+            search["measured_modes"] = measured_modes(fm, pairs, data.exponential_window_s)
         if search_starts and "damping_ratio" in free and "damping_ratio" not in fitted_before:
-            zeta = median_damping(modes)
+            zeta = median_damping(search["measured_modes"])
             p = PARAMETERS["damping_ratio"]
             if zeta is not None and p.lo < zeta < p.hi:
                 values["damping_ratio"] = zeta
                 search["start_damping_ratio"] = zeta
                 progress(f"{spec.name}: damping start {zeta:.4g}, the median of "
-                         f"{sum(map(len, modes.values()))} modes identified (LSCF)")
+                         f"{sum(map(len, search['measured_modes'].values()))} modes identified "
+                         "(LSCF)")
         fixed = jvals({k: v for k, v in values.items() if k not in free})
         tau = data.exponential_window_s
         base = frf_stage_residual(fm, pairs, free, fixed, settings.frf_averages, tau)
@@ -467,6 +673,14 @@ def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSe
     problem = StageProblem(spec.name, with_prior(base, free, settings.prior), starts, n_data,
                            can_move, search)
     if spec.name != "running":
+        problem.noise_only = sum(frf_noise_cost(coh.data, rec.x, settings.frf_averages,
+                                                FRF_SIGMA_LN) for rec, coh in pairs)
+        measured = search.get("measured_modes") or measured_modes(fm, pairs,
+                                                                  data.exponential_window_s)
+        problem.blocks = tuple(
+            (int(informative_lines(coh.data, rec.x, settings.frf_averages).sum()),
+             misfit_lag_lines(measured, float(rec.x[1] - rec.x[0]))) for rec, coh in pairs)
+    if spec.name != "running":
         problem.consider = tuple(n for n in settings.consider if n not in free)
     if problem.consider:
         names = [*free, *problem.consider]
@@ -481,7 +695,7 @@ def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSe
     return problem
 
 
-def _stage_record(stage: StageProblem, free, state) -> dict:
+def _stage_record(fm: FitModel, stage: StageProblem, free, state, spec: Stage) -> dict:
     """The stage's entry in fit.json: the best start's result, its uncertainties and the
     noise-level test (module docstring)."""
     finals = [LMState.from_json(f) for f in state["finals"]]
@@ -508,7 +722,14 @@ def _stage_record(stage: StageProblem, free, state) -> dict:
         i = free.index("damping_ratio")
         model_cov[i, i] += (zeta_error / d[i]) ** 2
         model_error["damping_scatter"] = zeta_error
-    std, corr, std_noise = _covariance(jac, st.cost, jac.shape[0], free, u, model_cov)
+    if stage.blocks:
+        r = np.asarray(stage.functions[0](jnp.asarray(u)))
+        hac = correlated_misfit_covariance(jac, r, stage.blocks)
+        model_cov += hac
+        model_error["correlated_misfit"] = {n: float(np.sqrt(max(hac[i, i], 0.0)) * abs(d[i]))
+                                            for i, n in enumerate(free)}
+    std, corr, std_noise = _covariance(jac, st.cost, jac.shape[0], free, u, model_cov,
+                                       calibrated=stage.name != "running")
     at_bound = [n for n in free if PARAMETERS[n].at_bound(fitted[n])]
     # an effect's field at the lower end of a range that starts at its null value: the
     # data prefer the effect absent (a welded joint), a constrained minimum, not a failure
@@ -533,9 +754,14 @@ def _stage_record(stage: StageProblem, free, state) -> dict:
         # undefined correlations (a parameter the data do not see) stay null, not 0
         "correlation": [[float(c) if np.isfinite(c) else None for c in row] for row in corr],
         "n_residuals": stage.n_data, "noise_level": noise if calibrated else None,
+        "noise_only_level": stage.noise_only,
         "noise_ratio": ratio, "diagnosis": _misfit_diagnosis(stage, finals) if calibrated else None,
         "starts": [{"cost": f.cost, "iterations": f.iteration, "converged": f.converged}
-                   for f in finals], "best_start": k_best, "search": stage.search}
+                   for f in finals], "best_start": k_best, "search": stage.search,
+        "mode_pairs": mode_pairs(fm, ("housing",) if spec.name == "running" else spec.parts,
+                                 {**state["values"], **fitted}),
+        "splits": determined_combinations(free, fitted, dict(zip(free, std)), [
+            [float(c) if np.isfinite(c) else None for c in row] for row in corr])}
 
 
 def _misfit_diagnosis(stage: StageProblem, finals) -> str:
@@ -553,7 +779,7 @@ def _misfit_diagnosis(stage: StageProblem, finals) -> str:
 
 
 def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume: bool = False,
-        search: bool = True, progress=print) -> FitResult:
+        search: bool = True, progress=print, damping: dict | None = None) -> FitResult:
     """Update the model of ``cfg`` to the measurement set ``data`` (module docstring).
 
     search: False fits locally from the start values alone (no grid search, no
@@ -561,11 +787,16 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
     model-form floor from a start at a known truth.
     out_dir: where ``.checkpoint.json`` is written after every iteration (None: no
     checkpoints); resume: continue from that checkpoint.
+    damping: structure → :class:`ModeDamping` measured before (a refit keeps the modes
+    its base fit identified); the job identifies the others' (per_mode).
     """
     t0 = time.perf_counter()
     settings = settings or cfg.fit or FitSettings()
     plan = stages_to_run(settings, data)
     fm = FitModel.from_config(cfg)
+    per_mode = settings.damping == "per_mode"
+    if per_mode and damping:
+        fm = fm.with_damping(damping)
     initial = start_values(fm, settings)
     table = parameter_table(cfg.effects)
     for name in settings.free:
@@ -576,7 +807,8 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
         PARAMETERS[name].to_internal(initial[name])        # bounds check, clear error
     ckpt_path = Path(out_dir) / ".checkpoint.json" if out_dir is not None else None
     state = {"values": dict(initial), "stage": 0, "lm": None, "start": 0, "finals": [],
-             "stages": []}
+             "stages": [], "damping": {k: v.to_json() for k, v in fm.damping.items()
+                                       if v is not None}}
     if resume and ckpt_path is None:
         raise FitError("resume needs the output folder that holds the checkpoint")
     if resume and ckpt_path.exists():
@@ -585,10 +817,24 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
     elif resume:
         progress(f"no checkpoint {ckpt_path} (stopped before its first iteration): "
                  "starting from the beginning")
-    before = metrics(fm, jvals(initial), data)
+    fm = fm.with_damping(damping_from_json(state["damping"]))
+    before = metrics(FitModel.from_config(cfg), jvals(initial), data, settings.frf_averages)
     for i_stage, stage_spec, free in plan:
         if i_stage < state["stage"]:
             continue
+        if per_mode and stage_spec.name != "running":
+            found = identify_stage_modes(fm, stage_spec, data, state["values"],
+                                         look_at_model=bool(state["stages"]))
+            for part, md in found.items():
+                progress(f"{stage_spec.name}: {len(md.modes)} measured modes of {part} (LSCF, "
+                         f"paired by {md.rule}): " + ", ".join(
+                             f"{m.frequency_hz:.1f} Hz ζ {m.damping_ratio:.4f}" for m in md.modes))
+                state["damping"][part] = md.to_json()
+            fm = fm.with_damping(found)
+        if per_mode and stage_spec.name == "running":
+            fm = with_housing_damping(fm, state["values"])
+            if fm.damping.get("housing") is not None:
+                state["damping"]["housing"] = fm.damping["housing"].to_json()
         stage = _stage_problem(fm, stage_spec, free, state, data, settings, search, progress)
         stage_t0 = time.perf_counter()
 
@@ -621,15 +867,25 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
             state["start"], state["lm"] = state["start"] + 1, None
             if ckpt_path is not None:
                 atomic_write_bytes(ckpt_path, json.dumps(dict(state, stage=i_stage)).encode())
-        state["stages"].append(_stage_record(stage, free, state))
+        record = _stage_record(fm, stage, free, state, stage_spec)
         best = LMState.from_json(min(state["finals"], key=lambda f: f["cost"]))
+        for name in record["at_null"]:
+            progress(f"{stage_spec.name}: {name} ended at its null end: refitting with it held "
+                     f"at its start {initial[name]:.4g} {PARAMETERS[name].unit}")
+            record.setdefault("null_evidence", {})[name] = null_evidence(
+                stage, free, best.u, best.cost, name, initial[name], settings)
+        state["stages"].append(record)
         state["values"].update({n: float(PARAMETERS[n].to_physical(best.u[i]))
                                 for i, n in enumerate(free)})
         state["stage"], state["lm"], state["start"], state["finals"] = i_stage + 1, None, 0, []
         if ckpt_path is not None:
             atomic_write_bytes(ckpt_path, json.dumps(state).encode())
     final = {k: float(v) for k, v in state["values"].items()}
-    after = metrics(fm, jvals(final), data)
+    if per_mode:
+        fm = with_housing_damping(fm, final)
+        if fm.damping.get("housing") is not None:
+            state["damping"]["housing"] = fm.damping["housing"].to_json()
+    after = metrics(fm, jvals(final), data, settings.frf_averages)
     std_of, noise_of = {}, {}
     for s in state["stages"]:
         std_of.update(s["std"])
@@ -643,9 +899,18 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
             msgs.append(f"stage {s['stage']} did not converge: {s['reason']}")
         if s["at_bound"]:
             msgs.append(f"stage {s['stage']}: {s['at_bound']} ended at a bound")
-        if s["at_null"]:
-            msgs.append(f"stage {s['stage']}: {s['at_null']} ended at the effect's null end of its "
-                        "range: the data prefer the effect absent there")
+        for name, ev in s.get("null_evidence", {}).items():
+            held = f"held at its start {ev['held_at']:.4g} the stage fits " \
+                   f"{'worse' if ev['likelihood_ratio'] > 0 else 'as well'} (likelihood ratio " \
+                   f"{ev['likelihood_ratio']:.3g}, 95 % level {NULL_LR_LEVEL})"
+            msgs.append(f"stage {s['stage']}: {name} ended at the effect's null end of its range; "
+                        + (f"the data prefer the effect absent: {held}" if ev["prefer_absent"]
+                           else f"the data do not determine it: {held}"))
+        for sp in s.get("splits", []):
+            msgs.append(f"stage {s['stage']}: the data determine {combination_text(sp['determined'])}"
+                        f" (±{100 * sp['determined']['std']:.2g} %), not "
+                        f"{combination_text(sp['undetermined'])} "
+                        f"(±{100 * sp['undetermined']['std']:.2g} %; ρ = {sp['correlation']:+.3f})")
         if s.get("unseen"):
             msgs.append(f"stage {s['stage']}: the data do not determine {s['unseen']} (zero "
                         "sensitivity): their std and correlations are null")
@@ -657,4 +922,5 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
         s["noise_ratio"] is None or s["noise_ratio"] <= NOISE_RATIO_LIMIT) for s in state["stages"])
     return FitResult(params, {k: {"before": before[k], "after": after.get(k)} for k in before},
                      converged, sum(s["iterations"] for s in state["stages"]),
-                     time.perf_counter() - t0, state["stages"], msgs)
+                     time.perf_counter() - t0, state["stages"], msgs, state["damping"],
+                     frf_noise_floor(data, settings.frf_averages))

@@ -87,8 +87,8 @@ def record_modes(pairs, window_s: float | None) -> dict:
 
 
 def median_damping(modes: dict) -> float | None:
-    """The median identified damping ratio over all records' modes (None if none)."""
-    z = [m.damping_ratio for ms in modes.values() for m in ms]
+    """The median identified damping ratio over {record: [[f_Hz, ζ], ...]} (None if none)."""
+    z = [zeta for ms in modes.values() for _, zeta in ms]
     return float(np.median(z)) if z else None
 
 

@@ -11,6 +11,12 @@ Effects switched on in the config are part of the model class; their parameters
 (:data:`motorjax.effects.STRUCTURAL`) act through the housing and the parts; the
 others are re-applied to the motor at every evaluation, after the model's own
 parameters, in the order of :data:`motorjax.effects.NAMES`.
+
+``damping`` holds the measured modes per structure (``[fit] damping = "per_mode"``,
+:mod:`motorjax.fit.mode_damping`): a structure's paired modes take their measured ζ,
+the others the fitted ``damping_ratio`` (plus the effects' added damping). The motor's
+housing takes the assembly's (``"housing"``: the assembly's paired modes carried over
+by MAC, :func:`motorjax.fit.mode_damping.housing_damping`).
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ from motorjax.assemble import motor_from_config
 from motorjax.effects import NAMES, STRUCTURAL, EffectContext, apply_effects, on_structure, \
     part_moduli
 from motorjax.errors import InputError
+from motorjax.fit.mode_damping import with_measured_damping
 from motorjax.flexbody.housing import FEHousing, density_part, fe_housing, load_part
 from motorjax.flexbody.nodes import ACCELEROMETER
 from motorjax.io import HAMMER_PARTS
@@ -38,6 +45,11 @@ class FitModel:
     motor: MotorModel        # the config's motor without its non-structural effects
     fe: FEHousing
     parts: dict              # part → (ParametricFlexbody, E, ρ)
+    damping: dict = dataclasses.field(default_factory=dict)   # structure → ModeDamping
+
+    def with_damping(self, damping: dict) -> "FitModel":
+        """The same model with these structures' measured modes (``damping``) added."""
+        return dataclasses.replace(self, damping={**self.damping, **damping})
 
     @classmethod
     def from_config(cls, cfg) -> "FitModel":
@@ -101,7 +113,9 @@ class FitModel:
         mb = body.modal_body(e, self.densities(body, rho, values), jnp.full(n, zeta), n_modes=n,
                              suspension_hz=self.fe.suspension_hz,
                              suspension_zeta=self.fe.suspension_zeta)
-        return mb if response_node is None else on_structure(mb, effects, response_node)
+        if response_node is not None:
+            mb = on_structure(mb, effects, response_node)
+        return with_measured_damping(mb, self.damping.get(part))
 
     def motor_at(self, values: dict) -> MotorModel:
         """The motor with the given parameters replaced (the others as configured)."""

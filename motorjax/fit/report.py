@@ -34,6 +34,30 @@ def modal_table(curves, coherence: dict, window_s=None) -> list[str]:
     return lines + [""]
 
 
+def damping_table(stages) -> list[str]:
+    """The per-mode damping: each structure's measured modes (LSCF, window-corrected),
+    the model mode each one pairs with at the fitted values, by which rule, the pair's
+    frequency offset and MAC, and the ζ the model mode takes (motorjax.fit.mode_damping);
+    nothing under ``damping = "single"``."""
+    rows = [(part, row) for s in stages for part, table in s.get("mode_pairs", {}).items()
+            for row in table]
+    if not rows:
+        return []
+    lines = ["## Damping per mode (measured modes and the model modes they pair with)", "",
+             "Paired model modes take the measured ζ; the others keep the fitted "
+             "damping_ratio. The housing takes the assembly's by MAC at their shared nodes.", "",
+             "| structure | measured (Hz) | ζ measured | rule | model mode | model (Hz) | "
+             "offset (%) | MAC |", "|---|---|---|---|---|---|---|---|"]
+    for part, row in rows:
+        paired = row["model_mode"] is not None
+        lines.append(f"| {part} | {row['measured_hz']:.1f} | {row['damping_ratio']:.4f} | "
+                     f"{row['rule']} | {row['model_mode'] if paired else 'unpaired'} | "
+                     f"{_fmt(row['model_hz'])} | "
+                     f"{'–' if not paired else format(row['offset_percent'], '+.2f')} | "
+                     f"{_fmt(row['mac'])} |")
+    return lines + [""]
+
+
 def _fmt_hz(mode) -> str:
     return "–" if mode is None else f"{mode.frequency_hz:.0f}"
 
@@ -78,7 +102,8 @@ def markdown(result, data_name: str, config_source: str, curves=(), coherence=No
         elif not undefined:
             lines += [f"- {s['stage']}: all free parameters separable (max |ρ| = "
                       f"{np.nanmax(np.abs(corr - np.eye(len(corr)))) if len(corr) > 1 else 0:.2f})"]
-    lines += [""] + (modal_table(curves, coherence, window_s) if curves else [])
+    lines += [""] + damping_table(r.stages)
+    lines += modal_table(curves, coherence, window_s) if curves else []
     lines += ["## Metrics (model vs measured)", "", "| metric | before | after |", "|---|---|---|"]
     for k, v in r.metrics.items():
         lines.append(f"| {k} | {_fmt(v['before'])} | {_fmt(v['after'])} |")

@@ -5,6 +5,9 @@
     free = ["armature_modulus_pa", "damping_ratio", "unbalance_kg_m", ...]
     max_iterations = 25                     # per stage
     frf_averages = 10                       # averages behind each measured FRF (weights)
+    damping = "per_mode"                    # each paired mode's ζ from the test (EMA), the
+                                            # others the fitted damping_ratio; "single": one
+                                            # fitted ζ for every mode (motorjax.fit.mode_damping)
     [fit.initial]                           # start values in the parameter's unit
     armature_modulus_pa = 8.3e9             # (default: the config's own value)
     [fit.prior]                             # optional Gaussian priors: [mean, std]
@@ -23,6 +26,7 @@ from dataclasses import dataclass, field
 from motorjax.parameters import PARAMETERS
 from motorjax.schema import ConfigError
 
+DAMPING_MODELS = ("per_mode", "single")
 DEFAULT_FREE = ("armature_modulus_pa", "steel_modulus_pa", "damping_ratio", "unbalance_kg_m",
                 "tangential_6x_n", "tangential_12x_n", "tangential_18x_n", "radial_8x_n",
                 "radial_16x_n", "clearance_m")
@@ -38,13 +42,14 @@ class FitSettings:
     frf_averages: int = 10           # hammer averages behind the FRFs: their H1 random error
     prior: dict = field(default_factory=dict)   # name → (mean, std), free parameters only
     consider: dict = field(default_factory=dict)  # name → std, fixed parameters only
+    damping: str = "per_mode"        # "per_mode" | "single" (module docstring)
 
 
 def fit_settings_from_table(table, file: str) -> FitSettings:
     if not isinstance(table, dict):
         raise ConfigError(f"{file}: key 'fit' must be a table")
     known = {"data_dir", "free", "initial", "max_iterations", "tolerance", "frf_averages",
-             "prior", "consider"}
+             "prior", "consider", "damping"}
     for key in table:
         if key not in known:
             raise ConfigError(f"{file}: unknown key 'fit.{key}'; expected one of {sorted(known)}")
@@ -77,6 +82,10 @@ def fit_settings_from_table(table, file: str) -> FitSettings:
     if isinstance(n_avg, bool) or not isinstance(n_avg, int) or n_avg < 1:
         raise ConfigError(f"{file}: key 'fit.frf_averages': expected an integer >= 1 (the "
                           f"number of hammer averages behind each FRF), got {n_avg!r}")
+    damping = table.get("damping", "per_mode")
+    if damping not in DAMPING_MODELS:
+        raise ConfigError(f"{file}: key 'fit.damping': expected one of {list(DAMPING_MODELS)}, "
+                          f"got {damping!r}")
     prior = _parameter_table(table, "prior", file, free,
                              "a prior needs a free parameter; this one is not in fit.free")
     for name, ms in prior.items():
@@ -96,7 +105,7 @@ def fit_settings_from_table(table, file: str) -> FitSettings:
     return FitSettings(data_dir, tuple(free),
                        {k: float(v) for k, v in initial.items()}, n_it, float(tol), n_avg,
                        {k: (float(v[0]), float(v[1])) for k, v in prior.items()},
-                       {k: float(v) for k, v in consider.items()})
+                       {k: float(v) for k, v in consider.items()}, damping)
 
 
 def _parameter_table(table: dict, key: str, file: str, known, unknown: str) -> dict:
