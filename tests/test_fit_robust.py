@@ -52,10 +52,11 @@ def hard_case():
     elastic = f_truth > 2 * np.pi * 100
     first = np.argmin(np.where(elastic, f_truth, np.inf))
     offset = f_truth[first] / f_start[first] - 1
+    # one fitted ζ for every mode: the start search is what this case tests, and one ζ
+    # stands for the mean of the truth's ζ over the stator's modes in the FRF band (with
+    # damping per mode the fitted ζ is the unpaired modes' alone)
     settings = FitSettings(free=("armature_modulus_pa", "steel_modulus_pa", "damping_ratio"),
-                           initial=start, max_iterations=25)
-    # what one fitted ζ stands for: the mean of the truth's ζ over the stator's modes in
-    # the FRF band (as tests/test_fit_job.py)
+                           initial=start, max_iterations=25, damping="single")
     zeta = mean_damping(truth, ("stator",))
     return model, _hammer_set(truth, ("stator",)), settings, truth_fb, zeta, offset
 
