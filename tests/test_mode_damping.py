@@ -101,6 +101,7 @@ def test_one_model_mode_pairs_with_one_measured_mode_the_nearer():
     assert float(with_measured_damping(body, md).zeta[6]) == 0.04
 
 
+@pytest.mark.slow          # 16–23 s: the fast tier stays under 5 minutes
 def test_mac_pairing_on_a_roving_hammer_set_recovers_each_modes_damping(stator):
     """Four records of one response (the accelerometer) and roving hammer points on the
     armatures: the structure's shapes are the modes' LSFD residues, each measured mode
@@ -127,6 +128,7 @@ def test_mac_pairing_on_a_roving_hammer_set_recovers_each_modes_damping(stator):
     assert ModeDamping.from_json(md.to_json()) == md
 
 
+@pytest.mark.slow          # 16–23 s: the fast tier stays under 5 minutes
 def test_the_housing_takes_the_assembly_modes_damping_by_mac_across_the_seats_shift():
     """The motor housing's modes are the assembly's with the bearing seats: at their 16
     shared nodes each assembly mode has one housing counterpart (MAC ≥ 0.9), however far
