@@ -216,13 +216,13 @@ def heldout_agrees(row: dict) -> bool:
     updating job's test) before the refit and stays there after it, so they had no gap
     to shrink and the refit opens none; or there are none (the criterion decides alone).
 
-    The second case is rule R2 (bench/RESULTS.md). A shrink alone asked the held-out
-    records to confirm an effect they cannot see: a joint five times stiffer than the
-    stiffest machined one moves the fitted modes (the fit records' gap 4.5× → 1.6× the
-    noise level, ΔQBIC −22 700) and leaves the held-out ones at 1.24× before and 1.26×
-    after, which is noise; the verdict was "unexplained", although the gap it names as
-    real is not on the held-out records at all. A refit that raises a held-out gap at
-    the noise level above it (the large EM forces, 1.99× → 2.29×) is still rejected."""
+    The second case keeps the held-out records from vetoing an effect they cannot see:
+    a joint five times stiffer than the stiffest machined one moves the fitted modes
+    (the fit records' gap 4.5× → 1.6× the noise level, ΔQBIC −22 700) and leaves the
+    held-out ones at 1.24× before and 1.26× after, which is noise; a shrink alone would
+    call it "unexplained", although the gap it names is not on the held-out records at
+    all. A refit that raises a held-out gap at the noise level above it (the large EM
+    forces, 1.99× → 2.29×) is rejected."""
     before, after = row["heldout_before"], row["heldout_after"]
     if before is None or after is None:
         return True

@@ -10,15 +10,13 @@
    after, and the verdict (:mod:`motorjax.diagnose.attribute`). Which candidates are
    refitted is the ``rule`` (:data:`RULES`): ``"every"``, all of them (the brute force
    the screen is measured against); ``"top"``, the TOP best-screened whatever their
-   score and any other the gate below passes (:func:`chosen_for_refit`, rule R3 of
-   bench/RESULTS.md, in force); ``"sequential"``, one at a time in the order of the
-   gate's evidence, stopping after the first refit that explains the held-out records
-   as well as the fit records (:func:`motorjax.diagnose.attribute.explains_heldout`),
-   at most TOP (:func:`refit_order`). Replayed on the benchmark's validation sets 2
-   and 3 (bench/refit_rules.py) the sequential rule gave R3's verdict in all 56 cases
-   with 1.04 refits per case, a third of R3's; it was read off those sets, so R3 stays
-   in force until validation set 4 has judged it. The
-   TOP are refitted unconditionally under R3 because a class that
+   score and any other the gate below passes (:func:`chosen_for_refit`, the default);
+   ``"sequential"``, one at a time in the order of the gate's evidence, stopping after
+   the first refit that explains the held-out records as well as the fit records
+   (:func:`motorjax.diagnose.attribute.explains_heldout`), at most TOP
+   (:func:`refit_order`); it refits about a third as often as ``"top"`` for the same
+   verdicts on the benchmark's validation sets (docs/diagnosis.md). The
+   TOP are refitted unconditionally under ``"top"`` because a class that
    lacks an effect compensates for it at the base fit, and the score there can be
    blind to it: on the benchmark's large contact angle (bench/RESULTS.md) the contact
    angle screened 6.0, second of five and under the 29.3 its gate needs, and its refit
@@ -87,7 +85,7 @@ from motorjax.fit.model import FitModel
 from motorjax.fit.settings import FitSettings
 from motorjax.io import FIT, HAMMER_PARTS, HELDOUT
 
-TOP = 3                       # refitted after the screen (R3); the sequential rule: at most
+TOP = 3                       # refitted after the screen ("top"); the sequential rule: at most
 RULES = ("top", "sequential", "every")        # the refit rules (module docstring, step 4)
 RULE = "top"                  # in force
 SCREEN_LEVEL = 0.01           # the best screen is refitted if p < this / candidates

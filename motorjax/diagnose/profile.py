@@ -29,8 +29,8 @@ point of the effect alone lowers the cost at the fitted point. On the benchmark,
 the withheld values themselves: a 0.2 rad contact-angle change, D = −20 (−12 with the
 class's parameters moved to first order, by the base Jacobian's projection); the
 rotor's EM forces at 100 µm eccentricity, D = −17 (−9). A search along each field as
-well as along the step (one sweep of a coordinate pattern search) found no more in
-either case, and was dropped. The refit alone can tell those.
+well as along the step (one sweep of a coordinate pattern search) finds no more in
+either case, so the profile goes along the step alone; the refit alone can tell those.
 
 Cost: one residual per stage the effect acts on and per point, no Jacobian (a running
 candidate ≈ 2 s a point).

@@ -881,7 +881,7 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
         if ckpt_path is not None:
             atomic_write_bytes(ckpt_path, json.dumps(state).encode())
     final = {k: float(v) for k, v in state["values"].items()}
-    if per_mode:
+    if per_mode and fm.damping.get("housing") is None:    # no running stage carried it
         fm = with_housing_damping(fm, final)
         if fm.damping.get("housing") is not None:
             state["damping"]["housing"] = fm.damping["housing"].to_json()
