@@ -24,9 +24,12 @@ A case succeeds when every identifiable parameter meets its tolerance (:data:`TO
 moduli 3 %, damping 20 %, unbalance 5 %, EM amplitudes 10 %, joint compliances 25 %)
 and the assembly's cross FRF ends within 1 dB rms (:data:`CROSS_FRF_DB`). Reported per
 case: each parameter's error and its floor, converged, the cost over the noise level,
-time, and whether the truth lies within ±2σ. One JSON file per case in
+time, and whether the truth lies within ±2σ. Beside the two issue-39 targets, what the
+data allow: the cross FRF metric the model reads at the truth's values (a target below
+it is out of any fit's reach), and each joint's 2σ (relative), since a split the data
+do not determine cannot be recovered to 25 %. One JSON file per case in
 bench/results/fit_recovery/ (committed: the benchmark resumes where it stopped, in a
-later checkout too; a case file of another job version, without ``damping``, runs
+later checkout too; a case file of another job version, without ``truth_cross_frf_db``, runs
 again); the rig data in bench/out/fit_recovery/ (not committed).
 """
 
@@ -43,7 +46,9 @@ import numpy as np
 import motorjax as mj
 from motorjax.cli import atomic_write_bytes
 from motorjax.excitation import AMPLITUDE_KEYS
-from motorjax.fit.job import RUNNING_RPM, RunningTarget, fit, spectrum_record
+from motorjax.fit.job import (RUNNING_RPM, RunningTarget, damping_from_json, fit, jvals,
+                              metrics, spectrum_record)
+from motorjax.fit.model import FitModel
 from motorjax.io import FIT, read_set, write_set
 from motorjax.parameters import MODULI, PARAMETERS
 from motorjax.rig import RigSettings, mean_damping, measure
@@ -113,11 +118,25 @@ def within_2sigma(result, truth: dict, key: str = "std") -> dict:
             for n, p in result.parameters.items() if n in truth}
 
 
+def is_current(case: dict) -> bool:
+    """Whether a case file was written by this version of the benchmark."""
+    return "truth_cross_frf_db" in case["default"]
+
+
+def truth_reads(cfg_fit, result, truth: dict, data) -> float:
+    """The cross FRF metric of the model at the truth's values, with the fit's measured
+    modes: what a fit that found the truth would read on these data (noise and the
+    acquisition chain's bias, and the model-form error left at the truth)."""
+    fm = FitModel.from_config(cfg_fit).with_damping(damping_from_json(result.damping))
+    values = {n: truth[n] for n in result.parameters if n in truth}
+    return float(metrics(fm, jvals(values), data, cfg_fit.fit.frf_averages)[CROSS_FRF])
+
+
 def run_case(k: int, out: Path, scratch: Path, cfg_fit, base_cfg, truth_cfg, log) -> dict:
     path = out / f"case_{k:02d}.json"
     if path.exists():
         done = json.loads(path.read_text())
-        if "damping" in done["default"]:
+        if is_current(done):
             return done
     cfg, truth = draw_truth(k, base_cfg, truth_cfg)
     for f in ("kt_density_scale", "kta_density_scale", "stator_density_scale",
@@ -146,6 +165,7 @@ def run_case(k: int, out: Path, scratch: Path, cfg_fit, base_cfg, truth_cfg, log
                        "heldout": {k: v for k, v in res.metrics.items() if k.startswith("heldout")},
                        "cross_frf_db": res.metrics[CROSS_FRF]["after"],
                        "damping": res.damping,
+                       "truth_cross_frf_db": truth_reads(cfg_fit, res, truth, data),
                        "seconds": time.perf_counter() - t0}
         log(f"case {k} {label}: converged {res.converged}, {runs[label]['seconds']:.0f} s")
     record = {"case": k, "truth": truth, "identifiable": identifiable(data), "rig_seconds": t_rig,
@@ -185,7 +205,13 @@ def summarise(cases: list[dict]) -> dict:
     _, noise_only = coverage("within_2sigma_noise")
     same = [max(abs(c["default"]["values"][n] / c["floor"]["values"][n] - 1)
                 for n in c["identifiable"]) for c in cases]
+    reachable_frf = [c["case"] for c in cases if c["default"]["truth_cross_frf_db"] <= CROSS_FRF_DB]
+    determined = [c["case"] for c in cases
+                  if all(c["default"]["std"][j] and 2 * c["default"]["std"][j]
+                         <= TOLERANCE[j] * abs(c["default"]["values"][j]) for j in JOINTS)]
     return {"cases": len(cases), "tolerances": {n: TOLERANCE[n] for n in names},
+            "cases_where_the_truth_reads_within_the_cross_frf_target": reachable_frf,
+            "cases_where_both_joints_2sigma_within_25_percent": determined,
             "worst_floor_errors": floor, "rows": rows, "success_rate": ok / len(cases),
             "success_rate_by_parameter": per_parameter,
             "converged_rate": float(np.mean([c["default"]["converged"] for c in cases])),
@@ -204,9 +230,10 @@ def markdown(cases: list[dict], summary: dict) -> str:
     short = lambda n: n.replace("joint_compliance.", "").replace("_m3_per_n", "") \
         .replace("_modulus_pa", " E").replace("_n", "")  # noqa: E731
     head = ("| case | " + " | ".join(f"{short(n)} (±{100 * TOLERANCE[n]:.0f} %)" for n in names)
-            + f" | cross FRF dB (≤ {CROSS_FRF_DB:g}) | converged | cost / noise (components, "
+            + f" | cross FRF dB (≤ {CROSS_FRF_DB:g}) [the truth reads] | joints 2σ % (KT, KTA)"
+            " | converged | cost / noise (components, "
             "assembly) | time default / floor (s) | within 2σ | within tolerances |")
-    lines = [head, "|" + "---|" * (len(names) + 7)]
+    lines = [head, "|" + "---|" * (len(names) + 8)]
     for c, row in zip(cases, summary["rows"]):
         d, fl = c["default"], c["floor"]
         cells = [f"{100 * d['errors'][n]:+.1f} ({100 * fl['errors'][n]:+.1f})"
@@ -214,7 +241,10 @@ def markdown(cases: list[dict], summary: dict) -> str:
         cover = [v for n, v in d["within_2sigma"].items() if n in c["identifiable"] and v is not None]
         nr = d["noise_ratio"]
         lines.append(f"| {c['case']} | " + " | ".join(cells) +
-                     f" | {d['cross_frf_db']:.2f} | {d['converged']} | "
+                     f" | {d['cross_frf_db']:.2f} [{d['truth_cross_frf_db']:.2f}] | "
+                     + ", ".join(f"{200 * d['std'][j] / abs(d['values'][j]):.0f}"
+                                 if d['std'][j] else "–" for j in JOINTS)
+                     + f" | {d['converged']} | "
                      f"{nr.get('components', 0):.2f}, {nr.get('assembly', 0):.2f} | "
                      f"{d['seconds']:.0f} / {fl['seconds']:.0f} | {sum(cover)}/{len(cover)} | "
                      f"{'yes' if not row['miss'] else 'no: ' + ', '.join(row['miss'])} |")
@@ -268,6 +298,7 @@ def main():
         paths = [out / f"case_{k:02d}.json" for k in mine] if n_shards == 1 else \
             sorted(out.glob("case_*.json"))
         cases = [json.loads(p.read_text()) for p in paths]
+    cases = [c for c in cases if is_current(c)]     # another shard may still be running
     summary = summarise(cases)
     atomic_write_bytes(out / "summary.json", json.dumps(summary, indent=1).encode())
     print(json.dumps({k: v for k, v in summary.items() if k != "rows"}, indent=1))

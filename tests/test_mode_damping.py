@@ -101,6 +101,31 @@ def test_one_model_mode_pairs_with_one_measured_mode_the_nearer():
     assert float(with_measured_damping(body, md).zeta[6]) == 0.04
 
 
+def test_a_mode_whose_half_power_band_overlaps_a_visible_neighbours_stays_unpaired():
+    """Modes 2400 and 2500 Hz at ζ 0.03 overlap (72 + 75 Hz > 100 Hz apart): an LSCF
+    pole there (one merged pole, or a spurious one between them) is neither mode's, so
+    both keep their own ζ. At ζ 0.01 (24 + 25 Hz < 100 Hz) the same pole pairs; and a
+    neighbour invisible in the record (no shape there) does not count."""
+    from motorjax.flexbody.modal import ModalBody
+    w = 2 * np.pi * np.array([5.0] * 6 + [2400.0, 2500.0])
+    dofs = (("p", "x", "p", "x"),)
+    md = ModeDamping((MeasuredMode(2505.0, 0.004, dofs),))
+
+    def body(zeta, shape_of_first=1.0):
+        shapes = np.ones((1, 3, 8))
+        shapes[0, :, 6] = shape_of_first
+        return ModalBody(jnp.asarray(w), jnp.full(8, zeta), jnp.asarray(shapes),
+                         jnp.zeros((8, 3)), ("p",), tuple(f"m{i}" for i in range(8)))
+
+    overlapped = body(0.03)
+    assert not bool(pairing(overlapped, md)[1][0])
+    assert np.array_equal(np.asarray(with_measured_damping(overlapped, md).zeta),
+                          np.full(8, 0.03))
+    assert bool(pairing(body(0.01), md)[1][0])
+    assert float(with_measured_damping(body(0.01), md).zeta[7]) == 0.004
+    assert bool(pairing(body(0.03, shape_of_first=0.0), md)[1][0])
+
+
 @pytest.mark.slow          # 16–23 s: the fast tier stays under 5 minutes
 def test_mac_pairing_on_a_roving_hammer_set_recovers_each_modes_damping(stator):
     """Four records of one response (the accelerometer) and roving hammer points on the

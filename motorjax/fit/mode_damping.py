@@ -25,6 +25,10 @@ another re-pairs, as correlation tools re-pair each iteration):
   rig set.
 
 Each model mode pairs with one measured mode at most; the nearer in frequency wins.
+A pair holds only where its model mode is *separated*: no other model mode visible in
+the same records has a half-power band overlapping its own (:func:`_separated`). Two
+overlapping modes give LSCF one merged or one spurious pole, whose ζ is neither mode's;
+those modes keep the fitted ζ.
 """
 
 from __future__ import annotations
@@ -131,16 +135,13 @@ def pairing(body, damping: ModeDamping):
         score = jnp.where(elastic[None, :] & near & (mac_all >= damping.mac_min), -mac_all,
                           jnp.inf)
     else:
-        visible = []
-        for m in damping.modes:
-            peak = jnp.abs(jax.lax.stop_gradient(_dof_products(body, m.dofs))) / zeta[None, :]
-            peak = jnp.where(elastic[None, :], peak, 0.0)
-            visible.append(jnp.any(peak >= VISIBLE_SHARE * jnp.max(peak, axis=1, keepdims=True),
-                                   axis=0))
-        score = jnp.where(elastic[None, :] & near & jnp.stack(visible), offset, jnp.inf)
+        score = jnp.where(elastic[None, :] & near & _visible(body, damping, elastic), offset,
+                          jnp.inf)
     index = jnp.argmin(score, axis=1)
     best = jnp.take_along_axis(score, index[:, None], axis=1)[:, 0]
     paired = jnp.isfinite(best)
+    if damping.rtol is not None:                   # a test mode's pole: only where isolated
+        paired = paired & _separated(body, damping, index, elastic)
     # one measured mode per model mode: the nearer (or higher-MAC) keeps it
     same = (index[:, None] == index[None, :]) & paired[None, :]
     k = jnp.arange(index.shape[0])
@@ -150,6 +151,37 @@ def pairing(body, damping: ModeDamping):
     if damping.shape_dofs is not None:
         mac = jnp.take_along_axis(mac_all, index[:, None], axis=1)[:, 0]
     return index, paired, mac
+
+
+def _separated(body, damping: ModeDamping, index, elastic) -> jax.Array:
+    """(K,) whether each measured mode's model mode i is separated from every other
+    elastic model mode j visible in the mode's records: their half-power bands do not
+    overlap, |f_i − f_j| ≥ ζ_i f_i + ζ_j f_j (a modal overlap factor below 1: Ewins,
+    Modal Testing, 2000, Sec. 4.3; ζ the model's own, before any measured ζ is set).
+    Where bands overlap, one LSCF pole stands for two modes, or a spurious pole falls
+    between them (ζ off by up to a factor 10 on the rig's drawn truths), so its ζ is
+    not a mode's: both modes keep the fitted ζ."""
+    f = jax.lax.stop_gradient(body.omega) / (2 * jnp.pi)
+    half = jax.lax.stop_gradient(body.zeta) * f                          # half bandwidth [Hz]
+    others = _visible(body, damping, elastic) & \
+        (jnp.arange(body.n_modes)[None, :] != index[:, None])             # (K, n)
+    overlap = others & (jnp.abs(f[None, :] - f[index][:, None]) < half[None, :] +
+                        half[index][:, None])
+    return ~jnp.any(overlap, axis=1)
+
+
+def _visible(body, damping: ModeDamping, elastic) -> jax.Array:
+    """(K, n) whether model mode i is visible in a record that identified measured mode
+    k: its peak contribution |φ_a,i φ_b,i| / ζ_i at least VISIBLE_SHARE of the strongest
+    elastic mode's there (module docstring)."""
+    zeta = jax.lax.stop_gradient(body.zeta)
+    rows = []
+    for m in damping.modes:
+        peak = jnp.abs(jax.lax.stop_gradient(_dof_products(body, m.dofs))) / zeta[None, :]
+        peak = jnp.where(elastic[None, :], peak, 0.0)
+        rows.append(jnp.any(peak >= VISIBLE_SHARE * jnp.max(peak, axis=1, keepdims=True),
+                            axis=0))
+    return jnp.stack(rows)
 
 
 def with_measured_damping(body, damping: ModeDamping | None):
