@@ -36,28 +36,45 @@ SHIPPED = ROOT / "data" / "atlas_rig"
 FIT_CONFIG = ROOT / "configs" / "atlas_fit.toml"
 
 
-def test_damaged_measurement_sets_read_as_before_or_fail_with_one_line(tmp_path):
-    """300 seeded cases over the shipped set, every mutation class drawn."""
+def _fuzz(source: Path, seeds, tmp_path) -> tuple[Counter, Counter]:
     expected = {}
-    for file in set_faults.data_files(SHIPPED):
-        set_faults.base_case(SHIPPED, tmp_path / f"base-{file}", file)
+    for file in set_faults.data_files(source):
+        set_faults.base_case(source, tmp_path / f"base-{file}", file)
         expected[file] = set_faults.fingerprint(read_set(tmp_path / f"base-{file}"))
     outcomes, mutations = Counter(), Counter()
-    for seed in range(1000, 1300):
+    for seed in seeds:
         folder = tmp_path / f"case-{seed}"
-        case = set_faults.make_case(SHIPPED, folder, seed)
+        case = set_faults.make_case(source, folder, seed)
         file = next(f for f in expected if (folder / f).exists())
         outcome, message = set_faults.judge(folder, case, expected[file])
         assert outcome in set_faults.RIGHT, (case, outcome, message)
         outcomes[outcome] += 1
         mutations[case.mutation] += 1
-    assert set(mutations) == set(set_faults.MUTATIONS)
+    return outcomes, mutations
+
+
+def test_damaged_measurement_sets_read_as_before_or_fail_with_one_line(tmp_path):
+    """300 seeded cases over the shipped set, every mutation class drawn (the binary
+    ones have no binary data to act on there)."""
+    outcomes, mutations = _fuzz(SHIPPED, range(1000, 1300), tmp_path)
+    assert set(mutations) == set(set_faults.MUTATIONS) - set(set_faults.BINARY_ONLY)
     assert outcomes["error"] > 250
 
 
+def test_damaged_binary_58b_sets_read_as_before_or_fail_with_one_line(tmp_path):
+    """200 seeded cases over two real 58b FRFs (tests/data/uff_real/58b_frf_set): a
+    byte deleted in the data, the ASCII header damaged, blocks repeated or cut."""
+    source = Path(__file__).resolve().parent / "data" / "uff_real" / "58b_frf_set"
+    outcomes, mutations = _fuzz(source, range(2000, 2200), tmp_path)
+    assert set(mutations) == set(set_faults.MUTATIONS)
+    assert outcomes["error"] > 150
+
+
 def test_the_check_command_exits_2_with_one_line_on_a_damaged_set(tmp_path):
-    """The same judgement through a real ``python -m motorjax.io check`` process."""
-    for seed in (3, 4, 5):
+    """The same judgement through a real ``python -m motorjax.io check`` process, on
+    three seeds that draw damage the reader must refuse (a manifest node, a truncated
+    manifest, a deleted character in a data field)."""
+    for seed in (3, 6, 7):
         folder = tmp_path / f"case-{seed}"
         case = set_faults.make_case(SHIPPED, folder, seed)
         run = subprocess.run([sys.executable, "-m", "motorjax.io", "check", str(folder)],

@@ -18,7 +18,9 @@ where), ``"changed"`` (it read, with other values: silently wrong) or ``"crash"`
 
 Changing one valid number into another valid number is not drawn: the result is a
 different but well-formed measurement, and UFF has no checksum that any reader could
-check it against. Removing a manifest record is not drawn either: a manifest may name
+check it against. So in binary 58b data no byte is changed (any byte change is another
+number); bytes are deleted there instead (``delete_binary_byte``), and the other
+mutations act on the ASCII lines around the data. Removing a manifest record is not drawn either: a manifest may name
 a subset of a file's records.
 """
 
@@ -58,24 +60,32 @@ class Case:
 
 
 def blocks(text: str) -> list[tuple[int, int, str]]:
-    """(first line, last line, dataset type) of each ``-1``-delimited block, by line."""
-    lines = text.split("\n")
-    out, open_at = [], None
-    for i, line in enumerate(lines):
-        if line.rstrip() == "    -1":
-            if open_at is None:
-                open_at = i
-            else:
-                out.append((open_at, i, lines[open_at + 1].strip()))
-                open_at = None
+    """(first line, last line, dataset type) of each ``-1``-delimited block, by line of
+    ``text.split("\n")``, binary 58b blocks stepped over by their byte count."""
+    from motorjax.io.uff_layout import check_layout
+
+    return [(text.count("\n", 0, b.start), text.count("\n", 0, max(b.start, b.end - 1)),
+             str(b.kind)) for b in check_layout("", text).blocks]
+
+
+def binary_lines(text: str) -> set[int]:
+    """Lines of ``text.split("\n")`` holding binary data (58b), where no numeric token
+    is drawn: a changed byte there is another valid number (module docstring)."""
+    from motorjax.io.uff_layout import check_layout
+
+    out: set[int] = set()
+    for b in check_layout("", text).blocks:
+        if b.data is not None:
+            out.update(range(text.count("\n", 0, b.data[0]), text.count("\n", 0, b.end) + 1))
     return out
 
 
-def _numbers(lines: list[str], rng: random.Random):
-    """(line, start, stop) of a numeric token, drawn uniformly over lines that have one."""
+def _numbers(lines: list[str], rng: random.Random, skip: set[int] = frozenset()):
+    """(line, start, stop) of a numeric token, drawn uniformly over lines that have one
+    (not the lines in ``skip``)."""
     for _ in range(1000):
         i = rng.randrange(len(lines))
-        tokens = [m.span() for m in NUMBER.finditer(lines[i])]
+        tokens = [m.span() for m in NUMBER.finditer(lines[i])] if i not in skip else []
         if tokens:
             return (i, *rng.choice(tokens))
     raise ValueError("no numeric field found")
@@ -92,9 +102,9 @@ def _parses_as_other_number(old: str, new: str) -> bool:
 
 def flip(text: str, rng: random.Random):
     """Replace one character of a numeric field (never by one making another number)."""
-    lines = text.split("\n")
+    lines, skip = text.split("\n"), binary_lines(text)
     for _ in range(1000):
-        i, a, b = _numbers(lines, rng)
+        i, a, b = _numbers(lines, rng, skip)
         k = rng.randrange(max(0, a - 1), b)      # the field and the blank before it
         c = rng.choice(REPLACEMENTS)
         line = lines[i]
@@ -109,11 +119,23 @@ def flip(text: str, rng: random.Random):
 def delete(text: str, rng: random.Random):
     """Delete one character of a numeric field."""
     lines = text.split("\n")
-    i, a, b = _numbers(lines, rng)
+    i, a, b = _numbers(lines, rng, binary_lines(text))
     k = rng.randrange(a, b)
     line = lines[i]
     lines[i] = line[:k] + line[k + 1:]
     return "\n".join(lines), f"line {i + 1} col {k + 1}: deleted {line[k]!r}"
+
+
+def delete_byte(text: str, rng: random.Random):
+    """Delete one byte of a binary 58b block's data (None: the file has none)."""
+    from motorjax.io.uff_layout import check_layout
+
+    spans = [b.data for b in check_layout("", text).blocks if b.data and b.data[1] > b.data[0]]
+    if not spans:
+        return None
+    a, b = rng.choice(spans)
+    k = rng.randrange(a, b)
+    return text[:k] + text[k + 1:], f"binary data byte {k - a} of {b - a} deleted"
 
 
 def truncate(text: str, rng: random.Random):
@@ -186,7 +208,8 @@ def drop_block(text: str, rng: random.Random):
     return _block_edit(text, rng, repeat=False)
 
 
-UFF_MUTATIONS = {"truncate": truncate, "flip": flip, "delete": delete, "unit": unit_label,
+UFF_MUTATIONS = {"truncate": truncate, "flip": flip, "delete": delete,
+                 "delete_binary_byte": delete_byte, "unit": unit_label,
                  "function_type": function_type, "duplicate_dataset": duplicate_block,
                  "missing_dataset": drop_block}
 
@@ -236,6 +259,7 @@ MANIFEST_MUTATIONS = {"manifest_missing_file": _manifest_file,
                       "manifest_duplicate_record": _manifest_duplicate_record,
                       "manifest_truncate": _manifest_truncate}
 MUTATIONS = (*UFF_MUTATIONS, *MANIFEST_MUTATIONS)
+BINARY_ONLY = ("delete_binary_byte",)     # drawn only on sets with binary 58b files
 
 
 def manifest_for(text: str, file: str) -> str:
@@ -269,14 +293,16 @@ def make_case(source: Path, folder: Path, seed: int) -> Case:
         mutation = rng.choice(MUTATIONS)
         if mutation in UFF_MUTATIONS:
             target = folder / (file if rng.random() < 0.85 else _nodes_file(folder))
-            result = UFF_MUTATIONS[mutation](target.read_text(encoding="latin-1"), rng)
+            # bytes as characters, line ends as they are (read_text would turn a CR
+            # in binary data into LF)
+            result = UFF_MUTATIONS[mutation](target.read_bytes().decode("latin-1"), rng)
         else:
             target = folder / "manifest.toml"
             result = MANIFEST_MUTATIONS[mutation](target.read_text(), rng)
         if result is not None:
             break
     text, detail = result
-    target.write_bytes(text.encode("latin-1" if target.suffix == ".uff" else "utf-8"))
+    target.write_bytes(text.encode("utf-8" if target.name == "manifest.toml" else "latin-1"))
     return Case(seed, mutation, target.name, detail)
 
 

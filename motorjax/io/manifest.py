@@ -5,7 +5,8 @@
     name = "atlas_rig"
     synthetic = true                     # false for real test data
     description = "..."
-    nodes_file = "nodes.uff"             # dataset 15: node numbers and coordinates [m]
+    nodes_file = "nodes.uff"             # datasets 15 (and 18): node numbers, coordinates
+    length_unit = "mm"                   # only where nodes_file has no dataset 164: its unit
     exponential_window_s = 0.217         # optional: time constant τ of the hammer tests'
                                          # exponential window w = exp(-t/τ); omit if none
 
@@ -22,9 +23,14 @@
     reference = "KT hammer:z"            # FRF/coherence: the force; else omitted
     rpm = 10000.0                        # running data (spectrum, runup, time)
     role = "fit"                         # fit | heldout
+    unit = "m/s^2/N"                     # only where the file's unit labels say NONE
+    convert_g = true                     # only to read acceleration in g (× 9.80665)
 
 A Brüel & Kjær or Simcenter Testlab export enters the same way: put its UFF files in
-a folder and write the manifest that says what each record is. Every record is
+a folder and write the manifest that says what each record is. Directions in the
+manifest are global: a record whose node has a displacement system (datasets 15 and
+18 of the nodes file) is read in the global frame, with the sign a local axis along
+−X gives it (:mod:`motorjax.io.frames`). Every record is
 checked against the manifest when the set is read, and the first bad one raises a
 :class:`MeasurementError` naming the file, record and field. Nothing is fixed
 silently: no NaN-to-zero, no resampling, no unit guessing.
@@ -131,7 +137,26 @@ def _choice(entry: dict, key: str, choices, where: str):
     return value
 
 
-def _record_from(entry: dict, k: int, folder: Path, numbers: dict, cache: dict) -> Record:
+def _global_direction(rec: dict, prefix: str, frames, node: int, at: str) -> tuple[str, float]:
+    """(global axis, sign) of a record's response or reference direction, through its
+    node's displacement system in the nodes file (:mod:`motorjax.io.frames`)."""
+    from motorjax.io.frames import FrameError, global_direction
+
+    code = int(rec.get(f"{prefix}_dir", 0))
+    if abs(code) not in uff.DIRECTIONS.values():
+        raise MeasurementError(f"{at}: field {prefix}_dir = {rec.get(f'{prefix}_dir')}; "
+                               "expected a translation ±1, ±2 or ±3")
+    disp_cs, cs = frames
+    try:
+        axis, sign = global_direction(cs, disp_cs.get(node, 0), abs(code),
+                                      f"{at}: field {prefix}_dir (node {node})")
+    except FrameError as exc:
+        raise MeasurementError(str(exc)) from None
+    return axis, sign * (1.0 if code > 0 else -1.0)     # UFF: −3 is the −Z direction
+
+
+def _record_from(entry: dict, k: int, folder: Path, numbers: dict, cache: dict,
+                 frames) -> Record:
     where = f"{folder / 'manifest.toml'}: records[{k}]"
     for key in ("id", "file", "index", "kind", "part", "response", "role"):
         if key not in entry:
@@ -165,22 +190,40 @@ def _record_from(entry: dict, k: int, folder: Path, numbers: dict, cache: dict) 
                                f"{len(d58)} datasets 58")
     rec = d58[idx]
     at = f"{path}: dataset 58 #{idx} ({entry['id']})"
-    func = uff.FUNCTION_TYPES.get(int(rec.get("func_type", -1)))
+    code = int(rec.get("func_type", -1))
+    func = uff.FUNCTION_TYPES.get(code)
     if func != FUNCTION_OF_KIND[kind]:
         raise MeasurementError(f"{at}: field func_type = {rec.get('func_type')} "
-                               f"({func or 'unknown'}); the manifest says {kind}")
-    checks = [("rsp_node", numbers[response[0]]), ("rsp_dir", uff.DIRECTIONS[response[1]])]
-    if reference is not None:
-        checks += [("ref_node", numbers[reference[0]]), ("ref_dir", uff.DIRECTIONS[reference[1]])]
-    for field_name, expected in checks:
-        if int(rec.get(field_name, -1)) != expected:
-            raise MeasurementError(f"{at}: field {field_name} = {rec.get(field_name)}; the "
-                                   f"manifest implies {expected}")
+                               f"({uff.FUNCTION_NAMES.get(code, 'unknown')}); the manifest "
+                               f"says {kind}")
+    sign = 1.0
+    dofs = [("rsp", response)] + ([("ref", reference)] if reference is not None else [])
+    for prefix, (node, direction) in dofs:
+        if int(rec.get(f"{prefix}_node", -1)) != numbers[node]:
+            raise MeasurementError(f"{at}: field {prefix}_node = {rec.get(f'{prefix}_node')}; "
+                                   f"the manifest implies {numbers[node]}")
+        axis, s = _global_direction(rec, prefix, frames, numbers[node], at)
+        if axis != direction:
+            raise MeasurementError(f"{at}: field {prefix}_dir = {rec.get(f'{prefix}_dir')} "
+                                   f"(global {'-' if s < 0 else '+'}{axis.upper()}); the "
+                                   f"manifest says {node}:{direction}")
+        sign *= s
     try:
         x = uff.abscissa(rec, at)
-        data = uff.ordinate_si(rec, kind, uff.unit_factors(datasets, str(path)), at)
+        unit = entry.get("unit")
+        if unit is not None and not isinstance(unit, str):
+            raise MeasurementError(f"{where}: field unit = {unit!r}; expected a unit text "
+                                   "such as \"m/s^2/N\"")
+        convert_g = entry.get("convert_g", False)
+        if not isinstance(convert_g, bool):
+            raise MeasurementError(f"{where}: field convert_g = {convert_g!r}; expected true "
+                                   "or false")
+        data = uff.ordinate_si(rec, kind, uff.unit_factors(datasets, str(path)), at, unit,
+                               any(d.get("type") == 164 for d in datasets), convert_g)
     except uff.UFFError as exc:
         raise MeasurementError(str(exc)) from None
+    if sign < 0 and kind != COHERENCE and (kind in (FRF, TIME) or np.iscomplexobj(data)):
+        data = -data            # a local axis along −X: the record's sign in the global frame
     if data.shape != x.shape:
         raise MeasurementError(f"{at}: {data.size} ordinate values for {x.size} abscissa values")
     if not np.all(np.isfinite(data)):
@@ -214,9 +257,12 @@ def read_set(folder) -> MeasurementSet:
     node_file = folder / manifest["nodes_file"]
     if not node_file.is_file():
         raise MeasurementError(f"{path}: field nodes_file: {node_file} does not exist")
+    length_unit = manifest.get("length_unit")
     try:
-        coords = uff.coordinates_si(uff.read_uff(node_file), str(node_file))
-    except uff.UFFError as exc:
+        node_sets = uff.read_uff(node_file)
+        coords = uff.coordinates_si(node_sets, str(node_file), length_unit)
+        frames = uff.displacement_systems(node_sets, str(node_file))
+    except InputError as exc:
         raise MeasurementError(str(exc)) from None
     nodes = {}
     for name, num in numbers.items():
@@ -226,7 +272,7 @@ def read_set(folder) -> MeasurementSet:
     cache: dict = {}
     records, seen, keys = [], set(), {}
     for k, entry in enumerate(manifest["records"]):
-        rec = _record_from(entry, k, folder, numbers, cache)
+        rec = _record_from(entry, k, folder, numbers, cache, frames)
         if rec.id in seen:
             raise MeasurementError(f"{path}: records[{k}]: duplicate id {rec.id!r}")
         key = (rec.kind, rec.part, rec.response, rec.reference, rec.rpm)

@@ -1,19 +1,27 @@
-"""UFF (universal file) datasets 58, 15 and 164 through pyuff, with unit handling.
+"""UFF (universal file) datasets 58, 15, 18 and 164 through pyuff, with unit handling.
 
 pyuff reads and writes the records but applies no units. Here a dataset 58 becomes
 SI values: dataset 164's factors (universal file units per SI unit, as the UFF
 definition states: SI value = file value / factor) are applied using the record's
 length and force exponents, and the axis labels must name the same unit system.
 Acceleration in g, or a label disagreeing with dataset 164, is an error: motorjax
-does not guess units.
+does not guess units. Node coordinates need a length unit: a dataset 164, or the
+manifest's ``length_unit`` where the file has none.
 
-Function types (UFF 58 record 6): 1 time response, 4 frequency response function,
-6 coherence, 12 spectrum. Specific data types: 12 acceleration, 13 excitation force,
-18 frequency, 17 time.
+Unit labels (records 9 and 10) are read from the file's bytes (:mod:`.uff_layout`):
+``m/s^2``, ``m/s2`` and ``m/s²`` (UTF-8 or latin-1), ``mm/…`` likewise, ``N``; an
+FRF's whole unit may stand in the ordinate label over a ``NONE`` denominator
+(``(m/s^2)/N``, ``m/s²/N``, ``(1/N)*(m/s²)``). ``g`` (and ``g/N``) only where the
+manifest's record says ``convert_g = true``. Any other label is an error naming it.
+
+Function types (UFF 58 record 6) read: 1 time response, 4 frequency response function,
+6 coherence, 12 spectrum; the others are named in errors (:data:`FUNCTION_NAMES`).
+Specific data types: 12 acceleration, 13 excitation force, 18 frequency, 17 time.
 """
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -22,10 +30,30 @@ from motorjax.errors import InputError
 from motorjax.io.uff_layout import LayoutError, check_layout
 
 FUNCTION_TYPES = {1: "time", 4: "frf", 6: "coherence", 12: "spectrum"}
+FUNCTION_NAMES = {0: "general or unknown", 1: "time response", 2: "auto spectrum",
+                  3: "cross spectrum", 4: "frequency response function", 5: "transmissibility",
+                  6: "coherence", 7: "auto correlation", 8: "cross correlation",
+                  9: "power spectral density", 10: "energy spectral density",
+                  11: "probability density function", 12: "spectrum",
+                  13: "cumulative frequency distribution", 18: "mode indicator function",
+                  26: "multiple coherence", 27: "order function"}
+"""UFF dataset 58 record 6 function types by name (I-DEAS Universal File Datasets)."""
 DIRECTIONS = {"x": 1, "y": 2, "z": 3}
 LENGTH_UNITS = {"m": 1.0, "mm": 1000.0}           # UFF 164 length factor per unit
-ACCELERATION_LABELS = {f"{u}/{s}": u for u in LENGTH_UNITS for s in ("s^2", "s2", "s²")}
-FORCE_LABELS = {"N": 1.0}
+_ACC = r"(?P<length>m|mm)/s\^2|(?P<g>g)"
+ACCELERATION = re.compile(rf"\(?(?:{_ACC})\)?")
+FRF_UNITS = (re.compile(rf"\(?(?:{_ACC})\)?/\(?N\)?"),
+             re.compile(rf"\(1/N\)\*\((?:{_ACC})\)"),
+             re.compile(rf"\((?:{_ACC})\)\*\(1/N\)"))
+STANDARD_GRAVITY = 9.80665    # m/s² per g (ISO 80000-3), for convert_g only
+FORCE_LABELS = ("N",)
+NO_UNIT = ("", "NONE")
+
+
+def unit_spelling(label: str) -> str:
+    """A unit label with its spelling made one: no blanks, ``²`` and ``s2`` as ``^2``."""
+    text = label.replace(" ", "").replace("²", "^2")
+    return re.sub(r"/s2(?![\d^])", "/s^2", text)
 
 
 class UFFError(InputError):
@@ -34,7 +62,9 @@ class UFFError(InputError):
 
 def read_uff(path) -> list[dict]:
     """All datasets of a universal file (pyuff dicts), after its fixed-width layout is
-    checked (:mod:`motorjax.io.uff_layout`); errors name the file."""
+    checked (:mod:`motorjax.io.uff_layout`); errors name the file. A dataset 58's unit
+    labels are the file's own (decoded from its bytes), a binary one's data (and
+    uneven x) the values its bytes hold."""
     import pyuff
 
     try:
@@ -42,7 +72,7 @@ def read_uff(path) -> list[dict]:
     except OSError as exc:
         raise UFFError(f"{path}: cannot be read ({exc.strerror})") from None
     try:
-        check_layout(path, text)
+        layout = check_layout(path, text)
     except LayoutError as exc:
         raise UFFError(str(exc)) from None
     try:
@@ -51,7 +81,21 @@ def read_uff(path) -> list[dict]:
         raise UFFError(f"{path}: not a readable universal file "
                        f"({type(exc).__name__}: {exc})") from None
     sets = [sets] if isinstance(sets, dict) else list(sets)
-    _check_no_repeats(path, [d for d in sets if d.get("type") == 58])
+    d58 = [d for d in sets if d.get("type") == 58]
+    if len(d58) != len(layout.labels):
+        missed = [b for b in layout.blocks if b.kind == 58][len(d58):]
+        line = text.count("\n", 0, missed[0].start) + 1 if missed else "?"
+        raise UFFError(f"{path}: dataset 58 #{len(d58)} (line {line}) onward: pyuff reads "
+                       f"{len(d58)} datasets 58 where the file's blocks hold "
+                       f"{len(layout.labels)}")
+    for k, (d, (ordinate, denominator)) in enumerate(zip(d58, layout.labels)):
+        d["ordinate_axis_units_lab"], d["orddenom_axis_units_lab"] = ordinate, denominator
+        block = layout.binary.get(k)
+        if block is not None:                 # the block's own bytes (uff_layout docstring)
+            d["data"] = block.data
+            if block.x is not None:
+                d["x"] = block.x
+    _check_no_repeats(path, d58)
     return sets
 
 
@@ -85,16 +129,54 @@ def unit_factors(datasets: list[dict], where: str) -> tuple[float, float]:
     return length, force
 
 
-def coordinates_si(datasets: list[dict], where: str) -> dict[int, tuple[float, float, float]]:
-    """Node number → (x, y, z) [m] of the file's datasets 15, divided by its dataset 164
-    length factor (SI value = file value / factor)."""
-    length, _ = unit_factors(datasets, where)
+def coordinates_si(datasets: list[dict], where: str, length_unit: str | None = None
+                   ) -> dict[int, tuple[float, float, float]]:
+    """Node number → global (x, y, z) [m] of the file's datasets 15: each node taken
+    from its definition system (dataset 18, :mod:`motorjax.io.frames`) and divided by
+    the length factor. The factor is dataset 164's, or ``length_unit``'s ("m" or "mm",
+    the manifest's) where the file has no dataset 164; with neither, an error: the
+    coordinates' unit is not guessed."""
+    from motorjax.io.frames import systems, to_global
+
+    has_164 = any(d.get("type") == 164 for d in datasets)
+    if length_unit is not None and length_unit not in LENGTH_UNITS:
+        raise UFFError(f"{where}: length_unit = {length_unit!r}; expected one of "
+                       f"{list(LENGTH_UNITS)}")
+    if has_164:
+        length, _ = unit_factors(datasets, where)
+        if length_unit is not None and _length_unit(length, where) != length_unit:
+            raise UFFError(f"{where}: dataset 164 says {_length_unit(length, where)}, the "
+                           f"manifest's length_unit {length_unit!r}")
+    elif length_unit is None:
+        if any(d.get("type") == 15 for d in datasets):
+            raise UFFError(f"{where}: dataset 15 #0: node coordinates without a dataset 164; "
+                           "give their unit as length_unit = \"m\" or \"mm\" in the manifest")
+        length = 1.0
+    else:
+        length = LENGTH_UNITS[length_unit]
+    cs = systems(datasets, where)
     coords = {}
     for d in datasets:
-        if d.get("type") == 15:
-            for n, x, y, z in zip(d["node_nums"], d["x"], d["y"], d["z"]):
-                coords[int(n)] = (float(x) / length, float(y) / length, float(z) / length)
+        if d.get("type") != 15:
+            continue
+        def_cs = d.get("def_cs", np.zeros(len(d["node_nums"]), int))
+        for n, c, x, y, z in zip(d["node_nums"], def_cs, d["x"], d["y"], d["z"]):
+            p = to_global(cs, int(c), (float(x), float(y), float(z)),
+                          f"{where}: dataset 15 node {int(n)}") / length
+            coords[int(n)] = tuple(float(v) for v in p)
     return coords
+
+
+def displacement_systems(datasets: list[dict], where: str) -> tuple[dict, dict]:
+    """(node number → its dataset 15 ``disp_cs``, the file's coordinate systems)."""
+    from motorjax.io.frames import systems
+
+    nodes = {}
+    for d in datasets:
+        if d.get("type") == 15:
+            for n, c in zip(d["node_nums"], d.get("disp_cs", [0] * len(d["node_nums"]))):
+                nodes[int(n)] = int(c)
+    return nodes, systems(datasets, where)
 
 
 def _length_unit(factor: float, where: str) -> str:
@@ -105,39 +187,94 @@ def _length_unit(factor: float, where: str) -> str:
                    f"m or mm, one of {LENGTH_UNITS}")
 
 
-def ordinate_si(record: dict, kind: str, factors: tuple[float, float], where: str):
-    """The record's ordinate in SI: m/s²/N (FRF), m/s² (spectrum, time), 1 (coherence)."""
+def _label_length(label: str, patterns, field: str, expected: str, where: str) -> str:
+    spelled = unit_spelling(label)
+    for pattern in patterns:
+        m = pattern.fullmatch(spelled)
+        if m:
+            return m.group("length") or "g"
+    raise UFFError(f"{where}: field {field} = {label!r}; expected {expected}")
+
+
+def _found_unit(label: str, den: str, kind: str, unit: str, field: str, where: str) -> str:
+    """The acceleration unit an ordinate label (over ``den``) spells: "m", "mm" (per
+    s²) or "g"."""
+    if kind == "frf" and den in NO_UNIT:
+        return _label_length(label, FRF_UNITS, field, f"an inertance in {unit}/s^2/N (or "
+                             "its acceleration over a denominator N)", where)
+    found = _label_length(label, (ACCELERATION,), field, f"an acceleration in {unit}/s^2",
+                          where)
+    if kind == "frf" and den not in FORCE_LABELS:
+        raise UFFError(f"{where}: field orddenom_axis_units_lab = {den!r}; expected N "
+                       "(or NONE with the whole FRF unit in the ordinate label)")
+    return found
+
+
+def ordinate_si(record: dict, kind: str, factors: tuple[float, float], where: str,
+                declared: str | None = None, has_164: bool = True, convert_g: bool = False):
+    """The record's ordinate in SI: m/s²/N (FRF), m/s² (spectrum, time), 1 (coherence);
+    the labels as the module docstring lists them. Where the file's labels say NONE,
+    ``declared`` (the manifest record's ``unit``) states the unit; where both exist they
+    must agree. Without a dataset 164 (``has_164`` False) the declared or labelled
+    length unit sets the scale. Acceleration in g is converted (× 9.80665) only with
+    ``convert_g`` (the manifest record's ``convert_g = true``); else it is an error."""
     data = np.asarray(record["data"])
     if kind == "coherence":
         return data.real.astype(float)
     length, force = factors
-    unit = _length_unit(length, where)
+    unit = _length_unit(length, where) if has_164 else "m"
     label = str(record.get("ordinate_axis_units_lab", "")).strip()
-    if label not in ACCELERATION_LABELS:
-        raise UFFError(f"{where}: field ordinate_axis_units_lab = {label!r}; expected an "
-                       f"acceleration in {unit}/s^2 (g is not converted automatically)")
-    if ACCELERATION_LABELS[label] != unit:
-        raise UFFError(f"{where}: field ordinate_axis_units_lab = {label!r} disagrees with "
-                       f"dataset 164 (length unit {unit})")
+    den = str(record.get("orddenom_axis_units_lab", "")).strip()
+    if label in NO_UNIT:
+        if kind == "frf" and den not in NO_UNIT:
+            raise UFFError(f"{where}: field orddenom_axis_units_lab = {den!r} under an "
+                           f"ordinate label {label!r}; expected both labels or neither")
+        if declared is None:
+            raise UFFError(f"{where}: field ordinate_axis_units_lab = {label!r}: the file "
+                           "gives no unit; state it in the manifest's record as unit = "
+                           f"\"{'m/s^2/N' if kind == 'frf' else 'm/s^2'}\"")
+        found = _found_unit(declared, "NONE", kind, unit, "unit (manifest)", where)
+    else:
+        found = _found_unit(label, den, kind, unit, "ordinate_axis_units_lab", where)
+        if declared is not None and \
+                _found_unit(declared, "NONE", kind, unit, "unit (manifest)", where) != found:
+            raise UFFError(f"{where}: the manifest's unit {declared!r} disagrees with field "
+                           f"ordinate_axis_units_lab = {label!r}")
+    if found == "g":
+        if not convert_g:
+            raise UFFError(f"{where}: field ordinate_axis_units_lab = {label or declared!r}: "
+                           "acceleration in g, which is not converted unless the manifest's "
+                           "record says convert_g = true (9.80665 m/s² per g)")
+        length, unit = 1.0 / STANDARD_GRAVITY, "g"
+    elif not has_164:
+        length, unit = LENGTH_UNITS[found], found
+    if found != unit:
+        raise UFFError(f"{where}: field ordinate_axis_units_lab = {label or declared!r} "
+                       f"disagrees with dataset 164 (length unit {unit})")
     scale = 1.0 / length
     if kind == "frf":
-        den = str(record.get("orddenom_axis_units_lab", "")).strip()
-        if den not in FORCE_LABELS or not np.isclose(force, 1.0):
-            raise UFFError(f"{where}: field orddenom_axis_units_lab = {den!r} with dataset 164 "
-                           f"force factor {force}; expected N")
+        if not np.isclose(force, 1.0):
+            raise UFFError(f"{where}: dataset 164 force factor {force}; expected N (1)")
         scale *= force
     return data * scale
 
 
+SPACING_RTOL = 1e-6       # ASCII keeps 6–13 digits: steps equal to that are one step
+
+
 def abscissa(record: dict, where: str) -> np.ndarray:
-    """The abscissa [Hz or s]: evenly spaced and increasing, else an error."""
+    """The abscissa [Hz or s]: evenly spaced and increasing, else an error. An uneven
+    abscissa (spacing 0) whose values are evenly spaced is read as it stands."""
     x = np.asarray(record["x"], dtype=float)
-    if int(record.get("abscissa_spacing", 1)) != 1:
-        raise UFFError(f"{where}: field abscissa_spacing = {record['abscissa_spacing']}; "
-                       "expected 1 (even); motorjax does not resample")
+    spacing = int(record.get("abscissa_spacing", 1))
     step = np.diff(x)
-    if x.size < 2 or np.any(step <= 0.0) or np.ptp(step) > 1e-6 * np.abs(step).max():
-        raise UFFError(f"{where}: abscissa is not increasing and evenly spaced")
+    even = x.size >= 2 and bool(np.all(step > 0.0)) and \
+        np.ptp(step) <= SPACING_RTOL * np.abs(step).max()
+    if not even:
+        detail = ("field abscissa_spacing = 0 and the abscissa values are not evenly spaced; "
+                  "motorjax does not resample") if spacing != 1 else \
+            "abscissa is not increasing and evenly spaced"
+        raise UFFError(f"{where}: {detail}")
     return x
 
 
