@@ -234,3 +234,22 @@ def test_a_58b_delimiter_on_its_own_line_reads_the_same_and_a_wrong_byte_count_i
                                            r"the 2000 data bytes; expected the closing '-1' "
                                            r"\(field n_bytes or num_pts is wrong\)"):
         _quiet_read(short)
+
+
+def test_frame_errors_name_the_node_and_the_system():
+    """A rotated displacement system, a node in a system no dataset 18 defines, and a
+    system of dataset 2420 (not applied) are errors, each naming node and system."""
+    from motorjax.io.frames import FrameError, to_global
+
+    d18 = {"type": 18, "cs_num": [5], "cs_type": [0], "ref_cs_num": [0],
+           "ref_o": [[0.0, 0.0, 0.0]], "x_point": [[1.0, 1.0, 0.0]], "xz_point": [[0.0, 0.0, 1.0]]}
+    cs = systems([d18], "f")
+    with pytest.raises(FrameError, match=r"node 7.*system 5's local x axis is 45° off"):
+        global_direction(cs, 5, 1, "f: node 7")
+    with pytest.raises(FrameError, match=r"node 3: field def_cs = 9; no dataset 18 defines "
+                                         r"coordinate system 9"):
+        to_global(cs, 9, (0.0, 0.0, 0.0), "f: node 3")
+    with pytest.raises(FrameError, match=r"coordinate system 4 is defined by a dataset 2420"):
+        systems([{"type": 18, "cs_num": [6], "cs_type": [0], "ref_cs_num": [4],
+                  "ref_o": [[0.0] * 3], "x_point": [[1.0, 0, 0]], "xz_point": [[0, 0, 1.0]]},
+                 {"type": 2420, "CS_sys_labels": [4]}], "f")

@@ -15,7 +15,9 @@ per node where a sensor's axes differ from the global ones (local x = −X, z = 
 motorjax models measure along the global axes. A record whose node's displacement
 system has its axes along ±global axes is turned into the global direction with the
 sign it implies; a rotated system, or a cylindrical or spherical one, is an error:
-nothing is projected.
+nothing is projected. Dataset 2420 systems (rows of a 4 × 3 matrix, whose reading as
+rows or columns the I-DEAS text leaves open) are not applied: a node that refers to one
+is an error naming the node and the system.
 """
 
 from __future__ import annotations
@@ -58,6 +60,8 @@ def systems(datasets: list[dict], where: str) -> dict[int, tuple[np.ndarray, np.
                 raise FrameError(f"{at}: field xz_point lies on the x axis; no xz plane")
             e3 = e3 / np.linalg.norm(e3)
             local[num] = (int(d["ref_cs_num"][k]), o, np.column_stack([e1, np.cross(e3, e1), e3]))
+    by_2420 = {int(n) for d in datasets if d.get("type") == 2420
+               for n in d.get("CS_sys_labels", [])}
     out: dict = {}
 
     def resolve(num: int, chain: tuple = ()):
@@ -65,6 +69,10 @@ def systems(datasets: list[dict], where: str) -> dict[int, tuple[np.ndarray, np.
             return np.zeros(3), np.eye(3)
         if num in out:
             return out[num]
+        if num in by_2420:
+            raise FrameError(f"{where}: coordinate system {num} is defined by a dataset 2420, "
+                             "whose matrix convention motorjax does not apply; export the "
+                             "systems as dataset 18")
         if num not in local:
             raise FrameError(f"{where}: coordinate system {num} is referred to but no "
                              "dataset 18 defines it")
@@ -87,7 +95,7 @@ def to_global(cs: dict, num: int, xyz, where: str) -> np.ndarray:
         return np.asarray(xyz, float)
     if num not in cs:
         raise FrameError(f"{where}: field def_cs = {num}; no dataset 18 defines coordinate "
-                         f"system {num}")
+                         f"system {num} (a dataset 2420 is not applied)")
     o, r = cs[num]
     return o + r @ np.asarray(xyz, float)
 
@@ -99,7 +107,7 @@ def global_direction(cs: dict, num: int, local_dir: int, where: str) -> tuple[st
         return AXES[local_dir - 1], 1.0
     if num not in cs:
         raise FrameError(f"{where}: field disp_cs = {num}; no dataset 18 defines coordinate "
-                         f"system {num}")
+                         f"system {num} (a dataset 2420 is not applied)")
     axis = cs[num][1][:, local_dir - 1]
     j = int(np.argmax(np.abs(axis)))
     if np.max(np.abs(np.delete(axis, j))) > AXIS_TOLERANCE:
