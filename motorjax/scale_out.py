@@ -44,10 +44,8 @@ def dask_client(scheduler: str | None = None, n_workers: int | None = None):
     """A ``dask.distributed.Client``: to ``scheduler`` (default ``$MOTORJAX_SCHEDULER``)
     if given, else to a new ``LocalCluster`` of ``n_workers`` (default: one per core)
     single-threaded worker processes (module docstring)."""
-    try:
-        from dask.distributed import Client, LocalCluster
-    except ImportError:
-        raise ImportError("scale-out needs Dask: pip install -e '.[scale]'") from None
+    from dask.distributed import Client, LocalCluster
+
     address = scheduler or os.environ.get(SCHEDULER_ENV)
     if address:
         try:
