@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from motorjax.fit.features import defect_lines_hz, informative_lines
-from motorjax.fit.job import (LEVEL_SIGMA_DB, SPACING_SIGMA_HZ, STAGES, RunningTarget,
+from motorjax.fit.job import (LEVEL_SIGMA_DB, SPACING_SIGMA_HZ, STAGE, RunningTarget,
                               fit_spectra, frf_pairs, frf_stage_residual, running_residual,
                               running_stage_residual)
 from motorjax.io import FIT, HAMMER_PARTS, MOTOR, SPECTRUM
@@ -88,11 +88,11 @@ def noise_ratio(bs: list[Block]) -> float | None:
 
 
 def stage_residual(fm, stage: str, data, names, fixed: dict, averages: int):
-    """u ↦ r of one stage's fit records (:data:`STAGES`) in the internal variables of
-    ``names``; the running stage with the defect lines among its features."""
-    if stage == "running":
+    """u ↦ r of one stage's fit records (:data:`motorjax.fit.job.STAGES`) in the internal
+    variables of ``names``; the running stage with the defect lines among its features."""
+    spec = STAGE[stage]
+    if spec.is_running:
         return running_stage_residual(fm, [running_target(rec, fm) for rec in
                                            fit_spectra(data)], names, fixed)
-    parts = next(s.parts for s in STAGES if s.name == stage)
-    return frf_stage_residual(fm, frf_pairs(data, parts, FIT), names, fixed, averages,
+    return frf_stage_residual(fm, frf_pairs(data, spec.parts, FIT), names, fixed, averages,
                               data.exponential_window_s)

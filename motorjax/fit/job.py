@@ -83,16 +83,26 @@ from motorjax.parameters import DENSITY_SCALES, MODULI, PARAMETERS, effect_of, i
 from motorjax.simulate import record_lengths, static_equilibrium, steady_state
 
 
+FRF_STAGE, RUNNING_STAGE = "frf", "running"
+
+
 @dataclass(frozen=True)
 class Stage:
     """One stage of the job: the model parameters and the effects whose parameters it
-    may fit, and the parts whose records it sees ("motor": the running spectrum)."""
+    may fit, the parts whose records it sees ("motor": the running spectrum), and its
+    kind: ``"frf"`` (structures against hammer FRFs) or ``"running"`` (the motor against
+    its spectra)."""
 
     name: str
     parameters: tuple[str, ...]
     effects: tuple[str, ...]
     parts: tuple[str, ...]
     grid: tuple[str, ...] = ()     # the mode-setting parameters searched on a grid first
+    kind: str = FRF_STAGE
+
+    @property
+    def is_running(self) -> bool:
+        return self.kind == RUNNING_STAGE
 
 
 JOINTS = ("joint_compliance.kt_compliance_m3_per_n", "joint_compliance.kta_compliance_m3_per_n")
@@ -103,8 +113,9 @@ STAGES = (
     Stage("assembly", ("damping_ratio",), ("joint_compliance", "lamination_damping"),
           ("assembly",), JOINTS),
     Stage("running", ("unbalance_kg_m", "unbalance_phase_rad", *AMPLITUDE_KEYS, "clearance_m"),
-          tuple(n for n in NAMES if n not in STRUCTURAL), (MOTOR,)),
+          tuple(n for n in NAMES if n not in STRUCTURAL), (MOTOR,), kind=RUNNING_STAGE),
 )
+STAGE = {s.name: s for s in STAGES}
 NOISE_RATIO_LIMIT = 2.0       # a stage whose cost exceeds this × the noise level did not fit
 STARTS = 3                    # local fits per FRF stage, from the best distinct grid points
 RUNNING_RPM = 10000.0         # S1, the thesis' steady state: the fit's spectrum overlay
@@ -193,7 +204,7 @@ def fit_spectra(data) -> list:
 
 def has_stage_data(stage: Stage, data) -> bool:
     """Whether the set holds the fit records a stage needs."""
-    if stage.name == "running":
+    if stage.is_running:
         return bool(fit_spectra(data))
     return bool(frf_pairs(data, stage.parts, FIT))
 
@@ -212,7 +223,7 @@ def stages_to_run(settings: FitSettings, data) -> list[tuple[int, Stage, list]]:
     for stage in STAGES:
         free = stage_free(stage.parameters, stage.effects, settings.free)
         if not set(free) <= covered:
-            what = ("no spectrum of the motor" if stage.name == "running"
+            what = ("no spectrum of the motor" if stage.is_running
                     else f"no FRF of {'/'.join(stage.parts)}")
             raise FitError(f"fit.free has {free} but the measurement set {data.name!r} has "
                            f"{what} with role fit")
@@ -638,7 +649,7 @@ def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSe
     (:mod:`motorjax.fit.search`)."""
     values = {k: float(v) for k, v in state["values"].items()}
     search: dict = {}
-    if spec.name == "running":
+    if spec.is_running:
         targets = [RunningTarget.from_record(r) for r in fit_spectra(data)]
         base = running_stage_residual(fm, targets, free, jvals(
             {k: v for k, v in values.items() if k not in free}))
@@ -672,7 +683,7 @@ def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSe
     n_data = int(jax.eval_shape(base, jnp.asarray(u0)).shape[0])
     problem = StageProblem(spec.name, with_prior(base, free, settings.prior), starts, n_data,
                            can_move, search)
-    if spec.name != "running":
+    if not spec.is_running:
         problem.noise_only = sum(frf_noise_cost(coh.data, rec.x, settings.frf_averages,
                                                 FRF_SIGMA_LN) for rec, coh in pairs)
         measured = search.get("measured_modes") or measured_modes(fm, pairs,
@@ -680,7 +691,7 @@ def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSe
         problem.blocks = tuple(
             (int(informative_lines(coh.data, rec.x, settings.frf_averages).sum()),
              misfit_lag_lines(measured, float(rec.x[1] - rec.x[0]))) for rec, coh in pairs)
-    if spec.name != "running":
+    if not spec.is_running:
         problem.consider = tuple(n for n in settings.consider if n not in free)
     if problem.consider:
         names = [*free, *problem.consider]
@@ -729,7 +740,7 @@ def _stage_record(fm: FitModel, stage: StageProblem, free, state, spec: Stage) -
         model_error["correlated_misfit"] = {n: float(np.sqrt(max(hac[i, i], 0.0)) * abs(d[i]))
                                             for i, n in enumerate(free)}
     std, corr, std_noise = _covariance(jac, st.cost, jac.shape[0], free, u, model_cov,
-                                       calibrated=stage.name != "running")
+                                       calibrated=not STAGE[stage.name].is_running)
     at_bound = [n for n in free if PARAMETERS[n].at_bound(fitted[n])]
     # an effect's field at the lower end of a range that starts at its null value: the
     # data prefer the effect absent (a welded joint), a constrained minimum, not a failure
@@ -739,7 +750,7 @@ def _stage_record(fm: FitModel, stage: StageProblem, free, state, spec: Stage) -
     unseen = [n for i, n in enumerate(free) if not np.any(jac[:, i]) and n not in at_null]
     std = [None if n in at_bound or n in at_null or n in unseen or not np.isfinite(v)
            else float(v) for n, v in zip(free, std)]
-    calibrated = stage.name != "running"
+    calibrated = not STAGE[stage.name].is_running
     noise = 0.5 * stage.n_data
     ratio = st.cost / noise if calibrated else None
     return {
@@ -758,7 +769,7 @@ def _stage_record(fm: FitModel, stage: StageProblem, free, state, spec: Stage) -
         "noise_ratio": ratio, "diagnosis": _misfit_diagnosis(stage, finals) if calibrated else None,
         "starts": [{"cost": f.cost, "iterations": f.iteration, "converged": f.converged}
                    for f in finals], "best_start": k_best, "search": stage.search,
-        "mode_pairs": mode_pairs(fm, ("housing",) if spec.name == "running" else spec.parts,
+        "mode_pairs": mode_pairs(fm, ("housing",) if spec.is_running else spec.parts,
                                  {**state["values"], **fitted}),
         "splits": determined_combinations(free, fitted, dict(zip(free, std)), [
             [float(c) if np.isfinite(c) else None for c in row] for row in corr])}
@@ -822,7 +833,7 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
     for i_stage, stage_spec, free in plan:
         if i_stage < state["stage"]:
             continue
-        if per_mode and stage_spec.name != "running":
+        if per_mode and not stage_spec.is_running:
             found = identify_stage_modes(fm, stage_spec, data, state["values"],
                                          look_at_model=bool(state["stages"]))
             for part, md in found.items():
@@ -831,7 +842,7 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
                              f"{m.frequency_hz:.1f} Hz ζ {m.damping_ratio:.4f}" for m in md.modes))
                 state["damping"][part] = md.to_json()
             fm = fm.with_damping(found)
-        if per_mode and stage_spec.name == "running":
+        if per_mode and stage_spec.is_running:
             fm = with_housing_damping(fm, state["values"])
             if fm.damping.get("housing") is not None:
                 state["damping"]["housing"] = fm.damping["housing"].to_json()
