@@ -24,7 +24,10 @@ A case succeeds when every identifiable parameter meets its tolerance (:data:`TO
 moduli 3 %, damping 20 %, unbalance 5 %, EM amplitudes 10 %, joint compliances 25 %)
 and the assembly's cross FRF ends within 1 dB rms (:data:`CROSS_FRF_DB`). Reported per
 case: each parameter's error and its floor, converged, the cost over the noise level,
-time, and whether the truth lies within ±2σ. Beside the two issue-39 targets, what the
+time, and whether the truth lies within ±2σ. The fitted damping is judged against what
+it stands for with damping per mode: the truth's mean ζ over the modes visible in the
+fit records that no measured mode pairs with (:func:`unpaired_damping_truth`); its
+error against the mean over all modes below 3.2 kHz is kept beside it. Beside the two issue-39 targets, what the
 data allow: the cross FRF metric the model reads at the truth's values (a target below
 it is out of any fit's reach), and each joint's 2σ (relative), since a split the data
 do not determine cannot be recovered to 25 %. One JSON file per case in
@@ -46,10 +49,12 @@ import numpy as np
 import motorjax as mj
 from motorjax.cli import atomic_write_bytes
 from motorjax.excitation import AMPLITUDE_KEYS
-from motorjax.fit.job import (RUNNING_RPM, RunningTarget, damping_from_json, fit, jvals,
-                              metrics, spectrum_record)
+from motorjax.fit.job import (RUNNING_RPM, RunningTarget, damping_from_json, fit, frf_pairs,
+                              jvals, metrics, spectrum_record)
+from motorjax.fit.mode_damping import record_dofs, unpaired_visible
 from motorjax.fit.model import FitModel
-from motorjax.io import FIT, read_set, write_set
+from motorjax.flexbody.housing import modal_damping
+from motorjax.io import FIT, HAMMER_PARTS, read_set, write_set
 from motorjax.parameters import MODULI, PARAMETERS
 from motorjax.rig import RigSettings, mean_damping, measure
 
@@ -120,7 +125,7 @@ def within_2sigma(result, truth: dict, key: str = "std") -> dict:
 
 def is_current(case: dict) -> bool:
     """Whether a case file was written by this version of the benchmark."""
-    return "truth_cross_frf_db" in case["default"]
+    return "damping_truth_unpaired" in case["default"]
 
 
 def truth_reads(cfg_fit, result, truth: dict, data) -> float:
@@ -130,6 +135,24 @@ def truth_reads(cfg_fit, result, truth: dict, data) -> float:
     fm = FitModel.from_config(cfg_fit).with_damping(damping_from_json(result.damping))
     values = {n: truth[n] for n in result.parameters if n in truth}
     return float(metrics(fm, jvals(values), data, cfg_fit.fit.frf_averages)[CROSS_FRF])
+
+
+def unpaired_damping_truth(cfg_fit, result, truth_cfg, data) -> float | None:
+    """The truth's mean ζ_i (before the effects' added damping) over the modes the fitted
+    ζ acts on at the fit's end: per fit FRF record, the modes visible in it and paired
+    with no measured mode (:func:`motorjax.fit.mode_damping.unpaired_visible`). Modes
+    are matched by index, the model and the truth sharing the reduced model; None where
+    every visible mode is paired."""
+    fm = FitModel.from_config(cfg_fit).with_damping(damping_from_json(result.damping))
+    values = jvals({n: p["value"] for n, p in result.parameters.items()})
+    zeta = {}
+    for rec, _ in frf_pairs(data, HAMMER_PARTS, FIT):
+        body = fm.part_body(rec.part, values, rec.response[0])
+        truth = np.asarray(modal_damping(truth_cfg.flexbody, body.n_modes - body.n_rigid,
+                                         rec.part))
+        for i in unpaired_visible(body, fm.damping.get(rec.part), [record_dofs(rec)]):
+            zeta[(rec.part, i)] = float(truth[i - body.n_rigid])
+    return float(np.mean(list(zeta.values()))) if zeta else None
 
 
 def run_case(k: int, out: Path, scratch: Path, cfg_fit, base_cfg, truth_cfg, log) -> dict:
@@ -155,21 +178,30 @@ def run_case(k: int, out: Path, scratch: Path, cfg_fit, base_cfg, truth_cfg, log
         t0 = time.perf_counter()
         s = dataclasses.replace(settings, initial=initial)
         res = fit(cfg_fit, data, settings=s, search=search, progress=lambda m: None)
+        seconds = time.perf_counter() - t0
+        unpaired = unpaired_damping_truth(cfg_fit, res, cfg, data)
+        # the fitted ζ against what it stands for: the unpaired visible modes' truth
+        judged = dict(truth, damping_ratio=unpaired if unpaired is not None else np.nan)
         runs[label] = {"values": {n: p["value"] for n, p in res.parameters.items()},
                        "std": {n: p["std"] for n, p in res.parameters.items()},
                        "std_noise": {n: p["std_noise"] for n, p in res.parameters.items()},
-                       "errors": errors(res, truth), "within_2sigma": within_2sigma(res, truth),
-                       "within_2sigma_noise": within_2sigma(res, truth, "std_noise"),
+                       "errors": errors(res, judged), "within_2sigma": within_2sigma(res, judged),
+                       "within_2sigma_noise": within_2sigma(res, judged, "std_noise"),
+                       "damping_error_all_modes": res.parameters["damping_ratio"]["value"]
+                       / truth["damping_ratio"] - 1.0,
                        "converged": res.converged, "messages": res.messages,
                        "noise_ratio": {st["stage"]: st["noise_ratio"] for st in res.stages},
                        "heldout": {k: v for k, v in res.metrics.items() if k.startswith("heldout")},
                        "cross_frf_db": res.metrics[CROSS_FRF]["after"],
                        "damping": res.damping,
                        "truth_cross_frf_db": truth_reads(cfg_fit, res, truth, data),
-                       "seconds": time.perf_counter() - t0}
+                       "damping_truth_unpaired": unpaired,
+                       "seconds": seconds}
         log(f"case {k} {label}: converged {res.converged}, {runs[label]['seconds']:.0f} s")
-    record = {"case": k, "truth": truth, "identifiable": identifiable(data), "rig_seconds": t_rig,
-              **runs}
+    shown = identifiable(data)
+    if runs["default"]["damping_truth_unpaired"] is None:   # the fitted ζ acts on no visible mode
+        shown.remove("damping_ratio")
+    record = {"case": k, "truth": truth, "identifiable": shown, "rig_seconds": t_rig, **runs}
     atomic_write_bytes(path, json.dumps(record, indent=1).encode())
     return record
 
@@ -229,7 +261,9 @@ def markdown(cases: list[dict], summary: dict) -> str:
     names = [n for n in TOLERANCE if any(n in c["identifiable"] for c in cases)]
     short = lambda n: n.replace("joint_compliance.", "").replace("_m3_per_n", "") \
         .replace("_modulus_pa", " E").replace("_n", "")  # noqa: E731
-    head = ("| case | " + " | ".join(f"{short(n)} (±{100 * TOLERANCE[n]:.0f} %)" for n in names)
+    head = ("| case | " + " | ".join(f"{short(n)} (±{100 * TOLERANCE[n]:.0f} %)"
+                                     + (" [against all modes' mean ζ]" if n == "damping_ratio"
+                                        else "") for n in names)
             + f" | cross FRF dB (≤ {CROSS_FRF_DB:g}) [the truth reads] | joints 2σ % (KT, KTA)"
             " | converged | cost / noise (components, "
             "assembly) | time default / floor (s) | within 2σ | within tolerances |")
@@ -237,7 +271,8 @@ def markdown(cases: list[dict], summary: dict) -> str:
     for c, row in zip(cases, summary["rows"]):
         d, fl = c["default"], c["floor"]
         cells = [f"{100 * d['errors'][n]:+.1f} ({100 * fl['errors'][n]:+.1f})"
-                 if n in c["identifiable"] else "–" for n in names]
+                 + (f" [{100 * d['damping_error_all_modes']:+.0f}]" if n == "damping_ratio"
+                    else "") if n in c["identifiable"] else "–" for n in names]
         cover = [v for n, v in d["within_2sigma"].items() if n in c["identifiable"] and v is not None]
         nr = d["noise_ratio"]
         lines.append(f"| {c['case']} | " + " | ".join(cells) +

@@ -126,6 +126,22 @@ def test_a_mode_whose_half_power_band_overlaps_a_visible_neighbours_stays_unpair
     assert bool(pairing(body(0.03, shape_of_first=0.0), md)[1][0])
 
 
+def test_the_fitted_damping_acts_on_the_visible_modes_no_measured_mode_pairs_with():
+    """Modes at 1000 and 2000 Hz visible, one at 3000 Hz without shape at the record:
+    a measured mode at 1005 Hz takes the first, so the fitted ζ acts on the second."""
+    from motorjax.fit.mode_damping import unpaired_visible
+    from motorjax.flexbody.modal import ModalBody
+    w = 2 * np.pi * np.array([5.0] * 6 + [1000.0, 2000.0, 3000.0])
+    shapes = np.ones((1, 3, 9))
+    shapes[0, :, 8] = 0.0
+    body = ModalBody(jnp.asarray(w), jnp.full(9, 0.02), jnp.asarray(shapes), jnp.zeros((9, 3)),
+                     ("p",), tuple(f"m{i}" for i in range(9)))
+    dofs = ("p", "x", "p", "x")
+    md = ModeDamping((MeasuredMode(1005.0, 0.03, (dofs,)),))
+    assert unpaired_visible(body, md, [dofs]) == [7]
+    assert unpaired_visible(body, None, [dofs]) == [6, 7]
+
+
 @pytest.mark.slow          # 16–23 s: the fast tier stays under 5 minutes
 def test_mac_pairing_on_a_roving_hammer_set_recovers_each_modes_damping(stator):
     """Four records of one response (the accelerometer) and roving hammer points on the

@@ -299,14 +299,33 @@ def measured_damping(pairs, window_s: float | None, near_hz: dict | None = None)
     return out
 
 
-def visible_model_modes(body, dofs) -> list[float]:
-    """Frequencies [Hz] of the body's elastic modes in the band that are visible in a
-    record at ``dofs`` (module docstring): where a later stage looks for poles."""
+def visible_indices(body, dofs) -> list[int]:
+    """Indices of the body's elastic modes in the band that are visible in a record at
+    ``dofs`` (module docstring)."""
     f = np.asarray(body.omega) / (2 * np.pi)
     peak = np.abs(np.asarray(_dof_products(body, [dofs])[0])) / np.asarray(body.zeta)
     elastic = (np.arange(body.n_modes) >= body.n_rigid) & (f >= BAND_HZ[0]) & (f <= BAND_HZ[1])
     peak = np.where(elastic, peak, 0.0)
-    return [float(x) for x in f[peak >= VISIBLE_SHARE * peak.max()]] if peak.max() > 0 else []
+    return [int(i) for i in np.flatnonzero(peak >= VISIBLE_SHARE * peak.max())] \
+        if peak.max() > 0 else []
+
+
+def visible_model_modes(body, dofs) -> list[float]:
+    """Frequencies [Hz] of the modes :func:`visible_indices` names: where a later stage
+    looks for poles."""
+    f = np.asarray(body.omega) / (2 * np.pi)
+    return [float(f[i]) for i in visible_indices(body, dofs)]
+
+
+def unpaired_visible(body, damping: ModeDamping | None, records_dofs) -> list[int]:
+    """Indices of the modes visible in any of the records (``records_dofs``) that no
+    measured mode pairs with: the modes whose damping is the fitted ζ."""
+    visible = sorted({i for dofs in records_dofs for i in visible_indices(body, dofs)})
+    if damping is None or not damping.modes:
+        return visible
+    index, paired, _ = pairing(body, damping)
+    taken = {int(i) for i, ok in zip(np.asarray(index), np.asarray(paired)) if ok}
+    return [i for i in visible if i not in taken]
 
 
 HOUSING_MAC_MIN = 0.9     # the assembly's modes and the motor housing's, at their 16 shared
