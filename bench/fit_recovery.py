@@ -128,22 +128,20 @@ def is_current(case: dict) -> bool:
     return "damping_truth_unpaired" in case["default"]
 
 
-def truth_reads(cfg_fit, result, truth: dict, data) -> float:
-    """The cross FRF metric of the model at the truth's values, with the fit's measured
-    modes: what a fit that found the truth would read on these data (noise and the
-    acquisition chain's bias, and the model-form error left at the truth)."""
-    fm = FitModel.from_config(cfg_fit).with_damping(damping_from_json(result.damping))
+def truth_reads(fm: FitModel, result, truth: dict, data, averages: int) -> float:
+    """The cross FRF metric of the model ``fm`` (with the fit's measured modes) at the
+    truth's values: what a fit that found the truth would read on these data (noise and
+    the acquisition chain's bias, and the model-form error left at the truth)."""
     values = {n: truth[n] for n in result.parameters if n in truth}
-    return float(metrics(fm, jvals(values), data, cfg_fit.fit.frf_averages)[CROSS_FRF])
+    return float(metrics(fm, jvals(values), data, averages)[CROSS_FRF])
 
 
-def unpaired_damping_truth(cfg_fit, result, truth_cfg, data) -> float | None:
+def unpaired_damping_truth(fm: FitModel, result, truth_cfg, data) -> float | None:
     """The truth's mean ζ_i (before the effects' added damping) over the modes the fitted
     ζ acts on at the fit's end: per fit FRF record, the modes visible in it and paired
     with no measured mode (:func:`motorjax.fit.mode_damping.unpaired_visible`). Modes
     are matched by index, the model and the truth sharing the reduced model; None where
     every visible mode is paired."""
-    fm = FitModel.from_config(cfg_fit).with_damping(damping_from_json(result.damping))
     values = jvals({n: p["value"] for n, p in result.parameters.items()})
     zeta = {}
     for rec, _ in frf_pairs(data, HAMMER_PARTS, FIT):
@@ -179,7 +177,8 @@ def run_case(k: int, out: Path, scratch: Path, cfg_fit, base_cfg, truth_cfg, log
         s = dataclasses.replace(settings, initial=initial)
         res = fit(cfg_fit, data, settings=s, search=search, progress=lambda m: None)
         seconds = time.perf_counter() - t0
-        unpaired = unpaired_damping_truth(cfg_fit, res, cfg, data)
+        fm = FitModel.from_config(cfg_fit).with_damping(damping_from_json(res.damping))
+        unpaired = unpaired_damping_truth(fm, res, cfg, data)
         # the fitted ζ against what it stands for: the unpaired visible modes' truth
         judged = dict(truth, damping_ratio=unpaired if unpaired is not None else np.nan)
         runs[label] = {"values": {n: p["value"] for n, p in res.parameters.items()},
@@ -194,7 +193,8 @@ def run_case(k: int, out: Path, scratch: Path, cfg_fit, base_cfg, truth_cfg, log
                        "heldout": {k: v for k, v in res.metrics.items() if k.startswith("heldout")},
                        "cross_frf_db": res.metrics[CROSS_FRF]["after"],
                        "damping": res.damping,
-                       "truth_cross_frf_db": truth_reads(cfg_fit, res, truth, data),
+                       "truth_cross_frf_db": truth_reads(fm, res, truth, data,
+                                                         settings.frf_averages),
                        "damping_truth_unpaired": unpaired,
                        "seconds": seconds}
         log(f"case {k} {label}: converged {res.converged}, {runs[label]['seconds']:.0f} s")

@@ -20,8 +20,8 @@ Changing one valid number into another valid number is not drawn: the result is 
 different but well-formed measurement, and UFF has no checksum that any reader could
 check it against. So in binary 58b data no byte is changed (any byte change is another
 number); bytes are deleted there instead (``delete_binary_byte``), and the other
-mutations act on the ASCII lines around the data. Removing a manifest record is not drawn either: a manifest may name
-a subset of a file's records.
+mutations act on the ASCII lines around the data. Removing a manifest record is not
+drawn either: a manifest may name a subset of a file's records.
 """
 
 from __future__ import annotations
@@ -59,22 +59,25 @@ class Case:
     detail: str
 
 
+def _layout_blocks(text: str):
+    """The blocks of an undamaged file (:class:`motorjax.io.uff_layout.Block`)."""
+    from motorjax.io.uff_layout import check_layout
+
+    return check_layout("", text).blocks
+
+
 def blocks(text: str) -> list[tuple[int, int, str]]:
     """(first line, last line, dataset type) of each ``-1``-delimited block, by line of
     ``text.split("\n")``, binary 58b blocks stepped over by their byte count."""
-    from motorjax.io.uff_layout import check_layout
-
     return [(text.count("\n", 0, b.start), text.count("\n", 0, max(b.start, b.end - 1)),
-             str(b.kind)) for b in check_layout("", text).blocks]
+             str(b.kind)) for b in _layout_blocks(text)]
 
 
 def binary_lines(text: str) -> set[int]:
     """Lines of ``text.split("\n")`` holding binary data (58b), where no numeric token
     is drawn: a changed byte there is another valid number (module docstring)."""
-    from motorjax.io.uff_layout import check_layout
-
     out: set[int] = set()
-    for b in check_layout("", text).blocks:
+    for b in _layout_blocks(text):
         if b.data is not None:
             out.update(range(text.count("\n", 0, b.data[0]), text.count("\n", 0, b.end) + 1))
     return out
@@ -128,9 +131,7 @@ def delete(text: str, rng: random.Random):
 
 def delete_byte(text: str, rng: random.Random):
     """Delete one byte of a binary 58b block's data (None: the file has none)."""
-    from motorjax.io.uff_layout import check_layout
-
-    spans = [b.data for b in check_layout("", text).blocks if b.data and b.data[1] > b.data[0]]
+    spans = [b.data for b in _layout_blocks(text) if b.data and b.data[1] > b.data[0]]
     if not spans:
         return None
     a, b = rng.choice(spans)

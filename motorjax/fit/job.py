@@ -691,7 +691,6 @@ def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSe
         problem.blocks = tuple(
             (int(informative_lines(coh.data, rec.x, settings.frf_averages).sum()),
              misfit_lag_lines(measured, float(rec.x[1] - rec.x[0]))) for rec, coh in pairs)
-    if not spec.is_running:
         problem.consider = tuple(n for n in settings.consider if n not in free)
     if problem.consider:
         names = [*free, *problem.consider]
@@ -739,8 +738,9 @@ def _stage_record(fm: FitModel, stage: StageProblem, free, state, spec: Stage) -
         model_cov += hac
         model_error["correlated_misfit"] = {n: float(np.sqrt(max(hac[i, i], 0.0)) * abs(d[i]))
                                             for i, n in enumerate(free)}
+    calibrated = not spec.is_running
     std, corr, std_noise = _covariance(jac, st.cost, jac.shape[0], free, u, model_cov,
-                                       calibrated=not STAGE[stage.name].is_running)
+                                       calibrated=calibrated)
     at_bound = [n for n in free if PARAMETERS[n].at_bound(fitted[n])]
     # an effect's field at the lower end of a range that starts at its null value: the
     # data prefer the effect absent (a welded joint), a constrained minimum, not a failure
@@ -750,7 +750,6 @@ def _stage_record(fm: FitModel, stage: StageProblem, free, state, spec: Stage) -
     unseen = [n for i, n in enumerate(free) if not np.any(jac[:, i]) and n not in at_null]
     std = [None if n in at_bound or n in at_null or n in unseen or not np.isfinite(v)
            else float(v) for n, v in zip(free, std)]
-    calibrated = not STAGE[stage.name].is_running
     noise = 0.5 * stage.n_data
     ratio = st.cost / noise if calibrated else None
     return {

@@ -115,9 +115,7 @@ def pairing(body, damping: ModeDamping):
     """(index (K,), paired (K,), MAC (K,) or None): for each measured mode k the body's
     mode it pairs with (module docstring), whether it is paired, and the MAC of the pair.
     Traced values pass through stop_gradient: the pairing is a choice, not a parameter."""
-    omega = jax.lax.stop_gradient(body.omega)
-    zeta = jax.lax.stop_gradient(body.zeta)
-    f = omega / (2 * jnp.pi)
+    f = jax.lax.stop_gradient(body.omega) / (2 * jnp.pi)
     elastic = jnp.arange(body.n_modes) >= body.n_rigid
     if damping.rtol is not None:                   # pairs with test modes: in their band
         elastic = elastic & (f >= BAND_HZ[0] * (1 - damping.rtol)) & \
@@ -126,6 +124,11 @@ def pairing(body, damping: ModeDamping):
     offset = jnp.abs(jnp.log(f[None, :] / f_meas[:, None]))              # (K, n)
     near = offset <= (jnp.inf if damping.rtol is None else jnp.log1p(damping.rtol))
     mac = None
+    # which modes each measured mode's records see: the frequency rule's candidates and
+    # the neighbours a test mode's pole must stand clear of (the housing's carried-over
+    # modes have no records)
+    visible = _visible(body, damping, elastic) \
+        if damping.shape_dofs is None or damping.rtol is not None else None
     if damping.shape_dofs is not None:
         phi = jax.lax.stop_gradient(_dof_products(body, damping.shape_dofs))   # (D, n)
         psi = jnp.asarray(np.array([m.shape for m in damping.modes]))          # (K, D)
@@ -135,13 +138,12 @@ def pairing(body, damping: ModeDamping):
         score = jnp.where(elastic[None, :] & near & (mac_all >= damping.mac_min), -mac_all,
                           jnp.inf)
     else:
-        score = jnp.where(elastic[None, :] & near & _visible(body, damping, elastic), offset,
-                          jnp.inf)
+        score = jnp.where(elastic[None, :] & near & visible, offset, jnp.inf)
     index = jnp.argmin(score, axis=1)
     best = jnp.take_along_axis(score, index[:, None], axis=1)[:, 0]
     paired = jnp.isfinite(best)
     if damping.rtol is not None:                   # a test mode's pole: only where isolated
-        paired = paired & _separated(body, damping, index, elastic)
+        paired = paired & _separated(body, index, visible)
     # one measured mode per model mode: the nearer (or higher-MAC) keeps it
     same = (index[:, None] == index[None, :]) & paired[None, :]
     k = jnp.arange(index.shape[0])
@@ -153,9 +155,10 @@ def pairing(body, damping: ModeDamping):
     return index, paired, mac
 
 
-def _separated(body, damping: ModeDamping, index, elastic) -> jax.Array:
+def _separated(body, index, visible) -> jax.Array:
     """(K,) whether each measured mode's model mode i is separated from every other
-    elastic model mode j visible in the mode's records: their half-power bands do not
+    elastic model mode j visible in the mode's records (``visible`` (K, n), from
+    :func:`_visible`): their half-power bands do not
     overlap, |f_i − f_j| ≥ ζ_i f_i + ζ_j f_j (a modal overlap factor below 1: Ewins,
     Modal Testing, 2000, Sec. 4.3; ζ the model's own, before any measured ζ is set).
     Where bands overlap, one LSCF pole stands for two modes, or a spurious pole falls
@@ -163,8 +166,7 @@ def _separated(body, damping: ModeDamping, index, elastic) -> jax.Array:
     not a mode's: both modes keep the fitted ζ."""
     f = jax.lax.stop_gradient(body.omega) / (2 * jnp.pi)
     half = jax.lax.stop_gradient(body.zeta) * f                          # half bandwidth [Hz]
-    others = _visible(body, damping, elastic) & \
-        (jnp.arange(body.n_modes)[None, :] != index[:, None])             # (K, n)
+    others = visible & (jnp.arange(body.n_modes)[None, :] != index[:, None])   # (K, n)
     overlap = others & (jnp.abs(f[None, :] - f[index][:, None]) < half[None, :] +
                         half[index][:, None])
     return ~jnp.any(overlap, axis=1)

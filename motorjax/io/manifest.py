@@ -47,6 +47,7 @@ import numpy as np
 
 from motorjax.errors import InputError
 from motorjax.io import uff
+from motorjax.io.frames import systems
 
 FRF, COHERENCE, SPECTRUM, RUNUP, TIME = "frf", "coherence", "spectrum", "runup", "time"
 KINDS = (FRF, COHERENCE, SPECTRUM, RUNUP, TIME)
@@ -260,8 +261,9 @@ def read_set(folder) -> MeasurementSet:
     length_unit = manifest.get("length_unit")
     try:
         node_sets = uff.read_uff(node_file)
-        coords = uff.coordinates_si(node_sets, str(node_file), length_unit)
-        frames = uff.displacement_systems(node_sets, str(node_file))
+        cs = systems(node_sets, str(node_file))
+        coords = uff.coordinates_si(node_sets, str(node_file), length_unit, cs)
+        frames = (uff.displacement_systems(node_sets), cs)
     except InputError as exc:
         raise MeasurementError(str(exc)) from None
     nodes = {}

@@ -129,13 +129,13 @@ def unit_factors(datasets: list[dict], where: str) -> tuple[float, float]:
     return length, force
 
 
-def coordinates_si(datasets: list[dict], where: str, length_unit: str | None = None
-                   ) -> dict[int, tuple[float, float, float]]:
+def coordinates_si(datasets: list[dict], where: str, length_unit: str | None = None,
+                   cs: dict | None = None) -> dict[int, tuple[float, float, float]]:
     """Node number → global (x, y, z) [m] of the file's datasets 15: each node taken
-    from its definition system (dataset 18, :mod:`motorjax.io.frames`) and divided by
-    the length factor. The factor is dataset 164's, or ``length_unit``'s ("m" or "mm",
-    the manifest's) where the file has no dataset 164; with neither, an error: the
-    coordinates' unit is not guessed."""
+    from its definition system (dataset 18, :mod:`motorjax.io.frames`; ``cs``: the
+    file's systems when already read) and divided by the length factor. The factor is
+    dataset 164's, or ``length_unit``'s ("m" or "mm", the manifest's) where the file has
+    no dataset 164; with neither, an error: the coordinates' unit is not guessed."""
     from motorjax.io.frames import systems, to_global
 
     has_164 = any(d.get("type") == 164 for d in datasets)
@@ -154,7 +154,7 @@ def coordinates_si(datasets: list[dict], where: str, length_unit: str | None = N
         length = 1.0
     else:
         length = LENGTH_UNITS[length_unit]
-    cs = systems(datasets, where)
+    cs = systems(datasets, where) if cs is None else cs
     coords = {}
     for d in datasets:
         if d.get("type") != 15:
@@ -167,16 +167,14 @@ def coordinates_si(datasets: list[dict], where: str, length_unit: str | None = N
     return coords
 
 
-def displacement_systems(datasets: list[dict], where: str) -> tuple[dict, dict]:
-    """(node number → its dataset 15 ``disp_cs``, the file's coordinate systems)."""
-    from motorjax.io.frames import systems
-
+def displacement_systems(datasets: list[dict]) -> dict[int, int]:
+    """Node number → its dataset 15 ``disp_cs`` (0: global)."""
     nodes = {}
     for d in datasets:
         if d.get("type") == 15:
             for n, c in zip(d["node_nums"], d.get("disp_cs", [0] * len(d["node_nums"]))):
                 nodes[int(n)] = int(c)
-    return nodes, systems(datasets, where)
+    return nodes
 
 
 def _length_unit(factor: float, where: str) -> str:
