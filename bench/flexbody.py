@@ -24,7 +24,8 @@ import motorjax as mj  # noqa: E402
 from motorjax.flexbody.housing import load_part  # noqa: E402
 from motorjax.flexbody.build import build_part, nominal_properties  # noqa: E402
 from motorjax.flexbody.fe import HousingGeometry, assemble, material_table  # noqa: E402
-from motorjax.flexbody.reduce import constrained_matrices, interface_nodes, spd_factor  # noqa: E402
+from motorjax.flexbody.reduce import bind_lattice_dofs, constrained_matrices, interface_nodes, \
+    spd_factor  # noqa: E402
 from motorjax.simulate import integrate_fixed, record_lengths  # noqa: E402
 from timing import best_of  # noqa: E402
 
@@ -37,7 +38,7 @@ def factorisations(g: HousingGeometry, modulus: dict, density: dict) -> None:
 
     fe = assemble(g, "housing")
     mats = material_table({m: modulus[m] for m in fe.stiffness}, density)
-    k, m = constrained_matrices(fe, g, interface_nodes(g, "housing"), mats)
+    k, m = constrained_matrices(fe, bind_lattice_dofs(fe, g, interface_nodes(g, "housing")), mats)
     a = (k + (2 * np.pi * 10.0) ** 2 * m).tocsc()
     rhs = np.ones(a.shape[0])
     times = {}

@@ -152,10 +152,15 @@ def _deep_merge(base: dict, over: dict) -> dict:
 
 
 def _resolve_paths(table: dict, folder: Path) -> None:
-    """Keys ending in ``_dir`` or ``_file`` are paths relative to the file setting them."""
+    """Keys ending in ``_dir`` or ``_file`` are paths relative to the file setting them
+    (in tables and arrays of tables at any depth)."""
     for key, value in table.items():
         if isinstance(value, dict):
             _resolve_paths(value, folder)
+        elif isinstance(value, list):
+            for item in value:
+                if isinstance(item, dict):
+                    _resolve_paths(item, folder)
         elif isinstance(value, str) and key.endswith(("_dir", "_file")):
             table[key] = str((folder / value).resolve())
 

@@ -11,7 +11,8 @@ from helpers import run_cli
 from motorjax import load_config
 from motorjax.flexbody.housing import load_part
 from motorjax.flexbody.fe import HousingGeometry, assemble, material_table
-from motorjax.flexbody.reduce import constrained_matrices, interface_nodes, natural_frequencies_full
+from motorjax.flexbody.reduce import bind_lattice_dofs, constrained_matrices, interface_nodes, \
+    natural_frequencies_full
 
 
 def _cli(*args):
@@ -96,7 +97,8 @@ def test_shipped_reduced_part_matches_full_fe(config_path, part):
     reduced, body, e, rho = load_part(cfg, part)
     fe = assemble(HousingGeometry(), part)
     mats = material_table(dict(zip(body.materials, e)), dict(zip(body.materials, rho)))
-    k, m = constrained_matrices(fe, HousingGeometry(), interface_nodes(HousingGeometry(), part), mats)
+    g = HousingGeometry()
+    k, m = constrained_matrices(fe, bind_lattice_dofs(fe, g, interface_nodes(g, part)), mats)
     full = natural_frequencies_full(k, m, 26)[6:]
     red = np.asarray(body.natural_frequencies_hz(e, rho, full.size))
     band = full < 3500.0

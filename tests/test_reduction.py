@@ -11,8 +11,8 @@ from motorjax.flexbody.fe import DEFAULT_MATERIALS, Material, HousingGeometry, a
 from motorjax.errors import InputError
 from motorjax.flexbody.calibration import calibrate, distinct_modes, pair_first_modes
 from motorjax.flexbody.parametric import RESIDUAL_TERMS, ParametricFlexbody
-from motorjax.flexbody.reduce import (ReducedModelError, check_parameters, craig_bampton,
-                                      interface_nodes, load_reduced, save_reduced,
+from motorjax.flexbody.reduce import (ReducedModelError, bind_lattice_dofs, check_parameters,
+                                      craig_bampton, interface_nodes, load_reduced, save_reduced,
                                       natural_frequencies_full, vertex_dofs)
 
 RANGE = (50e9, 150e9)     # declared armature modulus range [Pa]
@@ -27,7 +27,8 @@ def stator():
     fe = assemble(g, "stator")
     e = {m: DEFAULT_MATERIALS[m].youngs_modulus for m in fe.stiffness}
     rho = {m: DEFAULT_MATERIALS[m].density for m in fe.mass}
-    red = craig_bampton(fe, g, interface_nodes(g, "stator"), e, rho, {"armature": RANGE})
+    red = craig_bampton(fe, bind_lattice_dofs(fe, g, interface_nodes(g, "stator")), e, rho,
+                        {"armature": RANGE})
     return fe, red, e, rho
 
 

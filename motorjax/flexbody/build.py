@@ -1,4 +1,14 @@
-"""Build the shipped reduced housing models: ``python -m motorjax.flexbody.build``.
+"""Build reduced housing models: ``python -m motorjax.flexbody.build``.
+
+A config with ``[[housing.parts]]`` tables describes its parts by their own meshes
+(:mod:`motorjax.flexbody.mesh_part`); each is read, assembled and reduced to
+``OUT/<name>.npz``. ``--mesh FILE`` reads that file instead of the part's ``mesh_file``
+(one part: ``--parts NAME`` when the config has several)::
+
+    python -m motorjax.flexbody.build --config motor.toml --out data/housing
+    python -m motorjax.flexbody.build --config motor.toml --mesh frame_fine.msh --parts frame
+
+A config without them (the Atlas) builds the built-in lattice parts described below.
 
 For each part (KT, KTA, stator; the welded assembly as hammer-tested, and as the
 motor's housing with its bearing seats) it meshes the simplified geometry
@@ -28,12 +38,15 @@ import sys
 import time
 from pathlib import Path
 
-from motorjax.cli import run
+from motorjax.cli import UsageError, run
 from motorjax.flexbody.fe import ASSEMBLED, DEFAULT_MATERIALS, LAMINATED, PARTS, HousingGeometry, \
     assemble
-from motorjax.flexbody.reduce import craig_bampton, interface_nodes, save_reduced
+from motorjax.flexbody.lattice_export import part_table, write_lattice_msh
+from motorjax.flexbody.mesh_part import build_mesh_part, mesh_parts
+from motorjax.flexbody.reduce import bind_lattice_dofs, craig_bampton, interface_nodes, save_reduced
 from motorjax.load import load_config
 from motorjax.parameters import config_moduli
+from motorjax.schema import read_toml
 
 PART_MASS_KG = {"KT": 0.350, "KTA": 0.400, "stator": 1.30}
 SCREW_MASS_KG = 4 * 0.005
@@ -73,36 +86,93 @@ def nominal_properties(geometry: HousingGeometry) -> tuple[dict, dict]:
 def build_part(part: str, geometry: HousingGeometry, modulus: dict, density: dict):
     fe = assemble(geometry, part)
     ranges = {m: r for m, r in MODULUS_RANGE.items() if m in fe.stiffness}
-    return craig_bampton(fe, geometry, interface_nodes(geometry, part),
+    return craig_bampton(fe, bind_lattice_dofs(fe, geometry, interface_nodes(geometry, part)),
                          {m: modulus[m] for m in fe.stiffness},
                          {m: density[m] for m in fe.mass}, ranges, n_modes=N_MODES[part],
                          max_enrichment=MAX_ENRICHMENT.get(part))
+
+
+def _write(out: Path, name: str, reduced, t0: float) -> None:
+    tmp = out / f".{name}.tmp.npz"
+    save_reduced(tmp, reduced)
+    tmp.replace(out / f"{name}.npz")
+    print(f"{name}: {reduced.stiffness[reduced.materials[0]].shape[0]} reduced DOFs, "
+          f"{len(reduced.node_names)} interface nodes, {time.perf_counter() - t0:.1f} s",
+          flush=True)
+
+
+def _build_mesh_parts(args, out: Path) -> None:
+    parts = {p.name: p for p in mesh_parts(args.config)}
+    chosen = args.parts or list(parts)
+    unknown = [p for p in chosen if p not in parts]
+    if unknown:
+        raise UsageError(f"--parts {unknown}: not in {args.config}; its parts: {list(parts)}")
+    if args.mesh and len(chosen) != 1:
+        raise UsageError(f"--mesh reads one part's mesh; choose it with --parts (of {chosen})")
+    for name in chosen:
+        t0 = time.perf_counter()
+        reduced, um = build_mesh_part(parts[name], args.config, args.mesh)
+        print(f"{name}: {um.path.name}, {um.mesh.t.shape[1]} {um.cell_type} cells", flush=True)
+        _write(out, name, reduced, t0)
+
+
+def _build_lattice_parts(args, out: Path) -> None:
+    unknown = [p for p in args.parts or () if p not in PARTS]
+    if unknown:
+        raise UsageError(f"--parts {unknown}: the built-in housing's parts are {list(PARTS)}")
+    geometry = HousingGeometry()
+    nominal, density = nominal_properties(geometry)
+    calibrated = {**nominal, **config_moduli(load_config(args.config))}
+    for part in args.parts or PARTS:
+        t0 = time.perf_counter()
+        modulus = calibrated if part in ASSEMBLED else nominal
+        _write(out, part, build_part(part, geometry, modulus, density), t0)
+
+
+def _export(args, folder: Path) -> None:
+    chosen = args.parts or ["KT", "KTA"]
+    if set(chosen) - {"KT", "KTA"}:
+        raise UsageError(f"--export-msh --parts {chosen}: only the covers KT and KTA are plain "
+                         "meshes (the stator's stack is laminated, the screws scaled)")
+    folder.mkdir(parents=True, exist_ok=True)
+    geometry = HousingGeometry()
+    modulus, density = nominal_properties(geometry)
+    for part in chosen:
+        nodes = write_lattice_msh(geometry, part, folder / f"{part}.msh")
+        materials = (part, f"{part} skirt")
+        text = part_table(part, f"{part}.msh", {m: modulus[m] for m in materials}, density,
+                          {m: MODULUS_RANGE[m] for m in materials}, nodes, N_MODES[part],
+                          MAX_ENRICHMENT.get(part))
+        (folder / f"{part}.toml").write_text(text)
+        print(f"{part}: {folder / f'{part}.msh'}, {folder / f'{part}.toml'}", flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m motorjax.flexbody.build", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", default="data/housing", help="output folder")
-    parser.add_argument("--parts", nargs="+", default=list(PARTS), choices=PARTS)
+    parser.add_argument("--parts", nargs="+", help="parts to build (default: all)")
     parser.add_argument("--config", required=True,
-                        help="config whose calibrated [flexbody] moduli the assemblies are "
+                        help="the motor's config: its [[housing.parts]], or (built-in "
+                             "housing) the calibrated [flexbody] moduli the assemblies are "
                              "expanded about")
+    parser.add_argument("--mesh", help="mesh file (.msh, .inp, .bdf) for the one part built")
+    parser.add_argument("--export-msh", metavar="DIR",
+                        help="write the built-in KT/KTA covers as DIR/<part>.msh with their "
+                             "[[housing.parts]] table DIR/<part>.toml, and build nothing")
     args = parser.parse_args(argv)
-    geometry = HousingGeometry()
-    nominal, density = nominal_properties(geometry)
-    calibrated = {**nominal, **config_moduli(load_config(args.config))}
+    if args.export_msh:
+        _export(args, Path(args.export_msh))
+        return 0
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    for part in args.parts:
-        t0 = time.perf_counter()
-        modulus = calibrated if part in ASSEMBLED else nominal
-        reduced = build_part(part, geometry, modulus, density)
-        tmp = out / f".{part}.tmp.npz"
-        save_reduced(tmp, reduced)
-        tmp.replace(out / f"{part}.npz")
-        print(f"{part}: {reduced.stiffness[reduced.materials[0]].shape[0]} reduced DOFs, "
-              f"{len(reduced.node_names)} interface nodes, {time.perf_counter() - t0:.1f} s",
-              flush=True)
+    if "parts" in read_toml(Path(args.config)).get("housing", {}):
+        _build_mesh_parts(args, out)
+    elif args.mesh:
+        raise UsageError(f"--mesh: {args.config} has no [[housing.parts]] table to say the "
+                         "mesh's materials and interface nodes (see docs/own-motor.md)")
+    else:
+        _build_lattice_parts(args, out)
     return 0
 
 

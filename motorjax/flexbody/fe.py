@@ -325,33 +325,48 @@ class FEModel:
         return float(sum(materials[m].density * v for m, v in self.volume.items()))
 
 
+def assemble_cells(part: str, mesh, element, intorder: int, cell_material: np.ndarray,
+                   materials: dict, laminated: dict | None = None) -> FEModel:
+    """Per-material unit stiffness and mass matrices of a scikit-fem mesh.
+
+    part: the model's name; element: its scalar scikit-fem element (a vector field of it
+    is assembled); cell_material: each cell's material name; materials: {name: Material}
+    (only the Poisson ratios are used: the matrices are for E = 1 Pa, ρ = 1 kg/m³);
+    laminated: {material: its transverse shear parameter} (module docstring)."""
+    laminated = laminated or {}
+    from skfem import Basis, ElementVector
+
+    element = ElementVector(element)
+    basis = Basis(mesh, element, intorder=intorder)
+    ks, ms, vols = {}, {}, {}
+    ux = _translation(basis, 0)
+    for mat in sorted(set(cell_material)):
+        cells = np.flatnonzero(cell_material == mat)
+        sub = Basis(mesh, element, elements=cells, intorder=intorder)
+        ks[mat], k_shear, m = unit_matrices(sub, materials[mat].poisson_ratio,
+                                            mat in laminated)
+        ms[mat] = m
+        vols[mat] = float(ux @ (m @ ux))
+        if mat in laminated:
+            ks[laminated[mat]] = k_shear
+            ms[laminated[mat]] = 0.0 * m
+            vols[laminated[mat]] = 0.0
+    return FEModel(part, basis, ks, ms, vols)
+
+
 def assemble(geometry: HousingGeometry, part: str, materials: dict | None = None) -> FEModel:
-    """Assemble per-material unit stiffness and mass matrices of a part."""
-    from skfem import Basis, ElementHex2, ElementVector
+    """Assemble per-material unit stiffness and mass matrices of a built-in part."""
+    from skfem import ElementHex2
 
     materials = DEFAULT_MATERIALS if materials is None else materials
     lattice = build_lattice(geometry)
     mesh, cell_mat = part_mesh(lattice, part)
-    element = ElementVector(ElementHex2())
-    basis = Basis(mesh, element, intorder=INTORDER)
-    ks, ms, vols = {}, {}, {}
-    ux = _translation(basis, 0)
-    for mat in sorted(set(cell_mat)):
-        cells = np.flatnonzero(cell_mat == mat)
-        sub = Basis(mesh, element, elements=cells, intorder=INTORDER)
-        ks[mat], k_shear, m = unit_matrices(sub, materials[mat].poisson_ratio,
-                                            mat in LAMINATED)
-        ms[mat] = m
-        vols[mat] = float(ux @ (m @ ux))
-        if mat in LAMINATED:
-            ks[LAMINATED[mat]] = k_shear
-            ms[LAMINATED[mat]] = 0.0 * m
-            vols[LAMINATED[mat]] = 0.0
-    if "screw" in ks:
+    fe = assemble_cells(part, mesh, ElementHex2(), INTORDER, cell_mat, materials, LAMINATED)
+    if "screw" in fe.stiffness:
         # the 4 lattice columns carry the axial stiffness of an M5 screw each
         ratio = geometry.screw_area / _column_area(lattice, geometry)
-        ks["screw"] = ks["screw"] * ratio
-    return FEModel(part, basis, ks, ms, vols)
+        fe.stiffness["screw"] = fe.stiffness["screw"] * ratio
+    return fe
 
 
 def _column_area(lattice: Lattice, g: HousingGeometry) -> float:

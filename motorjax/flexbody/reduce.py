@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import zipfile
 import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -42,11 +42,16 @@ from motorjax.flexbody.nodes import ACCELEROMETER, SEATS, armature_node
 
 @dataclass(frozen=True)
 class InterfaceNode:
-    """A named interface point: a mesh vertex, or (``rigid_ring``) an RBE2 master."""
+    """A named interface point: a mesh node, or (``rigid_ring``) an RBE2 master.
+
+    ``dofs`` are the FE DOFs it stands for: a point's x, y, z DOFs, or every DOF of the
+    ring an RBE2 master carries. :func:`bind_lattice_dofs` fills them for the built-in
+    lattice, :mod:`motorjax.flexbody.mesh` from a user mesh's node sets."""
 
     name: str
     position: tuple[float, float, float]
     rigid_ring: bool = False
+    dofs: tuple[int, ...] = ()
 
 
 def interface_nodes(geometry: HousingGeometry, part: str) -> list[InterfaceNode]:
@@ -134,16 +139,15 @@ def _rigid_rows(comp, d) -> np.ndarray:
     return g
 
 
-def _seat_dofs(basis, node: InterfaceNode, radius: float, half_length: float):
-    """DOFs on the seat bore (r = radius, |z − z_seat| ≤ half_length) and their RBE2 rows."""
+def _seat_dofs(basis, node: InterfaceNode, radius: float, half_length: float) -> np.ndarray:
+    """DOFs on the seat bore (r = radius, |z − z_seat| ≤ half_length)."""
     x = basis.doflocs
     r = np.hypot(x[0], x[1])
     on = np.flatnonzero(np.isclose(r, radius, rtol=0, atol=1e-9)
                         & (np.abs(x[2] - node.position[2]) <= half_length + 1e-12))
     if on.size == 0:
         raise ValueError(f"{node.name}: no FE DOF on the seat bore r = {radius} m")
-    d = x[:, on] - np.asarray(node.position)[:, None]
-    return on, _rigid_rows(dof_components(basis)[on], d)
+    return on
 
 
 def vertex_dofs(basis, mesh, node: InterfaceNode) -> np.ndarray:
@@ -153,6 +157,22 @@ def vertex_dofs(basis, mesh, node: InterfaceNode) -> np.ndarray:
         raise ValueError(f"{node.name}: point {node.position} is not a mesh vertex "
                          f"(nearest is {dist[v]:.3g} m away)")
     return basis.nodal_dofs[:, v]
+
+
+def bind_lattice_dofs(fe: FEModel, geometry: HousingGeometry,
+                      nodes: list[InterfaceNode]) -> list[InterfaceNode]:
+    """The built-in lattice's interface nodes with their FE DOFs: a seat's bore
+    (r = r_seat over the hub's half length either side of the seat), a point's vertex."""
+    basis = fe.basis
+    return [replace(nd, dofs=tuple(int(d) for d in (
+        _seat_dofs(basis, nd, geometry.r_seat, 0.5 * geometry.hub_length) if nd.rigid_ring
+        else vertex_dofs(basis, basis.mesh, nd)))) for nd in nodes]
+
+
+def _bound(nodes: list[InterfaceNode]) -> None:
+    unbound = [nd.name for nd in nodes if not nd.dofs]
+    if unbound:
+        raise ValueError(f"interface nodes without FE DOFs: {unbound} (bind_lattice_dofs)")
 
 
 def spd_factor(a):
@@ -186,16 +206,21 @@ def _orthonormal_columns(blocks, rtol=1e-10) -> np.ndarray:
     return u[:, s > rtol * s[0]]
 
 
-def rbe2_transform(fe: FEModel, geometry: HousingGeometry, seats: list[InterfaceNode]):
-    """u = T [u_other; q_seat1 (6); q_seat2 (6) …]: each seat bore follows its master
+def rbe2_transform(fe: FEModel, seats: list[InterfaceNode]):
+    """u = T [u_other; q_seat1 (6); q_seat2 (6) …]: each seat's DOFs follow its master
     rigidly (RBE2). Returns (T sparse N × n_new, indices of the unconstrained DOFs)."""
     basis = fe.basis
     n = basis.N
-    seat_rows = [_seat_dofs(basis, nd, geometry.r_seat, 0.5 * geometry.hub_length)
-                 for nd in seats]
+    _bound(seats)
+    comp = dof_components(basis)
+    seat_rows = []
+    for nd in seats:
+        on = np.asarray(nd.dofs)
+        d = basis.doflocs[:, on] - np.asarray(nd.position)[:, None]
+        seat_rows.append((on, _rigid_rows(comp[on], d)))
     slave = np.concatenate([on for on, _ in seat_rows]) if seats else np.zeros(0, int)
     if np.unique(slave).size != slave.size:
-        raise ValueError("two bearing seats share FE DOFs")
+        raise ValueError(f"two rigid rings among {[nd.name for nd in seats]} share FE DOFs")
     other = np.setdiff1d(np.arange(n), slave)
     n_new = other.size + 6 * len(seats)
     rows, cols, vals = [other], [np.arange(other.size)], [np.ones(other.size)]
@@ -209,19 +234,20 @@ def rbe2_transform(fe: FEModel, geometry: HousingGeometry, seats: list[Interface
     return t, other
 
 
-def constrained_matrices(fe: FEModel, geometry: HousingGeometry, nodes, materials: dict):
+def constrained_matrices(fe: FEModel, nodes, materials: dict):
     """Full FE (K, M) with the same RBE2 seats as the reduction: the model that
     :func:`craig_bampton` approximates (for checking the reduction error alone)."""
-    t, _ = rbe2_transform(fe, geometry, [nd for nd in nodes if nd.rigid_ring])
+    t, _ = rbe2_transform(fe, [nd for nd in nodes if nd.rigid_ring])
     k, m = fe.matrices(materials)
     return (t.T @ k @ t).tocsc(), (t.T @ m @ t).tocsc()
 
 
-def craig_bampton(fe: FEModel, geometry: HousingGeometry, nodes: list[InterfaceNode],
+def craig_bampton(fe: FEModel, nodes: list[InterfaceNode],
                   modulus: dict, density: dict, modulus_range: dict | None = None,
                   n_modes: int = 30, n_enrich: int = 12, svd_rtol: float = 1e-6,
                   max_enrichment: int | None = None) -> ReducedModel:
-    """Reduce ``fe`` onto the interface ``nodes`` (see the module docstring).
+    """Reduce ``fe`` onto the interface ``nodes``, each bound to its FE DOFs (see the
+    module docstring).
 
     modulus, density: nominal E [Pa] and ρ [kg/m³] per material; modulus_range:
     {material: (lo, hi)} over which the basis is enriched (fixed-interface modes and
@@ -236,7 +262,8 @@ def craig_bampton(fe: FEModel, geometry: HousingGeometry, nodes: list[InterfaceN
     n = basis.N
     seats = [nd for nd in nodes if nd.rigid_ring]
     points = [nd for nd in nodes if not nd.rigid_ring]
-    t_rbe, other = rbe2_transform(fe, geometry, seats)
+    t_rbe, other = rbe2_transform(fe, seats)
+    _bound(points)
     n_new = t_rbe.shape[1]
     k_units = {m: (t_rbe.T @ fe.stiffness[m] @ t_rbe).tocsc() for m in fe.stiffness}
     m_units = {m: (t_rbe.T @ fe.mass[m] @ t_rbe).tocsc() for m in fe.mass}
@@ -251,7 +278,7 @@ def craig_bampton(fe: FEModel, geometry: HousingGeometry, nodes: list[InterfaceN
         trans = _rigid_rows(np.arange(3), x[:, None] * np.ones((1, 3)))
         rigid_b.extend(list(trans) + [np.eye(6)[3], np.eye(6)[4], np.eye(6)[5]])
     for nd in points:
-        dofs = position_in_new[vertex_dofs(basis, basis.mesh, nd)]
+        dofs = position_in_new[np.asarray(nd.dofs)]
         node_dofs.append((nd.name, len(boundary) + np.arange(3)))
         boundary.extend(dofs.tolist())
         rigid_b.extend(_rigid_rows(np.arange(3), np.asarray(nd.position)[:, None] * np.ones((1, 3))))
