@@ -22,7 +22,7 @@ from scipy.optimize import minimize
 import motorjax as mj
 from motorjax.fit.job import frf_pairs, frf_stage_residual
 from motorjax.fit.model import FitModel
-from motorjax.fit.optimise import levenberg_marquardt
+from motorjax.least_squares import levenberg_marquardt
 from motorjax.parameters import PARAMETERS
 from motorjax.io import read_set
 

@@ -1,8 +1,8 @@
-"""Benchmark: motorjax's Levenberg–Marquardt (``motorjax.fit.optimise``) against
+"""Benchmark: motorjax's Levenberg–Marquardt (``motorjax.least_squares``) against
 optimistix's (``optx.LevenbergMarquardt`` through ``optx.least_squares``) on the same
 problems, side by side in one process.
 
-Run:  python bench/lm_compare.py
+Run:  python bench/lm_compare.py [--calibration]
 
 Problems (data/atlas_rig, configs/atlas_fit.toml):
 1. the components stage (6 moduli + damping, 9303 FRF residuals) from the job's start
@@ -12,6 +12,12 @@ Problems (data/atlas_rig, configs/atlas_fit.toml):
 Reported: the final cost, the residual and Jacobian evaluations (optimistix: its steps
 and the evaluations counted by a host callback in the residual), and the wall time with
 compilation, and without (second run).
+
+``--calibration``: the flexbody calibration (``motorjax.flexbody.calibration``) of KT,
+KTA and the stator to the thesis' Tables 4.2–4.4 from the nominal moduli, once with
+motorjax's LM and once with optimistix's in its place (rtol = atol = 1e-10, the
+tolerances it ran with before), side by side: the calibrated moduli, the frequency
+errors, the LM iterations and the time.
 """
 
 from __future__ import annotations
@@ -26,7 +32,7 @@ import optimistix as optx
 import motorjax as mj
 from motorjax.fit.job import frf_pairs, frf_stage_residual
 from motorjax.fit.model import FitModel
-from motorjax.fit.optimise import levenberg_marquardt
+from motorjax.least_squares import levenberg_marquardt
 from motorjax.fit.search import multi_starts
 from motorjax.io import read_set
 from motorjax.parameters import MODULI, PARAMETERS
@@ -70,7 +76,66 @@ def run_optx(residual, u0):
             dt, str(sol.result))
 
 
+class _OptxState:
+    def __init__(self, sol):
+        self.u = [float(x) for x in np.asarray(sol.value)]
+        self.converged = bool(sol.result == optx.RESULTS.successful)
+        self.iteration = int(sol.stats["num_steps"])
+
+
+def optx_lm(residual, u0, *, max_iterations, tol):
+    """optimistix's LM behind motorjax's signature (the calibration's former solver)."""
+    solver = optx.LevenbergMarquardt(rtol=1e-10, atol=1e-10)
+    sol = optx.least_squares(lambda u, _: residual(u), solver, jnp.asarray(u0),
+                             max_steps=max_iterations, throw=False)
+    return _OptxState(sol), None
+
+
+def calibration():
+    import tomllib
+
+    from motorjax.flexbody import calibration as cal_module
+    from motorjax.flexbody.fe import DEFAULT_MATERIALS
+    from motorjax.flexbody.housing import load_part
+
+    cfg = mj.load_config("configs/atlas.toml")
+    with open("data/atlas_reference.toml", "rb") as fh:
+        modal = tomllib.load(fh)["modal"]
+    print("| part | solver | calibrated moduli [GPa] | errors [%] | LM iterations | time (s) |")
+    print("|---|---|---|---|---|---|")
+    ours = cal_module.levenberg_marquardt
+    for part in ("KT", "KTA", "stator"):
+        _, body, _, rho = load_part(cfg, part)
+        e0 = jnp.asarray([DEFAULT_MATERIALS[m].youngs_modulus for m in body.materials])
+        oop = modal["stator_out_of_plane_hz"] if part == "stator" else None
+        for label, solver in (("motorjax", ours), ("optimistix", optx_lm)):
+            cal_module.levenberg_marquardt = solver
+            iterations = []
+            calibrate = cal_module.calibrate
+
+            def counted(*a, **k):
+                c = calibrate(*a, **k)
+                iterations.append(c.iterations)
+                return c
+            cal_module.calibrate = counted
+            t0 = time.perf_counter()
+            cal = cal_module.calibrate_part(body, e0, rho, part, modal[f"{part.lower()}_measured_hz"],
+                                            oop)
+            dt = time.perf_counter() - t0
+            cal_module.calibrate = calibrate
+            moduli = ", ".join(f"{cal.modulus[m] / 1e9:.6f}" for m in cal_module.FREE_MATERIALS[part])
+            errors = ", ".join(f"{e:+.3f}" for e in cal.error_percent)
+            print(f"| {part} | {label} | {moduli} | {errors} | {iterations} | {dt:.1f} |",
+                  flush=True)
+    cal_module.levenberg_marquardt = ours
+
+
 def main():
+    import sys
+
+    if "--calibration" in sys.argv[1:]:
+        calibration()
+        return
     cfg = mj.load_config("configs/atlas_fit.toml")
     data = read_set("data/atlas_rig")
     fm = FitModel.from_config(cfg)

@@ -24,7 +24,7 @@ from motorjax.faults import config as config_faults
 from motorjax.faults import measurement_set as set_faults
 from motorjax.faults.interrupt import differences, example_jobs, kill_and_resume, run
 from motorjax.fit import FitError, FitSettings, fit
-from motorjax.fit.optimise import NonFiniteError, compiled, levenberg_marquardt
+from motorjax.least_squares import NonFiniteError, compiled, levenberg_marquardt
 from motorjax.io import MeasurementError, MeasurementSet, read_set
 from motorjax.load import load_config
 from motorjax.scale_out import sweep_parameter_sets

@@ -52,7 +52,7 @@ from motorjax.diagnose.screen import BaseStage, Screen
 from motorjax.effects import EFFECTS, with_effect
 from motorjax.fit.job import NOISE_RATIO_LIMIT, STAGES, FitError, fit, jvals, start_values
 from motorjax.fit.model import FitModel
-from motorjax.fit.optimise import compiled, levenberg_marquardt
+from motorjax.least_squares import compiled, levenberg_marquardt
 from motorjax.fit.settings import FitSettings
 from motorjax.io import HELDOUT
 from motorjax.parameters import PARAMETERS, internal_values

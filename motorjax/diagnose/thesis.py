@@ -50,7 +50,6 @@ import jax
 import jax.numpy as jnp
 import equinox as eqx
 import numpy as np
-import optimistix as optx
 
 from motorjax.diagnose.attribute import EVIDENCE, Gap, start_inside, verdict
 from motorjax.diagnose.screen import score_statistic, screened_names
@@ -60,7 +59,8 @@ from motorjax.fit.features import line_power, model_spacing_hz
 from motorjax.fit.job import jvals
 from motorjax.fit.model import FitModel
 from motorjax.fit.thesis import THESIS_ERRORS, calibrated_components, load_reference
-from motorjax.flexbody.calibration import pair_first_modes
+from motorjax.flexbody.calibration import COST_TOL, pair_first_modes
+from motorjax.least_squares import levenberg_marquardt
 from motorjax.flexbody.nodes import ACCELEROMETER
 from motorjax.parameters import MODULI, PARAMETERS, config_values, internal_values
 from motorjax.simulate import EquilibriumError, record_lengths, static_equilibrium, \
@@ -164,20 +164,19 @@ def _refit_assembly(fm, table: Table, values: dict, names, start: dict):
     vals = dict(values)
     for n in names:                       # the screen's step, inside the bounds
         vals[n] = start_inside(n, start[n], effect=True)
-    solver = optx.LevenbergMarquardt(rtol=1e-10, atol=1e-12)
     pairing = table.pairing(fm, vals)
     fitted = dataclasses.replace(table, free=tuple(names))
     for _ in range(5):
         fixed = {k: v for k, v in vals.items() if k not in names}
         r = fitted.residual(fm, fixed, (), pairing, FIT_MODES)
-        sol = optx.least_squares(lambda u, _: r(u, ()), solver, _internal(names, vals),
-                                 max_steps=60, throw=False)
-        vals.update({n: float(v) for n, v in _physical(names, sol.value).items()})
+        st, _ = levenberg_marquardt(lambda u: r(u, ()), np.asarray(_internal(names, vals)),
+                                    max_iterations=60, tol=COST_TOL)
+        vals.update({n: float(v) for n, v in _physical(names, jnp.asarray(st.u)).items()})
         new = table.pairing(fm, vals)
         if new == pairing:
             break
         pairing = new
-    return vals, bool(sol.result == optx.RESULTS.successful)
+    return vals, st.converged
 
 
 def _mode_rows(table: Table, hz, pairing, roles) -> list[dict]:

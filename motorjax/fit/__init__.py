@@ -8,7 +8,7 @@ module         role
 ``features``   spectral and FRF features and residuals, alike for model and data
 ``modal``      the measured modes: LSCF poles (sdypy-EMA), window-corrected damping
 ``search``     the FRF stages' starts: vmapped grid over the mode-setting parameters
-``optimise``   Levenberg–Marquardt with JAX Jacobians, checkpoint and resume
+               (the LM itself: :mod:`motorjax.least_squares`)
 ``job``        the staged job: components → assembly → running motor
 ``report``     report.md and the overlay plots
 ``thesis``     the fit to the thesis' published numbers (``--thesis``)

@@ -1,7 +1,7 @@
 """The updating job: components → assembly → running motor, each by gradients.
 
 Stages run in the thesis' order (Sections 4.2–4.4, 5.2), each a Levenberg–Marquardt
-fit (:mod:`motorjax.fit.optimise`) of the free parameters it can see:
+fit (:mod:`motorjax.least_squares`) of the free parameters it can see:
 
 ==========  =====================================  ====================================
 stage       data (role ``fit``)                    parameters (those that are free)
@@ -75,7 +75,7 @@ from motorjax.fit.modal import distinct_damping, mean_damping_error, median_damp
 from motorjax.fit.model import FitModel
 from motorjax.flexbody.nodes import ACCELEROMETER
 from motorjax.fit.search import multi_starts
-from motorjax.fit.optimise import LMState, NonFiniteError, compiled, levenberg_marquardt
+from motorjax.least_squares import LMState, NonFiniteError, compiled, levenberg_marquardt
 from motorjax.fit.settings import FitSettings
 from motorjax.io import COHERENCE, FIT, FRF, HAMMER_PARTS, MOTOR, ROLES, SPECTRUM
 from motorjax.parameters import DENSITY_SCALES, MODULI, PARAMETERS, effect_of, internal_values, \

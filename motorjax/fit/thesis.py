@@ -29,7 +29,7 @@ from motorjax.flexbody.calibration import FREE_MATERIALS, calibrate_part, pair_f
 from motorjax.flexbody.housing import load_part
 from motorjax.fit.features import line_power, model_spacing_hz
 from motorjax.fit.model import FitModel
-from motorjax.fit.optimise import levenberg_marquardt
+from motorjax.least_squares import levenberg_marquardt
 from motorjax.parameters import PARAMETERS, config_moduli
 from motorjax.simulate import static_equilibrium, steady_state
 

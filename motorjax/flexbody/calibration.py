@@ -4,8 +4,9 @@ Residuals (one per paired measured mode k):
 
     r_k(θ) = (f_model,j(k)(θ) − f_meas,k) / f_meas,k,
 
-over the free moduli θ_p = log E_p (positive by construction), solved by optimistix's
-Levenberg–Marquardt with the Jacobian from JAX (through :func:`eigh_broadened`).
+over the free moduli θ_p = log E_p (positive by construction), solved by
+:func:`motorjax.least_squares.levenberg_marquardt` with the Jacobian from JAX (through
+:func:`eigh_broadened`).
 
 Mode pairing is explicit: ``pairing[k]`` is the elastic model mode (0 = first elastic)
 paired with measured mode k. :func:`pair_first_modes` pairs the measured modes with the
@@ -27,12 +28,11 @@ from dataclasses import dataclass
 
 import jax.numpy as jnp
 import numpy as np
-import optimistix as optx
-
 from motorjax.errors import InputError
 from motorjax.flexbody.fe import LAMINATED
 from motorjax.flexbody.nodes import is_armature
 from motorjax.flexbody.parametric import ParametricFlexbody
+from motorjax.least_squares import levenberg_marquardt
 
 
 def distinct_modes(model_hz, indices=None, rtol: float = 5e-3) -> list[int]:
@@ -114,19 +114,17 @@ class Calibration:
         return "\n".join(lines)
 
 
-# Levenberg–Marquardt tolerances for relative-frequency residuals. The reduced model's
+# The relative cost decrease that ends the calibration. The reduced model's
 # eigenfrequencies are reproducible only to about 1e-12 relative (measured on the coarse
-# stator: a 1e-11 change of E moves them non-monotonically by ~1e-12), so an absolute
-# residual tolerance of 1e-12 sits on that floor: steps there are rejected at random and
-# the solve may run out of steps at the solution. 1e-10 (0.1 µHz at 1 kHz) is 100× above
-# the floor and far below any test's frequency resolution.
-FREQUENCY_RTOL = 1e-10
-FREQUENCY_ATOL = 1e-10
+# stator: a 1e-11 change of E moves them non-monotonically by ~1e-12); a step that
+# lowers the cost by less than 1e-10 of itself moves the frequencies by far less than
+# any test's resolution.
+COST_TOL = 1e-10
 
 
 def calibrate(body: ParametricFlexbody, modulus: dict, density: dict, measured_hz, *,
               free: tuple[str, ...], pairing=None, candidates=None, max_steps: int = 50,
-              rtol: float = FREQUENCY_RTOL, atol: float = FREQUENCY_ATOL,
+              tol: float = COST_TOL,
               sources=()) -> Calibration:
     """Fit the moduli of the ``free`` materials to ``measured_hz`` (see module docstring);
     candidates as in :func:`pair_first_modes`; sources: a label per target."""
@@ -151,29 +149,26 @@ def calibrate(body: ParametricFlexbody, modulus: dict, density: dict, measured_h
     before = np.asarray(model_hz(x0))
     meas = jnp.asarray(measured)
 
-    def residual(log_e, pair):
-        return (model_hz(log_e)[pair] - meas) / meas
+    def residual(pair):
+        return lambda log_e: (model_hz(log_e)[pair] - meas) / meas
 
-    solver = optx.LevenbergMarquardt(rtol=rtol, atol=atol)
     fixed = pairing is not None
     pairing = list(pairing) if fixed else pair_first_modes(before, measured, candidates)
-    x = x0
+    x = np.asarray(x0)
     for _ in range(1 if fixed else 5):      # re-pair at the fitted moduli until stable
-        sol = optx.least_squares(residual, solver, x, args=jnp.asarray(pairing),
-                                 max_steps=max_steps, throw=False)
-        x = sol.value
-        after = np.asarray(model_hz(x))
+        st, _ = levenberg_marquardt(residual(jnp.asarray(pairing)), x,
+                                    max_iterations=max_steps, tol=tol)
+        x = np.asarray(st.u)
+        after = np.asarray(model_hz(jnp.asarray(x)))
         new = pairing if fixed else pair_first_modes(after, measured, candidates)
         if new == pairing:
             break
         pairing = new
     fitted = dict(modulus)
-    for m, v in zip(free, np.exp(np.asarray(sol.value))):
+    for m, v in zip(free, np.exp(x)):
         fitted[m] = float(v)
     return Calibration(fitted, list(pairing), measured, before[np.asarray(pairing)],
-                       after[np.asarray(pairing)],
-                       bool(sol.result == optx.RESULTS.successful),
-                       int(sol.stats["num_steps"]), tuple(sources))
+                       after[np.asarray(pairing)], st.converged, st.iteration, tuple(sources))
 
 
 

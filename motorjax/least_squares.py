@@ -1,4 +1,6 @@
-"""Levenberg–Marquardt with a checkpoint after every iteration.
+"""Levenberg–Marquardt with a checkpoint after every iteration: the one least-squares
+solver of motorjax (the fit's stages, the diagnosis' refits, the flexbody calibration;
+docs/decisions/0002-one-levenberg-marquardt.md).
 
 Minimises ½‖r(u)‖² over the internal variables u (see :mod:`motorjax.parameters`):
 the Jacobian J = ∂r/∂u comes from JAX (forward mode, one JVP per parameter); the
