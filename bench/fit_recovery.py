@@ -48,7 +48,6 @@ import numpy as np
 
 import motorjax as mj
 from motorjax.cli import atomic_write_bytes
-from motorjax.excitation import AMPLITUDE_KEYS
 from motorjax.fit.job import (RUNNING_RPM, RunningTarget, damping_from_json, fit, frf_pairs,
                               jvals, metrics, spectrum_record)
 from motorjax.fit.mode_damping import record_dofs, unpaired_visible
@@ -58,11 +57,13 @@ from motorjax.io import FIT, HAMMER_PARTS, read_set, write_set
 from motorjax.parameters import MODULI, PARAMETERS
 from motorjax.rig import RigSettings, mean_damping, measure
 
+ORDERS = mj.atlas_config().excitation.orders
+AMPLITUDES = tuple(f"{o.name}_n" for o in ORDERS)      # the EM amplitude parameters
 JOINTS = ("joint_compliance.kt_compliance_m3_per_n", "joint_compliance.kta_compliance_m3_per_n")
 LOSS = "lamination_damping.loss_factor"
 # issue 5's tolerances (docs/updating.md) and issue 39's for the joints
 TOLERANCE = {**{m: 0.03 for m in MODULI}, "damping_ratio": 0.20, "unbalance_kg_m": 0.05,
-             **{k: 0.10 for k in AMPLITUDE_KEYS}, **{j: 0.25 for j in JOINTS}}
+             **{k: 0.10 for k in AMPLITUDES}, **{j: 0.25 for j in JOINTS}}
 CROSS_FRF = "fit FRF rms dB: frf/assembly/accelerometer:y/KT hammer:z"
 CROSS_FRF_DB = 1.0            # issue 39: the assembly's cross FRF after the fit
 
@@ -79,7 +80,8 @@ def draw_truth(k: int, base_cfg, truth_cfg):
         v = getattr(base_cfg.flexbody, name) * rng.uniform(0.75, 1.25)
         fb[name] = values[name] = float(np.clip(v, p.lo * 1.02, p.hi / 1.02))
     factor = lambda: float(10 ** rng.uniform(np.log10(0.5), np.log10(2.0)))
-    exc = {key: getattr(base_cfg.excitation, key) * factor() for key in AMPLITUDE_KEYS}
+    orders = tuple(dataclasses.replace(o, amplitude_n=o.amplitude_n * factor())
+                   for o in base_cfg.excitation.orders)
     unb = dataclasses.replace(truth_cfg.unbalance, mass_kg=base_cfg.unbalance.mass_kg * factor())
     joints = {f: float(10 ** rng.uniform(-13, -12)) for f in
               ("kt_compliance_m3_per_n", "kta_compliance_m3_per_n")}
@@ -89,9 +91,9 @@ def draw_truth(k: int, base_cfg, truth_cfg):
     effects["lamination_damping"] = dataclasses.replace(effects["lamination_damping"],
                                                         loss_factor=loss)
     cfg = dataclasses.replace(truth_cfg, flexbody=dataclasses.replace(truth_cfg.flexbody, **fb),
-                              excitation=dataclasses.replace(truth_cfg.excitation, **exc),
+                              excitation=dataclasses.replace(truth_cfg.excitation, orders=orders),
                               unbalance=unb, effects=effects)
-    values.update(exc)
+    values.update({f"{o.name}_n": o.amplitude_n for o in orders})
     values["unbalance_kg_m"] = unb.mass_kg * unb.radius_m
     values.update({f"joint_compliance.{f}": v for f, v in joints.items()})
     values[LOSS] = loss
@@ -104,11 +106,10 @@ def identifiable(data) -> list[str]:
     unbalance, and the EM amplitudes of orders 10 dB above the S1 noise floor."""
     target = RunningTarget.from_record(spectrum_record(data, RUNNING_RPM, FIT))
     floor = 10 * np.log10(target.floor_power) + 10.0
-    out = [n for n in TOLERANCE if n not in AMPLITUDE_KEYS]
-    for key in AMPLITUDE_KEYS:
-        order = key.split("_")[1].upper()
-        if target.features.get(f"order {order}", -np.inf) > floor:
-            out.append(key)
+    out = [n for n in TOLERANCE if n not in AMPLITUDES]
+    for o in ORDERS:
+        if target.features.get(f"order {int(o.shaft_order)}X", -np.inf) > floor:
+            out.append(f"{o.name}_n")
     return out
 
 

@@ -18,11 +18,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from motorjax.schema import Builder, build, positive, spec, validate
+from motorjax.schema import Builder, ConfigError, build, positive, spec, validate
 
 
 @dataclass(frozen=True)
@@ -124,17 +125,72 @@ class HousingConfig:
 
 
 @dataclass(frozen=True)
+class EMOrderConfig:
+    """One electromagnetic force order (:mod:`motorjax.excitation`): its frequency, a
+    shaft order or a multiple of the supply frequency; its direction; its amplitude per
+    armature centre; random phases (the thesis) or a forward force wave of
+    ``wave_order`` lobes. Its amplitude is the parameter ``<name>_n``."""
+
+    name: str = field(metadata=spec(doc="a lower-case identifier: the parameter <name>_n"))
+    direction: str = field(metadata=spec(choices=("tangential", "radial")))
+    amplitude_n: float = field(metadata=spec(0.0, 1e3))
+    shaft_order: float = field(default=0.0, metadata=spec(0.0, 200.0))
+    supply_multiple: float = field(default=0.0, metadata=spec(0.0, 200.0))
+    phases: str = field(default="random", metadata=spec(choices=("random", "wave")))
+    wave_order: int = field(default=0, metadata=spec(0, 96))
+
+
+@dataclass(frozen=True)
 class ExcitationConfig:
     """Electromagnetic harmonic forces per armature centre (thesis Section 4.3.1)."""
 
-    tangential_6x_n: float = field(metadata=spec(0.0, 1e3))
-    tangential_12x_n: float = field(metadata=spec(0.0, 1e3))
-    tangential_18x_n: float = field(metadata=spec(0.0, 1e3))
-    radial_8x_n: float = field(metadata=spec(0.0, 1e3))
-    radial_16x_n: float = field(metadata=spec(0.0, 1e3))
+    orders: tuple[EMOrderConfig, ...]
     phase_seed: int = field(metadata=spec(0, 2**31 - 1))
+    # the supply (line) frequency of orders given as its multiples; 0: none given
+    supply_hz: float = field(default=0.0, metadata=spec(0.0, 1e4))
     # 1σ of the per-armature amplitude factors (manufacturing scatter); 0: uniform
     amplitude_scatter: float = field(default=0.0, metadata=spec(0.0, 0.3))
+
+
+OLD_EXCITATION_KEYS = ("tangential_6x_n", "tangential_12x_n", "tangential_18x_n",
+                       "radial_8x_n", "radial_16x_n")
+
+
+def excitation_from_table(table, file: str) -> ExcitationConfig:
+    """The ``[excitation]`` table with its ``[[excitation.orders]]``; the fixed amplitude
+    keys of the first schema are refused with the tables to write instead."""
+    if not isinstance(table, dict):
+        raise ConfigError(f"{file}: key 'excitation' must be a table")
+    old = [k for k in table if k in OLD_EXCITATION_KEYS]
+    if old:
+        example = old[0][:-2]
+        direction, order = example.split("_")
+        raise ConfigError(
+            f"{file}: key 'excitation.{old[0]}': fixed order keys are gone; write one "
+            f"[[excitation.orders]] table per order, e.g. name = \"{example}\", direction = "
+            f"\"{direction}\", shaft_order = {order[:-1]}, amplitude_n = {table[old[0]]!r}")
+    cfg = build(ExcitationConfig, table, "excitation", file)
+    names = [o.name for o in cfg.orders]
+    for i, o in enumerate(cfg.orders):
+        key = f"excitation.orders[{i}]"
+        if not ORDER_NAME.fullmatch(o.name):
+            raise ConfigError(f"{file}: key '{key}.name': expected a lower-case identifier "
+                              f"(letters, digits, _), got {o.name!r}")
+        if names.count(o.name) > 1:
+            raise ConfigError(f"{file}: key '{key}.name': {o.name!r} names two orders")
+        if (o.shaft_order > 0) == (o.supply_multiple > 0):
+            raise ConfigError(f"{file}: key '{key}': give its frequency as shaft_order or "
+                              f"as supply_multiple (one of them, > 0)")
+        if o.supply_multiple > 0 and cfg.supply_hz <= 0:
+            raise ConfigError(f"{file}: key '{key}.supply_multiple': needs "
+                              "excitation.supply_hz, the supply frequency [Hz]")
+        if (o.phases == "wave") != (o.wave_order > 0):
+            raise ConfigError(f"{file}: key '{key}': phases = \"wave\" takes a wave_order "
+                              "> 0 (its lobes), random phases none")
+    return cfg
+
+
+ORDER_NAME = re.compile(r"[a-z][a-z0-9_]*")
 
 
 @dataclass(frozen=True)
@@ -231,5 +287,5 @@ def motor_config(table: dict, file: str, builders: dict[str, Builder]) -> MotorC
     ``builders`` builds the ``effects`` and ``fit`` tables, which belong to upper
     layers; :func:`motorjax.load.load_config` passes them.
     """
-    cfg = build(MotorConfig, table, "", file, builders)
+    cfg = build(MotorConfig, table, "", file, {"excitation": excitation_from_table, **builders})
     return dataclasses.replace(cfg, source=str(file))

@@ -100,9 +100,32 @@ def table(orders: list[ProposedOrder]) -> str:
     return "\n".join("  ".join(c.ljust(w) for c, w in zip(r, widths)) for r in rows)
 
 
+def toml_tables(orders: list[ProposedOrder], amplitude_n: float = 1.0) -> str:
+    """The orders as ``[[excitation.orders]]`` tables (:class:`motorjax.config.
+    EMOrderConfig`), each with a placeholder amplitude to fit and its lowest lobe count
+    as a force wave where the source fixes one (random phases otherwise)."""
+    out, seen = [], set()
+    for o in orders:
+        freq = (f"shaft_order = {o.shaft_order}" if o.shaft_order is not None
+                else f"supply_multiple = {o.supply_multiple}")
+        tag = f"{o.shaft_order}x" if o.shaft_order is not None else f"{o.supply_multiple}fs"
+        name = f"{o.direction}_{tag}"
+        if name in seen:                       # one table per direction and frequency
+            continue
+        seen.add(name)
+        lines = ["[[excitation.orders]]", f'name = "{name}"               # {o.source}',
+                 f'direction = "{o.direction}"', freq,
+                 f"amplitude_n = {amplitude_n!r}                # a start value: fit it"]
+        if o.lowest_spatial_order:
+            lines += ['phases = "wave"', f"wave_order = {o.lowest_spatial_order}"]
+        out.append("\n".join(lines))
+    return "\n".join(out) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     """``python -m motorjax.em_orders --slots 12 --poles 8 [--phases 3] [--max-order 24]``
-    (permanent magnet), or ``--induction --poles 4``: print the proposed orders."""
+    (permanent magnet), or ``--induction --poles 4``: print the proposed orders (``--toml``:
+    as ``[[excitation.orders]]`` tables)."""
     import argparse
 
     parser = argparse.ArgumentParser(prog="python -m motorjax.em_orders",
@@ -113,6 +136,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-order", type=int, default=24, help="highest shaft order to list")
     parser.add_argument("--induction", action="store_true",
                         help="an induction motor: forces at multiples of the supply frequency")
+    parser.add_argument("--toml", action="store_true",
+                        help="print [[excitation.orders]] tables for a config")
     args = parser.parse_args(argv)
     if args.induction:
         orders = induction_orders(args.poles)
@@ -120,7 +145,7 @@ def main(argv: list[str] | None = None) -> int:
         raise InputError("--slots is needed for a permanent-magnet machine (or --induction)")
     else:
         orders = pm_orders(args.slots, args.poles, args.phases, args.max_order)
-    print(table(orders))
+    print(toml_tables(orders) if args.toml else table(orders), end="\n" * (not args.toml))
     return 0
 
 

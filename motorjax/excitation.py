@@ -1,15 +1,21 @@
 """Electromagnetic harmonic forces on the stator armature centres (thesis Section 4.3.1).
 
-Torque ripple at 6X, 12X and 18X acts tangentially, radial force fluctuation at 8X and
-16X radially (cogging at 24X lies outside 0–3200 Hz and is neglected, as in the
-thesis). At armature k (angle θ_k) order n gives
+A config lists the machine's force orders (``[[excitation.orders]]``, :class:`motorjax.
+config.EMOrderConfig`; ``python -m motorjax.em_orders`` proposes them from the slot and
+pole numbers). Order n of frequency f_n acts at armature k (angle θ_k) as
 
-    F_k(t) = A_n cos(n Ω t + φ_{n,k}) · e_n(θ_k),   e = e_t (tangential) or e_r (radial),
+    F_k(t) = A_n cos(2π f_n t + φ_{n,k}) · e_n(θ_k),   e = e_t (tangential) or e_r (radial),
 
-with amplitudes A_n [N] as parameters and random phases φ_{n,k} drawn uniformly in
-[0, 2π) from a seeded key, as the thesis did. A real stator's armatures differ by a few
-per cent (windings, air gap): ``amplitude_scatter`` σ gives each armature and order a
-factor s_{n,k} = 1 + σ z_{n,k}, z standard normal from the same seed, so that
+    f_n = h_n Ω/2π + s_n f_supply,
+
+a shaft order h_n (the Atlas' torque ripple 6X, 12X, 18X and radial 8X, 16X) or a
+multiple s_n of the supply frequency (an induction motor's magnetic forces at 2 f_supply,
+which do not follow the shaft speed). The amplitudes A_n [N] are parameters. The phases
+are either random, drawn uniformly in [0, 2π) from a seeded key as the thesis did, or
+a spatial force wave of m lobes travelling forward, φ_{n,k} = −m θ_k (Gieras, Wang &
+Lai, Noise of Polyphase Electric Motors, 2006, Ch. 5). A real stator's armatures differ
+by a few per cent (windings, air gap): ``amplitude_scatter`` σ gives each armature and
+order a factor s_{n,k} = 1 + σ z_{n,k}, z standard normal from the same seed, so that
 F_k = A_n s_{n,k} cos(…); σ = 0 (the default) is the uniform stator exactly.
 """
 
@@ -19,32 +25,42 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-ORDERS = (6, 12, 18, 8, 16)
-TANGENTIAL = (True, True, True, False, False)
-AMPLITUDE_KEYS = ("tangential_6x_n", "tangential_12x_n", "tangential_18x_n",
-                  "radial_8x_n", "radial_16x_n")
-
 
 class EMForcing(eqx.Module):
-    """Harmonic EM forces: amplitudes (5,) [N], phases (5, n_armatures) [rad], and
-    optionally per-armature amplitude factors (5, n_armatures) [-] (None: all 1)."""
+    """Harmonic EM forces: amplitudes (n_orders,) [N], phases (n_orders, n_armatures)
+    [rad], and optionally per-armature amplitude factors (n_orders, n_armatures) [-]
+    (None: all 1). ``names``: each order's name (its amplitude parameter is
+    ``<name>_n``, :mod:`motorjax.parameters`); ``orders``: shaft orders h_n;
+    ``fixed_hz``: frequencies s_n f_supply [Hz] independent of the speed."""
 
     amplitudes: jax.Array
     phases: jax.Array
     armature_angles: jax.Array
-    orders: tuple[int, ...] = eqx.field(static=True, default=ORDERS)
-    tangential: tuple[bool, ...] = eqx.field(static=True, default=TANGENTIAL)
+    names: tuple[str, ...] = eqx.field(static=True)
+    orders: tuple[float, ...] = eqx.field(static=True)
+    tangential: tuple[bool, ...] = eqx.field(static=True)
+    fixed_hz: tuple[float, ...] = eqx.field(static=True, default=())
     armature_factors: jax.Array | None = None
+
+    def angular_frequencies(self, omega):
+        """2π f_n (n_orders,) [rad/s] at shaft speed ω (module docstring)."""
+        w = jnp.asarray(self.orders, dtype=jnp.float64) * omega
+        if any(self.fixed_hz):
+            w = w + 2 * jnp.pi * jnp.asarray(self.fixed_hz, dtype=jnp.float64)
+        return w
 
     def magnitudes(self, t, omega):
         """Signed force magnitudes (n_orders, n_armatures) [N] along each order's direction.
 
-        cos(nΩt + φ_{n,k}) = cos nΩt cos φ_{n,k} − sin nΩt sin φ_{n,k}: two
+        cos(ω_n t + φ_{n,k}) = cos ω_n t cos φ_{n,k} − sin ω_n t sin φ_{n,k}: two
         transcendental functions per order instead of one per order and armature (as
         the Numba baseline, bench/numba_motor.py); the phases' own do not depend on
         time or speed.
         """
-        angle = jnp.asarray(self.orders, dtype=jnp.float64)[:, None] * omega * t
+        angle = (jnp.asarray(self.orders, dtype=jnp.float64) * omega * t)[:, None]
+        if any(self.fixed_hz):
+            angle = angle + (2 * jnp.pi * jnp.asarray(self.fixed_hz, dtype=jnp.float64)
+                             * t)[:, None]
         amps = self.amplitudes[:, None]
         if self.armature_factors is not None:
             amps = amps * self.armature_factors
@@ -65,10 +81,9 @@ class EMForcing(eqx.Module):
     def forces_derivatives(self, t, omega, ns: tuple[int, ...]):
         """dⁿF/dtⁿ for each even n in ``ns``, (len(ns), n_armatures, 3), at constant speed:
         each order's force × (−(kω)²)^(n/2); one evaluation of the magnitudes."""
-        orders = jnp.asarray(self.orders, dtype=jnp.float64)[:, None]
+        w = self.angular_frequencies(omega)[:, None]
         mag, dirs = self.magnitudes(t, omega), self.directions()
-        return jnp.stack([_along((-((orders * omega) ** 2)) ** (n // 2) * mag, dirs)
-                          for n in ns])
+        return jnp.stack([_along((-(w ** 2)) ** (n // 2) * mag, dirs) for n in ns])
 
     def modal_force(self, t, omega, armature_shapes):
         """Generalised force Φᵀ F (n_modes,) for shapes (n_armatures, 3, n_modes): the
@@ -89,18 +104,31 @@ def _along(magnitudes, directions):
 
 
 def em_forcing_from_config(cfg, armature_angles) -> EMForcing:
-    """EM forcing with amplitudes from the config, phases and (if ``amplitude_scatter``
-    > 0) per-armature factors from its seed (module docstring).
+    """EM forcing of the config's ``[[excitation.orders]]``: amplitudes, random phases and
+    (if ``amplitude_scatter`` > 0) per-armature factors from its seed, or wave phases
+    (module docstring).
 
     armature_angles: (n_armatures,) angular positions θ_k [rad] of the armature centres.
+    The random phases of order i are row i of one (n_orders, n_armatures) uniform draw,
+    whichever orders are waves, so that switching one order to a wave leaves the
+    others' phases as they were.
     """
     angles = jnp.asarray(armature_angles, dtype=jnp.float64)
+    orders = cfg.orders
     key = jax.random.PRNGKey(cfg.phase_seed)
-    shape = (len(ORDERS), angles.shape[0])
+    shape = (len(orders), angles.shape[0])
     phases = jax.random.uniform(key, shape, jnp.float64, 0.0, 2 * jnp.pi)
-    amps = jnp.asarray([getattr(cfg, k) for k in AMPLITUDE_KEYS], dtype=jnp.float64)
+    waves = [i for i, o in enumerate(orders) if o.phases == "wave"]
+    if waves:
+        lobes = jnp.asarray([float(orders[i].wave_order) for i in waves])
+        phases = phases.at[jnp.asarray(waves)].set(-lobes[:, None] * angles[None, :])
+    amps = jnp.asarray([o.amplitude_n for o in orders], dtype=jnp.float64)
     factors = None
     if cfg.amplitude_scatter > 0.0:
         z = jax.random.normal(jax.random.fold_in(key, 1), shape, jnp.float64)
         factors = 1.0 + cfg.amplitude_scatter * z
-    return EMForcing(amps, phases, angles, armature_factors=factors)
+    return EMForcing(amps, phases, angles, names=tuple(o.name for o in orders),
+                     orders=tuple(float(o.shaft_order) for o in orders),
+                     tangential=tuple(o.direction == "tangential" for o in orders),
+                     fixed_hz=tuple(float(o.supply_multiple * cfg.supply_hz) for o in orders),
+                     armature_factors=factors)

@@ -20,15 +20,32 @@ from motorjax.config import MotorConfig, default_config_path, motor_config
 from motorjax.effects import effects_from_table
 from motorjax.fit.settings import fit_settings_from_table
 from motorjax.motor import MotorModel
-from motorjax.schema import read_toml
+from motorjax.parameters import is_em_amplitude
+from motorjax.schema import ConfigError, read_toml
 
 
 def load_config(path: str | Path) -> MotorConfig:
     """Load and validate a motor config and its ``base`` chain; raise
     :class:`~motorjax.schema.ConfigError` naming the file and key on any problem."""
     path = Path(path)
-    return motor_config(read_toml(path), str(path),
-                        {"effects": effects_from_table, "fit": fit_settings_from_table})
+    cfg = motor_config(read_toml(path), str(path),
+                       {"effects": effects_from_table, "fit": fit_settings_from_table})
+    _check_em_names(cfg, str(path))
+    return cfg
+
+
+def _check_em_names(cfg: MotorConfig, file: str) -> None:
+    """The fit's EM amplitudes ``<order>_n`` name the config's own orders."""
+    if cfg.fit is None:
+        return
+    orders = {f"{o.name}_n" for o in cfg.excitation.orders}
+    for key, names in (("free", cfg.fit.free), ("initial", cfg.fit.initial),
+                       ("prior", cfg.fit.prior), ("consider", cfg.fit.consider)):
+        for name in names:
+            if is_em_amplitude(name) and name not in orders:
+                raise ConfigError(f"{file}: key 'fit.{key}': {name!r} is no EM order's "
+                                  f"amplitude; the config's [[excitation.orders]] give "
+                                  f"{sorted(orders)}")
 
 
 def atlas_config(**section_changes) -> MotorConfig:

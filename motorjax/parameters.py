@@ -40,8 +40,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from motorjax.effects import EFFECTS, numeric_fields
+from motorjax.config import ORDER_NAME
 from motorjax.errors import InputError
-from motorjax.excitation import AMPLITUDE_KEYS
 from motorjax.schema import spec_fields
 
 
@@ -113,12 +113,32 @@ def _flexbody(field_name: str) -> Callable:
     return lambda cfg: getattr(cfg.flexbody, field_name)
 
 
-def _amplitude(i: int) -> Callable:
+def _amplitude(order: str) -> Callable:
     def write(model, value):
+        i = model.excitation.names.index(order)
         amps = model.excitation.amplitudes
         return eqx.tree_at(lambda m: m.excitation.amplitudes, model,
                            amps.at[i].set(jnp.asarray(value, dtype=jnp.float64)))
     return write
+
+
+def _order_amplitude(order: str) -> Callable:
+    def read(cfg):
+        found = [o.amplitude_n for o in cfg.excitation.orders if o.name == order]
+        if not found:
+            raise InputError(f"parameter {order}_n: the config has no [[excitation.orders]] "
+                             f"named {order!r}; its orders: "
+                             f"{[o.name for o in cfg.excitation.orders]}")
+        return found[0]
+    return read
+
+
+def em_amplitude(order: str) -> Parameter:
+    """The amplitude parameter ``<order>_n`` of an EM order (:mod:`motorjax.excitation`):
+    the force per armature centre [N], the same bounds for every order."""
+    return Parameter(f"{order}_n", "N", 1e-3, 1e3, doc=f"EM order {order}: force per armature",
+                     source="assumed: 1 mN to 1 kN per armature", read=_order_amplitude(order),
+                     write=_amplitude(order))
 
 
 def _write_unbalance(model, value):
@@ -176,11 +196,6 @@ MODEL_PARAMETERS = (
     Parameter("unbalance_phase_rad", "rad", -math.pi, math.pi, "linear",
               doc="unbalance angle", source="the full circle",
               read=lambda cfg: cfg.unbalance.phase_rad, write=_write_phase),
-    *(Parameter(key, "N", 1e-3, 1e3, doc=f"{key.split('_')[1].upper()} "
-                f"{'torque-ripple' if key.startswith('tangential') else 'radial'} force "
-                "per armature", source="assumed: 1 mN to 1 kN per armature",
-                read=lambda cfg, key=key: getattr(cfg.excitation, key), write=_amplitude(i))
-      for i, key in enumerate(AMPLITUDE_KEYS)),
     Parameter("clearance_m", "m", 0.0, 5e-5, "linear", doc="radial clearance of both bearings",
               source="assumed: closed gap up to past the C4 clearance class of a 6202",
               read=lambda cfg: cfg.bearing.clearance_m, write=_write_clearance),
@@ -215,9 +230,33 @@ def _effect_parameters(effect: str) -> tuple[Parameter, ...]:
     return tuple(out)
 
 
-PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
-    *MODEL_PARAMETERS, *(p for effect in EFFECTS for p in _effect_parameters(effect)))}
-"""Every parameter of the model and of the effect library, by name."""
+class ParameterTable(dict):
+    """The fixed parameters by name, and every EM order's amplitude ``<order>_n`` on
+    lookup (:func:`em_amplitude`): the orders are the config's, so their parameters are
+    made from the name. Iterating gives the fixed ones; :func:`parameter_table` adds a
+    config's orders."""
+
+    def __missing__(self, name: str) -> Parameter:
+        if not is_em_amplitude(name):
+            raise KeyError(name)
+        return em_amplitude(name[:-2])
+
+    def __contains__(self, name) -> bool:
+        return dict.__contains__(self, name) or is_em_amplitude(name)
+
+
+def is_em_amplitude(name) -> bool:
+    """True for a name of the EM-amplitude form ``<order>_n`` that no fixed parameter
+    has (``<order>`` a lower-case identifier, :data:`motorjax.config.ORDER_NAME`)."""
+    return (isinstance(name, str) and name.endswith("_n") and "." not in name
+            and ORDER_NAME.fullmatch(name[:-2]) is not None
+            and not dict.__contains__(PARAMETERS, name))
+
+
+PARAMETERS: ParameterTable = ParameterTable({p.name: p for p in (
+    *MODEL_PARAMETERS, *(p for effect in EFFECTS for p in _effect_parameters(effect)))})
+"""Every parameter of the model and of the effect library by name, and the EM orders'
+amplitudes ``<order>_n``."""
 
 
 def internal_values(names, values: dict) -> np.ndarray:
@@ -226,15 +265,24 @@ def internal_values(names, values: dict) -> np.ndarray:
     return np.asarray([PARAMETERS[n].to_internal(values[n], closed=True) for n in names])
 
 
-def parameter_table(effects) -> dict[str, Parameter]:
-    """The model's own parameters and those of the effects switched on (names or a
-    {name: effect} dict, as ``cfg.effects``)."""
-    return {n: p for n, p in PARAMETERS.items() if p.effect is None or p.effect in effects}
+EM_AFTER = "unbalance_phase_rad"    # the EM amplitudes' place among the model's parameters
+
+
+def parameter_table(cfg) -> dict[str, Parameter]:
+    """A config's parameters: the model's own, its EM orders' amplitudes and those of
+    the effects it switches on."""
+    out = {}
+    for n, p in PARAMETERS.items():
+        if p.effect is None or p.effect in cfg.effects:
+            out[n] = p
+        if n == EM_AFTER:
+            out.update({f"{o.name}_n": em_amplitude(o.name) for o in cfg.excitation.orders})
+    return out
 
 
 def config_values(cfg) -> dict[str, float]:
     """Every parameter's value in config ``cfg`` (SI), effects switched on included."""
-    return {n: p.read(cfg) for n, p in parameter_table(cfg.effects).items()}
+    return {n: p.read(cfg) for n, p in parameter_table(cfg).items()}
 
 
 def config_moduli(cfg) -> dict[str, float]:

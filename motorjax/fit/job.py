@@ -63,7 +63,6 @@ import numpy as np
 from motorjax.cli import atomic_write_bytes
 from motorjax.effects import NAMES, STRUCTURAL
 from motorjax.errors import InputError
-from motorjax.excitation import AMPLITUDE_KEYS
 from motorjax.fit.features import (frf_noise_cost, frf_noise_rms_db, frf_rms_db,
                                    frf_standardised_residuals, informative_lines,
                                    line_levels, measured_spacing_hz, model_spacing_hz,
@@ -79,7 +78,7 @@ from motorjax.least_squares import LMState, NonFiniteError, compiled, levenberg_
 from motorjax.fit.settings import FitSettings
 from motorjax.io import COHERENCE, FIT, FRF, HAMMER_PARTS, MOTOR, ROLES, SPECTRUM
 from motorjax.parameters import DENSITY_SCALES, MODULI, PARAMETERS, effect_of, internal_values, \
-    parameter_table
+    is_em_amplitude, parameter_table
 from motorjax.simulate import record_lengths, static_equilibrium, steady_state
 
 
@@ -104,6 +103,12 @@ class Stage:
     def is_running(self) -> bool:
         return self.kind == RUNNING_STAGE
 
+    def fits(self, name: str) -> bool:
+        """True if the stage fits parameter ``name``: one of its model parameters, an EM
+        order's amplitude (the running stage) or a field of one of its effects."""
+        return (name in self.parameters or (self.is_running and is_em_amplitude(name))
+                or effect_of(name) in self.effects)
+
 
 JOINTS = ("joint_compliance.kt_compliance_m3_per_n", "joint_compliance.kta_compliance_m3_per_n")
 STAGES = (
@@ -112,7 +117,7 @@ STAGES = (
           MODULI),
     Stage("assembly", ("damping_ratio",), ("joint_compliance", "lamination_damping"),
           ("assembly",), JOINTS),
-    Stage("running", ("unbalance_kg_m", "unbalance_phase_rad", *AMPLITUDE_KEYS, "clearance_m"),
+    Stage("running", ("unbalance_kg_m", "unbalance_phase_rad", "clearance_m"),
           tuple(n for n in NAMES if n not in STRUCTURAL), (MOTOR,), kind=RUNNING_STAGE),
 )
 STAGE = {s.name: s for s in STAGES}
@@ -190,9 +195,9 @@ def start_values(fm: FitModel, settings: FitSettings) -> dict:
     return {**fm.initial_values(), **settings.initial}
 
 
-def stage_free(names, effects, free) -> list:
-    """The free parameters a stage fits: its model parameters and its effects' fields."""
-    return [n for n in free if n in names or effect_of(n) in effects]
+def stage_free(stage: Stage, free) -> list:
+    """The free parameters ``stage`` fits (:meth:`Stage.fits`), in the order of ``free``."""
+    return [n for n in free if stage.fits(n)]
 
 
 def fit_spectra(data) -> list:
@@ -216,12 +221,12 @@ def stages_to_run(settings: FitSettings, data) -> list[tuple[int, Stage, list]]:
     the stator FRFs alone still fits the damping in the components stage)."""
     out, covered = [], set()
     for i, stage in enumerate(STAGES):
-        free = stage_free(stage.parameters, stage.effects, settings.free)
+        free = stage_free(stage, settings.free)
         if free and has_stage_data(stage, data):
             out.append((i, stage, free))
             covered.update(free)
     for stage in STAGES:
-        free = stage_free(stage.parameters, stage.effects, settings.free)
+        free = stage_free(stage, settings.free)
         if not set(free) <= covered:
             what = ("no spectrum of the motor" if stage.is_running
                     else f"no FRF of {'/'.join(stage.parts)}")
@@ -808,7 +813,7 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
     if per_mode and damping:
         fm = fm.with_damping(damping)
     initial = start_values(fm, settings)
-    table = parameter_table(cfg.effects)
+    table = parameter_table(cfg)
     for name in settings.free:
         effect = effect_of(name)
         if name not in table:

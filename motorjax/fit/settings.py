@@ -63,9 +63,10 @@ def fit_settings_from_table(table, file: str) -> FitSettings:
     for name in free:
         if name not in PARAMETERS:
             raise ConfigError(f"{file}: key 'fit.free': unknown parameter {name!r}; expected "
-                              f"one of {sorted(PARAMETERS)}")
+                              f"one of {sorted(PARAMETERS)} or an EM order's amplitude <order>_n")
     initial = _parameter_table(table, "initial", file, PARAMETERS,
-                               f"unknown parameter; expected one of {sorted(PARAMETERS)}")
+                               f"unknown parameter; expected one of {sorted(PARAMETERS)} or an EM "
+                               "order's amplitude <order>_n")
     for name, value in initial.items():
         p = PARAMETERS[name]
         if isinstance(value, bool) or not isinstance(value, (int, float)) or \
@@ -95,7 +96,8 @@ def fit_settings_from_table(table, file: str) -> FitSettings:
             raise ConfigError(f"{file}: key 'fit.prior.{name}': expected [mean, std] with "
                               f"std > 0 in {PARAMETERS[name].unit}, got {ms!r}")
     consider = _parameter_table(table, "consider", file,
-                                [n for n in PARAMETERS if n not in free],
+                                {n for n in table.get("consider", {}) if n in PARAMETERS
+                                 and n not in free},
                                 "a considered parameter must be a known parameter that is "
                                 "not in fit.free (it stays at its config value)")
     for name, std in consider.items():
