@@ -27,7 +27,7 @@ from motorjax.effects import EffectContext, apply_effects
 from motorjax.excitation import em_forcing_from_config
 from motorjax.flexbody.housing import fe_housing
 from motorjax.flexbody.modal import housing_from_config, housing_node_positions
-from motorjax.flexbody.nodes import ACCELEROMETER, SEATS, armature_node, is_armature
+from motorjax.flexbody.nodes import ACCELEROMETER, armature_node, is_armature, is_seat, seat_node
 from motorjax.motor import MotorModel, SimSettings
 from motorjax.rotor import rotor_from_config
 from motorjax.schema import ConfigError
@@ -43,12 +43,17 @@ def _direction(cfg) -> jnp.ndarray:
 
 
 def _check_fe_layout(cfg: MotorConfig, names, positions) -> None:
-    """The FE nodes must sit where the config's shaft and accelerometer say."""
-    for key, node in zip(("bearing_kta_z_m", "bearing_kt_z_m"), SEATS):
+    """The FE nodes must sit where the config's bearings and accelerometer say."""
+    for i, b in enumerate(cfg.bearings):
+        node = seat_node(b.name)
+        if node not in names:
+            raise ConfigError(f"{cfg.source}: bearings[{i}] {b.name!r} needs the housing node "
+                              f"{node!r}; the FE housing's seats: "
+                              f"{[n for n in names if is_seat(n)]}")
         z = positions[names.index(node)][2]
-        if abs(getattr(cfg.shaft, key) - z) > 1e-9:
-            raise ConfigError(f"{cfg.source}: shaft.{key} = {getattr(cfg.shaft, key)} m but "
-                              f"the FE housing's {node} is at z = {z:.6g} m")
+        if abs(b.z_m - z) > 1e-9:
+            raise ConfigError(f"{cfg.source}: bearings[{i}].z_m = {b.z_m} m but the FE "
+                              f"housing's {node} is at z = {z:.6g} m")
     acc = positions[names.index(ACCELEROMETER)]
     angle = np.arctan2(acc[1], acc[0])
     if abs(np.angle(np.exp(1j * (cfg.housing.accelerometer_angle_rad - angle)))) > 1e-9:
@@ -75,9 +80,8 @@ def motor_from_config(cfg: MotorConfig) -> MotorModel:
         housing, positions = fe.modal_body(), fe.positions
         _check_fe_layout(cfg, housing.node_names, positions)
     else:
-        housing = housing_from_config(cfg.housing, cfg.shaft)
-        positions = housing_node_positions(cfg.housing, cfg.shaft)[1]
-    bearing = hertz_bearing_from_config(cfg.bearing)
+        housing = housing_from_config(cfg.housing, cfg.bearings)
+        positions = housing_node_positions(cfg.housing, cfg.bearings)[1]
     names = housing.node_names
     arm_nodes = tuple(names.index(armature_node(k)) for k in range(n_arm))
     arm = positions[list(arm_nodes)]
@@ -85,12 +89,13 @@ def motor_from_config(cfg: MotorConfig) -> MotorModel:
     model = MotorModel(
         rotor=rotor,
         housing=housing,
-        bearings=(bearing, bearing),
-        bearing_z=jnp.asarray([cfg.shaft.bearing_kta_z_m, cfg.shaft.bearing_kt_z_m]),
+        bearings=tuple(hertz_bearing_from_config(b) for b in cfg.bearings),
+        bearing_z=jnp.asarray([b.z_m for b in cfg.bearings]),
+        bearing_names=tuple(b.name for b in cfg.bearings),
         excitation=em_forcing_from_config(cfg.excitation, np.arctan2(arm[:, 1], arm[:, 0])),
         accelerometer_direction=_direction(cfg.housing),
         gravity=jnp.asarray(sim.gravity_m_s2, dtype=jnp.float64),
-        seat_nodes=tuple(names.index(s) for s in SEATS),
+        seat_nodes=tuple(names.index(seat_node(b.name)) for b in cfg.bearings),
         armature_nodes=arm_nodes,
         accelerometer_node=names.index(ACCELEROMETER),
         settings=SimSettings(sim.step_hz, sim.output_decimation, sim.settle_s, sim.ramp_s,
@@ -101,8 +106,9 @@ def motor_from_config(cfg: MotorConfig) -> MotorModel:
         raise ConfigError(f"{cfg.source}: flexbody.seat_compliance = true needs the FE housing "
                           f"with modes left out (housing.model = \"fe\"), which has the "
                           f"residual flexibility; this housing has none")
-    if cfg.bearing.model == "bushing":
-        model = with_bushing_bearings(model)
+    bushings = tuple(i for i, b in enumerate(cfg.bearings) if b.model == "bushing")
+    if bushings:
+        model = with_bushing_bearings(model, bushings)
     model = apply_effects(model, cfg.effects, EffectContext(cfg, fe, positions))
     _check_rk4_stability(cfg, model)
     return model
@@ -124,13 +130,14 @@ def _check_rk4_stability(cfg, model) -> None:
             f"{z:.2f} > {RK4_STABILITY_LIMIT:.2f}): lower flexbody.n_modes or raise step_hz")
 
 
-def with_bushing_bearings(model: MotorModel) -> MotorModel:
-    """Model M2: each Hertz bearing replaced by its linearisation at the static load."""
+def with_bushing_bearings(model: MotorModel, which: tuple[int, ...] = (0, 1)) -> MotorModel:
+    """Model M2: the Hertz bearings ``which`` (indices into ``model.bearings``) replaced by
+    their linearisations at the static load."""
     y0 = static_equilibrium(model)
     q_r, q_h, _, _ = model.split(y0)
-    bushings = []
-    for b, bearing in enumerate(model.bearings):
+    bearings = list(model.bearings)
+    for b in which:
         seat = model.housing.shapes[model.seat_nodes[b], :2]
         delta0 = model.rotor.motion_at(q_r, model.bearing_z[b]) - seat @ q_h
-        bushings.append(linearise_bearing(bearing, delta0))
-    return eqx.tree_at(lambda m: m.bearings, model, tuple(bushings))
+        bearings[b] = linearise_bearing(bearings[b], delta0)
+    return eqx.tree_at(lambda m: m.bearings, model, tuple(bearings))

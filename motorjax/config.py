@@ -10,7 +10,7 @@ assembles a whole config with its effects and fit settings is
 Example:
     >>> from motorjax.load import load_config
     >>> cfg = load_config(default_config_path())
-    >>> cfg.bearing.n_balls
+    >>> cfg.bearing("KT").n_balls
     8
 """
 
@@ -28,8 +28,13 @@ from motorjax.schema import Builder, ConfigError, build, positive, spec, validat
 
 @dataclass(frozen=True)
 class BearingConfig:
-    """Deep-groove ball bearing geometry and material (SKF 6202, thesis Table 4.1)."""
+    """One ``[[bearings]]`` table: a deep-groove ball bearing at its position on the
+    shaft, its geometry and material (the Atlas: SKF 6202, thesis Table 4.1). Its
+    ``name`` is the position's ("KT", "DE"): the housing's seat node is ``<name> seat``
+    and effects name the bearing by it."""
 
+    name: str = field(metadata=spec(doc="the position's name; its seat node is '<name> seat'"))
+    z_m: float = field(metadata=spec(doc="axial station on the shaft (model frame)"))
     inner_groove_radius_m: float = positive("inner raceway radius")
     inner_groove_curvature_radius_m: float = positive("inner groove curvature radius")
     outer_groove_radius_m: float = positive("outer raceway radius")
@@ -65,13 +70,6 @@ class UnbalanceConfig:
     radius_m: float = field(metadata=spec(0.0, 0.5))
     phase_rad: float = field(metadata=spec(-2 * math.pi, 2 * math.pi))
 
-
-@dataclass(frozen=True)
-class ShaftConfig:
-    """Axial stations of the bearings (model frame, z along the shaft)."""
-
-    bearing_kta_z_m: float = field(metadata=spec())
-    bearing_kt_z_m: float = field(metadata=spec())
 
 
 @dataclass(frozen=True)
@@ -244,8 +242,7 @@ class FlexbodyConfig:
 class MotorConfig:
     """The whole motor: one validated, SI-unit description."""
 
-    bearing: BearingConfig
-    shaft: ShaftConfig
+    bearings: tuple[BearingConfig, ...]
     rotor: RigidPartConfig
     flywheel: RigidPartConfig
     unbalance: UnbalanceConfig
@@ -261,11 +258,25 @@ class MotorConfig:
     source: str = ""
 
     def replace(self, section: str, **changes) -> "MotorConfig":
-        """Return a copy with fields of one section replaced (re-validated)."""
+        """Return a copy with fields of one section replaced (re-validated); for
+        ``"bearings"`` the fields of every bearing."""
+        if section == "bearings":
+            new = tuple(dataclasses.replace(b, **changes) for b in self.bearings)
+            for i, b in enumerate(new):
+                validate(b, f"bearings[{i}]", self.source or "<replace>")
+            return dataclasses.replace(self, bearings=new)
         sec = getattr(self, section)
         new = dataclasses.replace(sec, **changes)
         validate(new, section, self.source or "<replace>")
         return dataclasses.replace(self, **{section: new})
+
+    def bearing(self, name: str) -> BearingConfig:
+        """The bearing at position ``name``."""
+        for b in self.bearings:
+            if b.name == name:
+                return b
+        raise ConfigError(f"{self.source}: no bearing named {name!r}; the config's "
+                          f"[[bearings]]: {[b.name for b in self.bearings]}")
 
     def without_effects(self) -> "MotorConfig":
         """The base model: the same config with every effect off."""
@@ -281,11 +292,42 @@ def default_config_path() -> Path:
     raise FileNotFoundError("the embedded configs/atlas.toml is missing from the install")
 
 
+N_BEARINGS = 2           # the rigid rotor runs in two bearings (motorjax.motor)
+
+
+def bearings_from_table(value, file: str) -> tuple[BearingConfig, ...]:
+    """The ``[[bearings]]`` tables: one per position, two, of distinct names."""
+    if not isinstance(value, list):
+        raise ConfigError(f"{file}: key 'bearings' must be an array of tables "
+                          "([[bearings]], one per position)")
+    out = tuple(build(BearingConfig, v, f"bearings[{i}]", file) for i, v in enumerate(value))
+    if len(out) != N_BEARINGS:
+        raise ConfigError(f"{file}: key 'bearings': the rotor runs in {N_BEARINGS} bearings, "
+                          f"the config gives {len(out)}")
+    names = [b.name for b in out]
+    if len(set(names)) != len(names) or "both" in names:
+        raise ConfigError(f"{file}: key 'bearings': names {names} must differ (and not be "
+                          "'both', which effects use for every bearing)")
+    return out
+
+
+OLD_SECTIONS = {
+    "bearing": "the one [bearing] table is gone: write one [[bearings]] table per position, "
+               "each with its name, z_m (its axial station) and the fields of [bearing]",
+    "shaft": "the [shaft] table is gone: each [[bearings]] table gives its own z_m",
+}
+
+
 def motor_config(table: dict, file: str, builders: dict[str, Builder]) -> MotorConfig:
     """A :class:`MotorConfig` from a merged TOML table (:func:`motorjax.schema.read_toml`).
 
     ``builders`` builds the ``effects`` and ``fit`` tables, which belong to upper
-    layers; :func:`motorjax.load.load_config` passes them.
+    layers; :func:`motorjax.load.load_config` passes them. Sections of the first schema
+    are refused with what to write instead.
     """
-    cfg = build(MotorConfig, table, "", file, {"excitation": excitation_from_table, **builders})
+    for key, message in OLD_SECTIONS.items():
+        if key in table:
+            raise ConfigError(f"{file}: key '{key}': {message}")
+    cfg = build(MotorConfig, table, "", file, {"excitation": excitation_from_table,
+                                               "bearings": bearings_from_table, **builders})
     return dataclasses.replace(cfg, source=str(file))

@@ -7,7 +7,7 @@ fit), so that each of those layers stays free of the others.
 
 Example:
     >>> cfg = load_config(default_config_path())
-    >>> cfg.bearing.n_balls, sorted(cfg.effects)
+    >>> cfg.bearing("KT").n_balls, sorted(cfg.effects)
     (8, [])
 """
 
@@ -20,6 +20,7 @@ from motorjax.config import MotorConfig, default_config_path, motor_config
 from motorjax.effects import effects_from_table
 from motorjax.fit.settings import fit_settings_from_table
 from motorjax.motor import MotorModel
+from motorjax.effects.base import BOTH
 from motorjax.parameters import is_em_amplitude
 from motorjax.schema import ConfigError, read_toml
 
@@ -31,7 +32,22 @@ def load_config(path: str | Path) -> MotorConfig:
     cfg = motor_config(read_toml(path), str(path),
                        {"effects": effects_from_table, "fit": fit_settings_from_table})
     _check_em_names(cfg, str(path))
+    _check_effect_bearings(cfg, str(path))
     return cfg
+
+
+def _check_effect_bearings(cfg: MotorConfig, file: str) -> None:
+    """An effect's ``bearing`` names one of the config's ``[[bearings]]`` (or "both",
+    where the effect can act on every bearing)."""
+    names = [b.name for b in cfg.bearings]
+    for name, effect in cfg.effects.items():
+        which = getattr(effect, "bearing", None)
+        if which is None:
+            continue
+        allowed = names + ([] if effect.single_bearing else [BOTH])
+        if which not in allowed:
+            raise ConfigError(f"{file}: key 'effects.{name}.bearing': {which!r} names no "
+                              f"bearing; expected one of {allowed}")
 
 
 def _check_em_names(cfg: MotorConfig, file: str) -> None:
@@ -50,7 +66,8 @@ def _check_em_names(cfg: MotorConfig, file: str) -> None:
 
 def atlas_config(**section_changes) -> MotorConfig:
     """The default Atlas config; keyword ``section={field: value}`` overrides fields
-    (re-validated). Example: ``atlas_config(bearing={"geometry": "nominal"})``."""
+    (re-validated; ``bearings`` changes every bearing). Example:
+    ``atlas_config(bearings={"geometry": "nominal"})``."""
     cfg = load_config(default_config_path())
     for section, changes in section_changes.items():
         cfg = cfg.replace(section, **changes)

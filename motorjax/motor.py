@@ -61,10 +61,11 @@ class MotorModel(eqx.Module):
     rotor: RigidRotor
     housing: ModalBody
     bearings: tuple[AbstractBearing, AbstractBearing]
-    bearing_z: jax.Array          # (2,) shaft stations [m]: KTA, KT
+    bearing_z: jax.Array          # (2,) shaft stations [m], in the config's [[bearings]] order
     excitation: EMForcing
     accelerometer_direction: jax.Array  # (3,) unit vector
     gravity: jax.Array
+    bearing_names: tuple[str, str] = eqx.field(static=True)   # the positions ("KTA", "KT")
     seat_nodes: tuple[int, int] = eqx.field(static=True)
     armature_nodes: tuple[int, ...] = eqx.field(static=True)
     accelerometer_node: int = eqx.field(static=True)

@@ -153,8 +153,8 @@ def _write_phase(model, value):
 
 def _write_clearance(model, value):
     c = jnp.asarray(value, dtype=jnp.float64)
-    return eqx.tree_at(lambda m: (m.bearings[0].clearance, m.bearings[1].clearance), model,
-                       (c, c))
+    return eqx.tree_at(lambda m: tuple(b.clearance for b in m.bearings), model,
+                       tuple(c for _ in model.bearings))
 
 
 def _modulus(name, lo, hi, materials, doc, source):
@@ -196,9 +196,9 @@ MODEL_PARAMETERS = (
     Parameter("unbalance_phase_rad", "rad", -math.pi, math.pi, "linear",
               doc="unbalance angle", source="the full circle",
               read=lambda cfg: cfg.unbalance.phase_rad, write=_write_phase),
-    Parameter("clearance_m", "m", 0.0, 5e-5, "linear", doc="radial clearance of both bearings",
+    Parameter("clearance_m", "m", 0.0, 5e-5, "linear", doc="radial clearance of every bearing (one value; read from the first)",
               source="assumed: closed gap up to past the C4 clearance class of a 6202",
-              read=lambda cfg: cfg.bearing.clearance_m, write=_write_clearance),
+              read=lambda cfg: cfg.bearings[0].clearance_m, write=_write_clearance),
 )
 
 

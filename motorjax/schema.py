@@ -141,11 +141,23 @@ def build(cls: type, table: Any, prefix: str, file: str,
     return cls(**kwargs)
 
 
+def _named(items) -> bool:
+    return isinstance(items, list) and all(isinstance(t, dict) and "name" in t for t in items)
+
+
 def _deep_merge(base: dict, over: dict) -> dict:
+    """``over`` merged into ``base`` key by key: tables recursively; arrays of tables
+    that all have a ``name`` item by item by name (an item of a new name is appended);
+    any other value replaced."""
     out = dict(base)
     for key, value in over.items():
         if isinstance(value, dict) and isinstance(out.get(key), dict):
             out[key] = _deep_merge(out[key], value)
+        elif _named(value) and _named(out.get(key)) and out[key]:
+            merged = {t["name"]: t for t in out[key]}
+            for t in value:
+                merged[t["name"]] = _deep_merge(merged.get(t["name"], {}), t)
+            out[key] = list(merged.values())
         else:
             out[key] = value
     return out
@@ -169,7 +181,9 @@ def read_toml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
     """A config file's table with its ``base`` chain merged under it, key by key.
 
     ``base = "other.toml"`` (relative to the file) is read first and the file's tables
-    are merged over it; ``*_dir`` and ``*_file`` values become absolute paths.
+    are merged over it (:func:`_deep_merge`: a ``[[bearings]]`` table of the base's name
+    changes that bearing's fields); ``*_dir`` and ``*_file`` values become absolute
+    paths.
     """
     path = Path(path).resolve()
     if path in seen:

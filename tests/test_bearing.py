@@ -61,7 +61,7 @@ def test_clearance_enlarges_only_the_outer_circle():
 
 
 def test_smooth_positive_part_is_close_to_max_and_width_within_one_percent(config_path):
-    cfg = load_config(config_path).bearing
+    cfg = load_config(config_path).bearing("KT")
     assert cfg.smoothing_width_m <= 0.01 * cfg.clearance_m
     w = cfg.smoothing_width_m
     x = jnp.linspace(-50 * w, 50 * w, 201)
@@ -92,7 +92,7 @@ def test_gradient_far_outside_contact_is_finite():
 
 def _bearing(config_path, **changes):
     cfg = load_config(config_path)
-    return hertz_bearing_from_config(cfg.replace("bearing", **changes).bearing)
+    return hertz_bearing_from_config(cfg.replace("bearings", **changes).bearing("KT"))
 
 
 def test_bearing_force_gradient_at_zero_clearance_matches_finite_differences(config_path):

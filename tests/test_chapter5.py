@@ -72,14 +72,14 @@ def test_sideband_spacing_with_contact_angle_and_clearance(m3, m3_modal, ref, or
 
 
 def test_previous_model_geometry_misplaces_the_sidebands(rpm, ref):
-    res = _run(rpm, bearing={"geometry": "nominal"})
+    res = _run(rpm, bearings={"geometry": "nominal"})
     spacing, _ = _spacing(res, 2)
     error = abs(spacing - ref["sideband_spacing_2x_hz"]) / ref["sideband_spacing_2x_hz"]
     assert error > ref["previous_model_error_min"]
 
 
 def test_linear_bushing_has_no_sidebands_and_no_extra_harmonics(rpm, m3):
-    m2 = _run(rpm, bearing={"model": "bushing"})
+    m2 = _run(rpm, bearings={"model": "bushing"})
     f = float(m2.shaft_hz)
     forced = np.asarray(to_db(order_amplitudes(m2.acceleration, m2.sample_hz, f, EXPECTED_ORDERS_M2)))
     others = [k for k in range(1, 20) if k not in EXPECTED_ORDERS_M2]

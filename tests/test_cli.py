@@ -42,9 +42,9 @@ def test_bearing_table_and_bad_angle(config_path):
 def test_bad_config_gives_one_line_error(tmp_path):
     """Through a real subprocess: one line on stderr, no traceback, exit status 2."""
     p = tmp_path / "bad.toml"
-    p.write_text("[bearing]\nfoo = 1\n")
+    p.write_text("[rotor]\nfoo = 1\n")
     r = _cli("motorjax.bearing", str(p))
-    assert r.returncode == 2 and "unknown key 'bearing.foo'" in r.stderr
+    assert r.returncode == 2 and "bad.toml: missing key 'bearings'" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
 
 

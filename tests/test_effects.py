@@ -169,7 +169,7 @@ def test_contact_angle_shift_moves_the_cage_speed_as_the_contact_circles_say(cfg
     from motorjax.bearing.geometry import contact_circles
     model = mj.motor_from_config(mj.with_effect(cfg, "contact_angle", delta_angle_rad=-0.1,
                                                  delta_clearance_m=2e-6))
-    b, c = cfg.bearing, model.bearings[1]
+    b, c = cfg.bearing("KT"), model.bearings[1]
     expected = contact_circles(b.inner_groove_radius_m, b.inner_groove_curvature_radius_m,
                                b.outer_groove_radius_m, b.outer_groove_curvature_radius_m,
                                b.ball_radius_m, b.contact_angle_rad - 0.1,

@@ -178,7 +178,8 @@ def test_a_motor_without_static_equilibrium_is_a_one_line_error(tmp_path):
     The sweep command says so in one line and writes nothing."""
     config = tmp_path / "floating.toml"
     config.write_text(f'base = "{ROOT / "configs" / "atlas.toml"}"\n[simulation]\n'
-                      'gravity_m_s2 = 0.0\n[bearing]\naxial_preload_n = 0.0\n')
+                      'gravity_m_s2 = 0.0\n[[bearings]]\nname = "KTA"\naxial_preload_n = 0.0\n'
+                      '[[bearings]]\nname = "KT"\naxial_preload_n = 0.0\n')
     code, _, err = run_cli(sweep_main, config, "--rpm", "10000:10000:1", "--out", tmp_path / "out")
     assert code == 2 and err.count("\n") == 1, err
     assert err.startswith("error: static equilibrium: Newton did not converge in 200 steps")

@@ -22,9 +22,9 @@ from motorjax.load import load_config
 N_PER_MM15 = 1e3**1.5  # 1 N/mm^1.5 in N/m^1.5
 
 
-def bearing_report(cfg, rpm: float, contact_angle: float | None = None) -> dict:
-    """The calculator's numbers as one flat dict (SI, keys carry units)."""
-    b = cfg.bearing
+def bearing_report(b, rpm: float, contact_angle: float | None = None) -> dict:
+    """The calculator's numbers for bearing config ``b`` (one of ``cfg.bearings``) as one
+    flat dict (SI, keys carry units)."""
     alpha = b.contact_angle_rad if contact_angle is None else contact_angle
     if not (0.0 <= alpha <= math.pi / 4):
         raise UsageError(f"--contact-angle: expected a value in [0, π/4] rad, got {alpha}")
@@ -47,7 +47,8 @@ def bearing_report(cfg, rpm: float, contact_angle: float | None = None) -> dict:
     fr = bearing_frequencies(f, b.n_balls, 2 * b.ball_radius_m, pitch, alpha)
     model = bearing_frequencies(f, b.n_balls, cc.effective_ball_diameter, cc.pitch_diameter, 0.0)
     out = {
-        "rpm": rpm, "shaft_hz": f, "contact_angle_rad": alpha, "geometry": b.geometry,
+        "bearing": b.name, "rpm": rpm, "shaft_hz": f, "contact_angle_rad": alpha,
+        "geometry": b.geometry,
         "k_inner_N_per_m1.5": k_i, "k_outer_N_per_m1.5": k_o,
         "k_ball_N_per_m1.5": float(ball_stiffness(k_i, k_o)),
         "inner_contact_radius_m": float(cc.inner_radius),
@@ -61,7 +62,7 @@ def bearing_report(cfg, rpm: float, contact_angle: float | None = None) -> dict:
 
 
 def _print_table(r: dict) -> None:
-    print(f"SKF-type bearing at {r['rpm']:.1f} RPM (shaft {r['shaft_hz']:.3f} Hz), "
+    print(f"{r['bearing']}: deep-groove ball bearing at {r['rpm']:.1f} RPM (shaft {r['shaft_hz']:.3f} Hz), "
           f"contact angle {r['contact_angle_rad']:.4f} rad, geometry {r['geometry']}")
     print(f"  Hertz stiffness inner  {r['k_inner_N_per_m1.5']:.4e} N/m^1.5 "
           f"({r['k_inner_N_per_m1.5'] / N_PER_MM15:.4e} N/mm^1.5)")
@@ -84,9 +85,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rpm", type=float, default=10000.0, help="shaft speed [RPM], default 10000")
     parser.add_argument("--contact-angle", type=float, default=None,
                         help="contact angle [rad] overriding the config, in [0, π/4]")
+    parser.add_argument("--bearing", default=None,
+                        help="the [[bearings]] position to report (default: the first)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
-    report = bearing_report(load_config(args.config), args.rpm, args.contact_angle)
+    cfg = load_config(args.config)
+    b = cfg.bearings[0] if args.bearing is None else cfg.bearing(args.bearing)
+    report = bearing_report(b, args.rpm, args.contact_angle)
     if args.json:
         print(json.dumps(report))
     else:

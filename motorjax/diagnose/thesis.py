@@ -287,8 +287,7 @@ def _sideband_residual(fm, values: dict, names, spacing_hz: float):
 
 def _running_model(cfg, change: str) -> FitModel:
     if change == "no preload":
-        return FitModel.from_config(dataclasses.replace(
-            cfg, bearing=dataclasses.replace(cfg.bearing, axial_preload_n=0.0)))
+        return FitModel.from_config(cfg.replace("bearings", axial_preload_n=0.0))
     return FitModel.from_config(with_effect(cfg, change))
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import abc
 import dataclasses
+from typing import ClassVar
 from dataclasses import dataclass
 
 import equinox as eqx
@@ -34,12 +35,15 @@ class AbstractEffect(eqx.Module):
     Subclasses set the class variables ``name`` (the fixed contract name, e.g.
     ``"outer_race_defect"``), ``null_fields`` (the fields that are all zero exactly
     when the effect is off) and ``structural`` (True when it changes the housing's
-    structure, so the parts' hammer FRFs too), and implement :meth:`apply`.
+    structure, so the parts' hammer FRFs too), and implement :meth:`apply`. An effect
+    with a ``bearing`` field names one of the config's ``[[bearings]]`` there, or
+    :data:`BOTH` unless ``single_bearing``.
     """
 
     name: eqx.AbstractClassVar[str]
     null_fields: eqx.AbstractClassVar[tuple[str, ...]]
     structural: eqx.AbstractClassVar[bool]
+    single_bearing: ClassVar[bool] = False
 
     @abc.abstractmethod
     def apply(self, model, ctx: EffectContext):
@@ -62,7 +66,11 @@ def is_null(*values) -> bool:
     return all(isinstance(v, (int, float)) and v == 0.0 for v in values)
 
 
-def bearing_index(which: str) -> tuple[int, ...]:
-    """Bearings an effect acts on (indices into MotorModel.bearings): "KTA" → (0,),
-    "KT" → (1,), "both" → (0, 1)."""
-    return {"KTA": (0,), "KT": (1,), "both": (0, 1)}[which]
+BOTH = "both"
+"""An effect's ``bearing`` for every bearing; otherwise it names one ``[[bearings]]``."""
+
+
+def bearing_index(which: str, names: tuple[str, ...]) -> tuple[int, ...]:
+    """Bearings an effect acts on (indices into MotorModel.bearings, whose positions are
+    ``names``): one by its name, or every one for "both"."""
+    return tuple(range(len(names))) if which == BOTH else (names.index(which),)

@@ -27,13 +27,13 @@ class ContactAngle(AbstractEffect):
     delta_angle_rad: float = eqx.field(default=0.0, metadata=spec(-0.3, 0.4))
     delta_clearance_m: float = eqx.field(default=0.0, metadata=spec(-1.8e-5, 5e-5))
     bearing: str = eqx.field(default="both", static=True,
-                             metadata=spec(choices=("KT", "KTA", "both")))
+                             metadata=spec(doc="a [[bearings]] name or 'both'"))
 
     def apply(self, model, ctx):
         if self.is_null():
             return model
         bearings = list(model.bearings)
-        for i in bearing_index(self.bearing):
+        for i in bearing_index(self.bearing, model.bearing_names):
             b = bearings[i]
             if not isinstance(b, HertzBearing):
                 raise ConfigError(f"{ctx.cfg.source}: effects.contact_angle needs Hertz "

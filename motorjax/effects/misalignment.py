@@ -31,12 +31,13 @@ class Misalignment(AbstractEffect):
     name: ClassVar[str] = "misalignment"
     null_fields: ClassVar[tuple[str, ...]] = ("force_1x_n", "force_2x_n", "force_3x_n")
     structural: ClassVar[bool] = False
+    single_bearing: ClassVar[bool] = True
     force_1x_n: float = eqx.field(default=0.0, metadata=spec(0.0, 1e3))
     force_2x_n: float = eqx.field(default=0.0, metadata=spec(0.0, 1e3))
     force_3x_n: float = eqx.field(default=0.0, metadata=spec(0.0, 1e3))
     direction_rad: float = eqx.field(default=0.0, metadata=spec(-7.0, 7.0))
     phase_2x_rad: float = eqx.field(default=0.0, metadata=spec(-7.0, 7.0))
-    bearing: str = eqx.field(default="KT", static=True, metadata=spec(choices=("KT", "KTA")))
+    bearing: str = eqx.field(default="KT", static=True, metadata=spec(doc="a [[bearings]] name"))
 
     def apply(self, model, ctx):
         if self.is_null():
@@ -45,7 +46,8 @@ class Misalignment(AbstractEffect):
                            dtype=jnp.float64)
         phases = jnp.asarray([0.0, self.phase_2x_rad, 0.0], dtype=jnp.float64)
         direction = jnp.asarray([jnp.cos(self.direction_rad), jnp.sin(self.direction_rad)])
-        element = MisalignmentForce(amps, phases, direction, bearing_index(self.bearing)[0])
+        (index,) = bearing_index(self.bearing, model.bearing_names)
+        element = MisalignmentForce(amps, phases, direction, index)
         return eqx.tree_at(lambda m: m.couplings, model, model.couplings + (element,))
 
 

@@ -35,7 +35,7 @@ class OuterRaceDefect(AbstractEffect):
     angle_rad: float = eqx.field(default=-math.pi / 2, metadata=spec(-2 * math.pi, 2 * math.pi))
     width_rad: float = eqx.field(default=0.05, metadata=spec(1e-3, 1.0))
     bearing: str = eqx.field(default="KT", static=True,
-                             metadata=spec(choices=("KT", "KTA", "both")))
+                             metadata=spec(doc="a [[bearings]] name or 'both'"))
 
     def apply(self, model, ctx):
         if self.is_null():

@@ -32,7 +32,7 @@ class RaceWaviness(AbstractEffect):
     phase_rad: float = eqx.field(default=0.0, metadata=spec(-2 * math.pi, 2 * math.pi))
     race: str = eqx.field(default="outer", static=True, metadata=spec(choices=("outer", "inner")))
     bearing: str = eqx.field(default="both", static=True,
-                             metadata=spec(choices=("KT", "KTA", "both")))
+                             metadata=spec(doc="a [[bearings]] name or 'both'"))
 
     def apply(self, model, ctx):
         if self.is_null():

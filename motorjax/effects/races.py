@@ -22,7 +22,7 @@ def with_races(model, which: str, update, ctx, effect: str, **waves):
             raise ConfigError(f"{ctx.cfg.source}: effects.{effect} needs Hertz bearings "
                               "(bearing.model = \"hertz\")")
         profile = dataclasses.replace(b.races or round_races(), **waves)
-        if i in bearing_index(which):
+        if i in bearing_index(which, model.bearing_names):
             profile = update(profile)
         bearings[i] = eqx.tree_at(lambda x: x.races, b, profile, is_leaf=lambda x: x is None)
     return eqx.tree_at(lambda m: m.bearings, model, tuple(bearings))

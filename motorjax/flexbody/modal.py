@@ -29,7 +29,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from motorjax.errors import InputError
-from motorjax.flexbody.nodes import ACCELEROMETER, SEATS, armature_node
+from motorjax.flexbody.nodes import ACCELEROMETER, armature_node, is_seat, seat_node
 
 DIRECTIONS = {"x": 0, "y": 1, "z": 2}
 
@@ -114,10 +114,12 @@ class ModalBody(eqx.Module):
                          "inertance or apparent_mass")
 
 
-def housing_node_positions(cfg, shaft) -> tuple[tuple[str, ...], np.ndarray]:
-    """Names and positions [m] (n, 3) of the housing's interface nodes."""
-    names = list(SEATS)
-    pos = [[0.0, 0.0, shaft.bearing_kta_z_m], [0.0, 0.0, shaft.bearing_kt_z_m]]
+def housing_node_positions(cfg, bearings) -> tuple[tuple[str, ...], np.ndarray]:
+    """Names and positions [m] (n, 3) of the housing's interface nodes: the seats of
+    ``bearings`` (the config's ``[[bearings]]``) on the axis, the armature centres and
+    the accelerometer."""
+    names = [seat_node(b.name) for b in bearings]
+    pos = [[0.0, 0.0, b.z_m] for b in bearings]
     for k in range(cfg.n_armatures):
         th = 2.0 * np.pi * k / cfg.n_armatures
         names.append(armature_node(k))
@@ -144,7 +146,7 @@ def _rigid_body_shapes(pos, mass, inertia_diag, cg):
 
 def _elastic_shape(mode, names, pos):
     shape = np.zeros((len(names), 3))
-    radial_nodes = [i for i, n in enumerate(names) if n not in SEATS]
+    radial_nodes = [i for i, n in enumerate(names) if not is_seat(n)]
     if mode.kind == "ring":
         n = mode.order
         for i in radial_nodes:
@@ -155,13 +157,13 @@ def _elastic_shape(mode, names, pos):
                 + np.sin(n * (th - mode.angle_rad)) / n * e_t
     else:
         direction = np.array([np.cos(mode.angle_rad), np.sin(mode.angle_rad), 0.0])
-        shape[names.index(f"{mode.part} seat")] = direction
+        shape[names.index(seat_node(mode.part))] = direction
         for i in radial_nodes:
             shape[i] = mode.ring_participation * direction
     return shape / np.sqrt(mode.modal_mass_kg)
 
 
-def housing_from_config(cfg, shaft) -> ModalBody:
+def housing_from_config(cfg, bearings) -> ModalBody:
     """Modal housing from a :class:`~motorjax.config.HousingConfig` (assumed modes).
 
     Rigid-body modes come from the housing mass and principal inertias about its
@@ -173,7 +175,7 @@ def housing_from_config(cfg, shaft) -> ModalBody:
             raise InputError(f"housing mode {mode.name!r}: a ring mode needs order >= 2")
         if mode.kind == "seat" and mode.part == "none":
             raise InputError(f"housing mode {mode.name!r}: a seat mode needs part KT or KTA")
-    names, pos = housing_node_positions(cfg, shaft)
+    names, pos = housing_node_positions(cfg, bearings)
     cg = np.array([0.0, 0.0, cfg.cg_z_m])
     inertia = np.array([cfg.inertia_xx_kg_m2, cfg.inertia_yy_kg_m2, cfg.inertia_zz_kg_m2])
     rigid, part_rigid = _rigid_body_shapes(pos, cfg.mass_kg, inertia, cg)
