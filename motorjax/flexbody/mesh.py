@@ -118,6 +118,8 @@ def _cell_groups(path: Path, m, solid: str) -> tuple[dict, dict]:
 
     if m.cell_sets:                              # Gmsh 4.1 physical groups, Abaqus sets
         for name, per_block in m.cell_sets.items():
+            if name.startswith("gmsh:"):        # meshio's bookkeeping, not a user group
+                continue
             for b, idx in enumerate(per_block):
                 if idx is not None and len(idx):
                     add(name, b, idx)

@@ -165,7 +165,7 @@ def build_mesh_part(part: MeshPart, file: str, mesh_path=None) -> tuple[ReducedM
                               f"modulus_range_pa [{lo:g}, {hi:g}]")
     reduced = craig_bampton(fe, nodes, {m: materials[m].youngs_modulus for m in fe.stiffness},
                             density, ranges, n_modes=part.n_modes,
-                            max_enrichment=part.max_enrichment or None)
+                            max_enrichment=part.max_enrichment or None, spd=True)
     return reduced, um
 
 

@@ -245,7 +245,7 @@ def constrained_matrices(fe: FEModel, nodes, materials: dict):
 def craig_bampton(fe: FEModel, nodes: list[InterfaceNode],
                   modulus: dict, density: dict, modulus_range: dict | None = None,
                   n_modes: int = 30, n_enrich: int = 12, svd_rtol: float = 1e-6,
-                  max_enrichment: int | None = None) -> ReducedModel:
+                  max_enrichment: int | None = None, spd: bool = False) -> ReducedModel:
     """Reduce ``fe`` onto the interface ``nodes``, each bound to its FE DOFs (see the
     module docstring).
 
@@ -255,7 +255,9 @@ def craig_bampton(fe: FEModel, nodes: list[InterfaceNode],
     vectors are orthogonalised against the nominal modes and compressed by SVD to
     their ``max_enrichment`` dominant directions (all above ``svd_rtol`` if None): the
     welded assembly, with 57 interface DOFs and 4 ranges, would otherwise carry
-    ~550 enrichment vectors.
+    ~550 enrichment vectors. ``spd``: factor K_ii by :func:`spd_factor` (symmetric
+    ordering, diagonal pivots: several times faster on tetrahedral meshes) instead of
+    threshold pivoting, which the shipped Atlas parts were built with.
     """
     modulus_range = modulus_range or {}
     basis = fe.basis
@@ -299,11 +301,11 @@ def craig_bampton(fe: FEModel, nodes: list[InterfaceNode],
     psi0, blocks = None, []
     for p_i, th in enumerate(points_theta):
         k_ii, k_ib, m_ii = split(th)
-        # threshold pivoting, not spd_factor: it reproduces the shipped spectra to 1e-12.
+        # the Atlas parts: threshold pivoting reproduces the shipped spectra to 1e-12.
         # spd_factor's rounding moves KT's reduced modes by up to 1.8e-4 below 3.5 kHz (the
         # stator's by 3e-12); likely cause: KT's 12 enrichment modes at one range end stop
         # between two modes 0.16 % apart (8023 / 8035 Hz). Noticed, not fixed
-        lu = sla.splu(k_ii, permc_spec="MMD_AT_PLUS_A")
+        lu = spd_factor(k_ii) if spd else sla.splu(k_ii, permc_spec="MMD_AT_PLUS_A")
         psi = -lu.solve(k_ib.toarray())
         op = sla.LinearOperator(k_ii.shape, matvec=lu.solve, dtype=float)
         _, phi = sla.eigsh(k_ii, k=n_modes if p_i == 0 else n_enrich, M=m_ii, sigma=0.0,
