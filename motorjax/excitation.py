@@ -57,10 +57,7 @@ class EMForcing(eqx.Module):
         the Numba baseline, bench/numba_motor.py); the phases' own do not depend on
         time or speed.
         """
-        angle = (jnp.asarray(self.orders, dtype=jnp.float64) * omega * t)[:, None]
-        if any(self.fixed_hz):
-            angle = angle + (2 * jnp.pi * jnp.asarray(self.fixed_hz, dtype=jnp.float64)
-                             * t)[:, None]
+        angle = self.angular_frequencies(omega)[:, None] * t
         amps = self.amplitudes[:, None]
         if self.armature_factors is not None:
             amps = amps * self.armature_factors

@@ -196,7 +196,8 @@ MODEL_PARAMETERS = (
     Parameter("unbalance_phase_rad", "rad", -math.pi, math.pi, "linear",
               doc="unbalance angle", source="the full circle",
               read=lambda cfg: cfg.unbalance.phase_rad, write=_write_phase),
-    Parameter("clearance_m", "m", 0.0, 5e-5, "linear", doc="radial clearance of every bearing (one value; read from the first)",
+    Parameter("clearance_m", "m", 0.0, 5e-5, "linear",
+              doc="radial clearance of every bearing (one value; read from the first)",
               source="assumed: closed gap up to past the C4 clearance class of a 6202",
               read=lambda cfg: cfg.bearings[0].clearance_m, write=_write_clearance),
 )

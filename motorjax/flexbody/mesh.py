@@ -217,18 +217,13 @@ def assemble_mesh(um: UserMesh, name: str, materials: dict, material_blocks: dic
                           cell_materials(um, material_blocks), materials)
 
 
-def _dofs_at(fe: FEModel, um: UserMesh, nodes: np.ndarray, what: str) -> np.ndarray:
-    """The x, y, z FE DOFs at each node (n, 3)."""
-    from scipy.spatial import cKDTree
-
-    basis = fe.basis
-    comp = dof_components(basis)
-    tree = cKDTree(basis.doflocs.T)
+def _dofs_at(tree, comp: np.ndarray, um: UserMesh, nodes: np.ndarray, what: str) -> np.ndarray:
+    """The x, y, z FE DOFs at each node (n, 3); ``tree``: a KD-tree of the basis' DOF
+    locations, ``comp``: each DOF's component (:func:`dof_components`)."""
+    dist, idx = tree.query(um.points[nodes], k=3)
+    ok = dist <= NODE_TOL_M
     out = []
     for c in range(3):
-        pts = um.points[nodes]
-        dist, idx = tree.query(pts, k=3)
-        ok = dist <= NODE_TOL_M
         pick = np.where(ok & (comp[idx] == c), idx, -1).max(axis=1)
         bad = np.flatnonzero(pick < 0)
         if bad.size:
@@ -268,11 +263,14 @@ def _nodes_of(um: UserMesh, spec: InterfaceSpec) -> np.ndarray:
 
 def bind_interface(fe: FEModel, um: UserMesh, specs: list[InterfaceSpec]) -> list[InterfaceNode]:
     """The part's interface nodes with their FE DOFs (a point's 3, a ring's all)."""
+    from scipy.spatial import cKDTree
+
+    tree, comp = cKDTree(fe.basis.doflocs.T), dof_components(fe.basis)
     out = []
     for spec in specs:
         nodes = _nodes_of(um, spec)
         what = f"interface {spec.name!r}"
-        dofs = _dofs_at(fe, um, nodes, what)
+        dofs = _dofs_at(tree, comp, um, nodes, what)
         if spec.kind == "point":
             if nodes.size != 1:
                 raise MeshError(f"{um.path}: {what} is a point but its node group has "

@@ -79,7 +79,6 @@ class MeshPart:
     n_modes: int = field(default=30, metadata=spec(1, None))
     max_enrichment: int = field(default=0, metadata=spec(0, None, doc="0: no limit"))
     mass_kg: float = field(default=0.0, metadata=spec(0.0, None, doc="0: densities given"))
-    source: str = ""
 
 
 def _material(value, file, key):
