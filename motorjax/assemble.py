@@ -34,26 +34,37 @@ from motorjax.schema import ConfigError
 from motorjax.simulate import static_equilibrium
 
 
-def _direction(cfg) -> jnp.ndarray:
-    th = cfg.accelerometer_angle_rad
-    vectors = {"radial": [jnp.cos(th), jnp.sin(th), 0.0],
-               "tangential": [-jnp.sin(th), jnp.cos(th), 0.0],
+def sensor_direction(direction: str, position) -> np.ndarray:
+    """(3,) unit vector of a sensing ``direction`` at a node ``position`` [m]: a global
+    axis, or radial / tangential at the node's angle θ = atan2(y, x) about the shaft."""
+    th = np.arctan2(position[1], position[0])
+    vectors = {"radial": [np.cos(th), np.sin(th), 0.0],
+               "tangential": [-np.sin(th), np.cos(th), 0.0],
                "x": [1.0, 0.0, 0.0], "y": [0.0, 1.0, 0.0], "z": [0.0, 0.0, 1.0]}
-    return jnp.asarray(vectors[cfg.accelerometer_direction], dtype=jnp.float64)
+    return np.asarray(vectors[direction], dtype=np.float64)
 
 
-def _check_fe_layout(cfg: MotorConfig, names, positions) -> None:
-    """The FE nodes must sit where the config's bearings and accelerometer say."""
+def _check_layout(cfg: MotorConfig, names, positions) -> None:
+    """The housing's nodes must sit where the config's bearings and sensors say."""
     for i, b in enumerate(cfg.bearings):
         node = seat_node(b.name)
         if node not in names:
             raise ConfigError(f"{cfg.source}: bearings[{i}] {b.name!r} needs the housing node "
-                              f"{node!r}; the FE housing's seats: "
+                              f"{node!r}; the housing's seats: "
                               f"{[n for n in names if is_seat(n)]}")
         z = positions[names.index(node)][2]
         if abs(b.z_m - z) > 1e-9:
-            raise ConfigError(f"{cfg.source}: bearings[{i}].z_m = {b.z_m} m but the FE "
+            raise ConfigError(f"{cfg.source}: bearings[{i}].z_m = {b.z_m} m but the "
                               f"housing's {node} is at z = {z:.6g} m")
+    for i, s in enumerate(cfg.sensors):
+        if s.name not in names:
+            raise ConfigError(f"{cfg.source}: sensors[{i}] {s.name!r} is on no housing node; "
+                              f"its nodes: {[n for n in names if not is_armature(n)]}")
+    if not any(is_armature(n) for n in names):
+        raise ConfigError(f"{cfg.source}: the housing has no EM application node "
+                          "('armature 0', ...): the EM orders act on none")
+    if cfg.is_mesh:
+        return
     acc = positions[names.index(ACCELEROMETER)]
     angle = np.arctan2(acc[1], acc[0])
     if abs(np.angle(np.exp(1j * (cfg.housing.accelerometer_angle_rad - angle)))) > 1e-9:
@@ -73,16 +84,16 @@ def motor_from_config(cfg: MotorConfig) -> MotorModel:
         raise TypeError(f"motor_from_config takes a loaded MotorConfig, got {type(cfg).__name__}"
                         f"; load a file with motorjax.load_config(path) first")
     rotor = rotor_from_config(cfg.rotor, cfg.flywheel, cfg.unbalance)
-    n_arm = cfg.housing.n_armatures
     fe = None
-    if cfg.housing.model == "fe":
+    if cfg.housing.model in ("fe", "mesh"):
         fe = fe_housing(cfg)
         housing, positions = fe.modal_body(), fe.positions
-        _check_fe_layout(cfg, housing.node_names, positions)
     else:
         housing = housing_from_config(cfg.housing, cfg.bearings)
         positions = housing_node_positions(cfg.housing, cfg.bearings)[1]
     names = housing.node_names
+    _check_layout(cfg, names, positions)
+    n_arm = sum(is_armature(n) for n in names)
     arm_nodes = tuple(names.index(armature_node(k)) for k in range(n_arm))
     arm = positions[list(arm_nodes)]
     sim = cfg.simulation
@@ -93,11 +104,13 @@ def motor_from_config(cfg: MotorConfig) -> MotorModel:
         bearing_z=jnp.asarray([b.z_m for b in cfg.bearings]),
         bearing_names=tuple(b.name for b in cfg.bearings),
         excitation=em_forcing_from_config(cfg.excitation, np.arctan2(arm[:, 1], arm[:, 0])),
-        accelerometer_direction=_direction(cfg.housing),
+        sensor_directions=jnp.asarray(np.stack([
+            sensor_direction(s.direction, positions[names.index(s.name)]) for s in cfg.sensors])),
         gravity=jnp.asarray(sim.gravity_m_s2, dtype=jnp.float64),
         seat_nodes=tuple(names.index(seat_node(b.name)) for b in cfg.bearings),
         armature_nodes=arm_nodes,
-        accelerometer_node=names.index(ACCELEROMETER),
+        sensor_nodes=tuple(names.index(s.name) for s in cfg.sensors),
+        sensor_names=tuple(s.name for s in cfg.sensors),
         settings=SimSettings(sim.step_hz, sim.output_decimation, sim.settle_s, sim.ramp_s,
                              sim.record_s, sim.band_hz),
         seat_compliance=cfg.flexbody.seat_compliance,

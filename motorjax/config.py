@@ -23,7 +23,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from motorjax.schema import Builder, ConfigError, build, positive, spec, validate
+from motorjax.part_config import MeshPart, named_tables, parts_from_table
+from motorjax.schema import Builder, ConfigError, build, check_value, positive, spec, \
+    validate
 
 
 @dataclass(frozen=True)
@@ -101,7 +103,8 @@ class HousingConfig:
     ``model = "fe"``: the welded FE assembly of ``[flexbody]`` (the default; nodes,
     mass and inertia come from the FE model, and the config's accelerometer angle must
     match the FE accelerometer node). ``model = "modes"``: the assumed rigid body
-    (mass, inertias, CG) and the ``modes`` table below.
+    (mass, inertias, CG) and the ``modes`` table below. A housing reduced from the
+    user's mesh is a :class:`MeshHousingConfig` (``model = "mesh"``).
     """
 
     model: str = field(metadata=spec(choices=("fe", "modes")))
@@ -115,11 +118,68 @@ class HousingConfig:
     n_armatures: int = field(metadata=spec(1, 48))
     stator_outer_radius_m: float = positive()
     accelerometer_angle_rad: float = field(metadata=spec(-2 * math.pi, 2 * math.pi))
-    accelerometer_direction: str = field(metadata=spec(
-        choices=("radial", "tangential", "x", "y", "z")))
     suspension_hz: float = positive()
     suspension_damping_ratio: float = field(metadata=spec(0.0, 1.0, lo_open=True))
     modes: tuple[HousingModeConfig, ...] = ()
+
+
+@dataclass(frozen=True)
+class MeshHousingConfig:
+    """A housing reduced from the user's mesh (``model = "mesh"``): its one
+    ``[[housing.parts]]`` table (:mod:`motorjax.part_config`), whose reduced model
+    ``<flexbody.reduced_model_dir>/<name>.npz`` is both the hammer-tested structure and
+    the motor's housing, free-free on soft suspension springs. Its nodes give the
+    seats (``<bearing> seat``), the sensors and the EM application nodes
+    (``armature 0`` …)."""
+
+    model: str = field(metadata=spec(choices=("mesh",)))
+    parts: tuple[MeshPart, ...]
+    suspension_hz: float = positive()
+    suspension_damping_ratio: float = field(metadata=spec(0.0, 1.0, lo_open=True))
+
+    @property
+    def part(self) -> MeshPart:
+        return self.parts[0]
+
+
+def mesh_housing_from_table(value, file: str) -> MeshHousingConfig:
+    """``[housing]`` with ``model = "mesh"``: one part (a housing of several meshed parts
+    joined at shared interfaces is not built; one mesh of the whole housing is)."""
+    cfg = build(MeshHousingConfig, value, "housing", file, {"parts": parts_from_table})
+    if len(cfg.parts) != 1:
+        raise ConfigError(f"{file}: key 'housing.parts': a mesh housing is one part (the "
+                          f"whole housing in one mesh); the config gives "
+                          f"{[p.name for p in cfg.parts]}")
+    if cfg.part.name in RESERVED_PARTS:
+        raise ConfigError(f"{file}: key 'housing.parts[0].name': {cfg.part.name!r} is "
+                          f"reserved ({', '.join(RESERVED_PARTS)} name the motor's "
+                          "structures); name the part after what it is, e.g. \"frame\"")
+    return cfg
+
+
+RESERVED_PARTS = ("housing", "assembly", "motor")
+
+
+SENSOR_DIRECTIONS = ("radial", "tangential", "x", "y", "z")
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """One ``[[sensors]]`` table: an accelerometer on the housing node ``name``, sensing
+    along ``direction`` (a global axis, or radial / tangential at the node's angle
+    about the shaft axis z)."""
+
+    name: str = field(metadata=spec(doc="the housing node it sits on; the channel's name"))
+    direction: str = field(metadata=spec(choices=SENSOR_DIRECTIONS))
+
+
+def sensors_from_table(value, file: str) -> tuple[SensorConfig, ...]:
+    """The ``[[sensors]]`` tables: at least one, of distinct names."""
+    if not isinstance(value, list) or not value:
+        raise ConfigError(f"{file}: key 'sensors' must be a non-empty array of tables "
+                          "([[sensors]], one per accelerometer)")
+    return named_tables(value, file, "sensors",
+                        lambda v, f, key: build(SensorConfig, v, key, f))
 
 
 @dataclass(frozen=True)
@@ -192,6 +252,58 @@ ORDER_NAME = re.compile(r"[a-z][a-z0-9_]*")
 
 
 @dataclass(frozen=True)
+class MeasurementConfig:
+    """What the test campaign measures: the speeds (the fit's steady state, the Atlas'
+    S1 at 10000 RPM; the held-out steady states; the run-up as start, stop, step) and
+    the hammer tests' band (the Atlas': 0–3200 Hz, Section 3.1)."""
+
+    rpm: float = field(metadata=spec(1.0, 1e6, doc="the fitted steady state [RPM]"))
+    frf_band_hz: float = field(metadata=spec(100.0, 1e5, doc="hammer FRFs from 100 Hz to it"))
+    max_order: int = field(metadata=spec(1, 500, doc="the running fit's orders: 1X to it"))
+    heldout_rpm: tuple = ()
+    runup_rpm: tuple = ()          # (start, stop, step) [RPM]; () : no run-up
+    resonance_bands_hz: tuple = ()  # ((lo, hi), ...) [Hz]: band levels the running fit compares
+
+    @property
+    def runup_speeds(self) -> tuple[float, ...]:
+        """The run-up's speeds [RPM]: start, start + step, …, stop."""
+        if not self.runup_rpm:
+            return ()
+        start, stop, step = self.runup_rpm
+        n = int(round((stop - start) / step))
+        return tuple(float(start + k * step) for k in range(n + 1))
+
+
+def measurement_from_table(value, file: str) -> MeasurementConfig:
+    """``[measurement]``: ``rpm``, ``heldout_rpm`` (a list), ``runup_rpm`` (start, stop,
+    step), every speed > 0, and ``frf_band_hz``."""
+    def speeds(key, n=None):
+        v = value.get(key, [])
+        if not isinstance(v, list) or (n is not None and v and len(v) != n):
+            raise ConfigError(f"{file}: key 'measurement.{key}' must be an array of "
+                              f"{n or 'some'} speeds [RPM], got {v!r}")
+        return tuple(check_value(x, float, spec(0.0, 1e6, lo_open=True),
+                                 f"measurement.{key}", file) for x in v)
+    if not isinstance(value, dict):
+        raise ConfigError(f"{file}: key 'measurement' must be a table")
+    lists = ("heldout_rpm", "runup_rpm", "resonance_bands_hz")
+    cfg = build(MeasurementConfig, {k: v for k, v in value.items() if k not in lists},
+                "measurement", file)
+    runup = speeds("runup_rpm", 3)
+    if runup and not runup[0] < runup[1]:
+        raise ConfigError(f"{file}: key 'measurement.runup_rpm': expected start < stop, got "
+                          f"{list(runup)}")
+    bands = value.get("resonance_bands_hz", [])
+    if not isinstance(bands, list) or not all(
+            isinstance(b, list) and len(b) == 2 and all(isinstance(x, (int, float)) for x in b)
+            and 0 < b[0] < b[1] for b in bands):
+        raise ConfigError(f"{file}: key 'measurement.resonance_bands_hz' must be an array of "
+                          f"[lo, hi] pairs [Hz], 0 < lo < hi; got {bands!r}")
+    return dataclasses.replace(cfg, heldout_rpm=speeds("heldout_rpm"), runup_rpm=runup,
+                               resonance_bands_hz=tuple((float(a), float(b)) for a, b in bands))
+
+
+@dataclass(frozen=True)
 class SimulationConfig:
     """Time integration and record settings of a steady-state run."""
 
@@ -239,6 +351,19 @@ class FlexbodyConfig:
 
 
 @dataclass(frozen=True)
+class MeshFlexbodyConfig:
+    """``[flexbody]`` of a mesh housing: where its reduced part is and how the motor
+    keeps its modes; the moduli are the part's materials' (``[[housing.parts]]``)."""
+
+    reduced_model_dir: str = field(metadata=spec())
+    damping_ratio: float = field(metadata=spec(0.0, 1.0, lo_open=True, hi_open=True))
+    n_modes: int = field(metadata=spec(1, 200))
+    seat_compliance: bool = field(default=False, metadata=spec())
+    damping_scatter: float = field(default=0.0, metadata=spec(0.0, 1.0))
+    damping_seed: int = field(default=0, metadata=spec(0, 2**31 - 1))
+
+
+@dataclass(frozen=True)
 class MotorConfig:
     """The whole motor: one validated, SI-unit description."""
 
@@ -246,10 +371,12 @@ class MotorConfig:
     rotor: RigidPartConfig
     flywheel: RigidPartConfig
     unbalance: UnbalanceConfig
-    housing: HousingConfig
+    housing: HousingConfig | MeshHousingConfig
+    sensors: tuple[SensorConfig, ...]
     excitation: ExcitationConfig
+    measurement: MeasurementConfig
     simulation: SimulationConfig
-    flexbody: FlexbodyConfig
+    flexbody: FlexbodyConfig | MeshFlexbodyConfig
     # candidate effects switched on: name → its parameter dataclass (motorjax.effects);
     # absent = off. TOML: [effects.outer_race_defect] depth_m = 2e-6
     effects: dict = field(default_factory=dict)
@@ -269,6 +396,12 @@ class MotorConfig:
         new = dataclasses.replace(sec, **changes)
         validate(new, section, self.source or "<replace>")
         return dataclasses.replace(self, **{section: new})
+
+    @property
+    def is_mesh(self) -> bool:
+        """True for a housing reduced from the user's mesh (``housing.model = "mesh"``),
+        False for the built-in Atlas housing (the lattice FE or the assumed modes)."""
+        return self.housing.model == "mesh"
 
     def bearing(self, name: str) -> BearingConfig:
         """The bearing at position ``name``."""
@@ -311,6 +444,10 @@ def bearings_from_table(value, file: str) -> tuple[BearingConfig, ...]:
     return out
 
 
+OLD_HOUSING_KEYS = {
+    "accelerometer_direction": "the accelerometer is a [[sensors]] table: name = "
+                               "\"accelerometer\" (its node), direction = the value given here",
+}
 OLD_SECTIONS = {
     "bearing": "the one [bearing] table is gone: write one [[bearings]] table per position, "
                "each with its name, z_m (its axial station) and the fields of [bearing]",
@@ -328,6 +465,19 @@ def motor_config(table: dict, file: str, builders: dict[str, Builder]) -> MotorC
     for key, message in OLD_SECTIONS.items():
         if key in table:
             raise ConfigError(f"{file}: key '{key}': {message}")
+    housing = table.get("housing")
+    for key, message in OLD_HOUSING_KEYS.items():
+        if isinstance(housing, dict) and key in housing:
+            raise ConfigError(f"{file}: key 'housing.{key}': {message}")
+    mesh = isinstance(housing, dict) and housing.get("model") == "mesh"
+    housing_cls, flexbody_cls = ((MeshHousingConfig, MeshFlexbodyConfig) if mesh
+                                 else (HousingConfig, FlexbodyConfig))
+    kind = {"housing": mesh_housing_from_table if mesh else
+            lambda v, f: build(housing_cls, v, "housing", f),
+            "flexbody": lambda v, f: build(flexbody_cls, v, "flexbody", f)}
     cfg = build(MotorConfig, table, "", file, {"excitation": excitation_from_table,
-                                               "bearings": bearings_from_table, **builders})
+                                               "bearings": bearings_from_table,
+                                               "sensors": sensors_from_table,
+                                               "measurement": measurement_from_table, **kind,
+                                               **builders})
     return dataclasses.replace(cfg, source=str(file))

@@ -21,7 +21,9 @@ from motorjax.effects import effects_from_table
 from motorjax.fit.settings import fit_settings_from_table
 from motorjax.motor import MotorModel
 from motorjax.effects.base import BOTH
-from motorjax.parameters import is_em_amplitude
+from motorjax.parameters import PARAMETERS, effect_of, is_em_amplitude, mesh_moduli, \
+    parameter_table
+from motorjax.part_config import parts_from_table
 from motorjax.schema import ConfigError, read_toml
 
 
@@ -29,9 +31,11 @@ def load_config(path: str | Path) -> MotorConfig:
     """Load and validate a motor config and its ``base`` chain; raise
     :class:`~motorjax.schema.ConfigError` naming the file and key on any problem."""
     path = Path(path)
-    cfg = motor_config(read_toml(path), str(path),
+    table = read_toml(path)
+    _register_mesh_moduli(table, str(path))
+    cfg = motor_config(table, str(path),
                        {"effects": effects_from_table, "fit": fit_settings_from_table})
-    _check_em_names(cfg, str(path))
+    _check_fit_names(cfg, str(path))
     _check_effect_bearings(cfg, str(path))
     return cfg
 
@@ -50,11 +54,21 @@ def _check_effect_bearings(cfg: MotorConfig, file: str) -> None:
                               f"bearing; expected one of {allowed}")
 
 
-def _check_em_names(cfg: MotorConfig, file: str) -> None:
-    """The fit's EM amplitudes ``<order>_n`` name the config's own orders."""
+def _register_mesh_moduli(table: dict, file: str) -> None:
+    """A mesh housing's material moduli join the parameter table before the fit settings
+    that name them are read (:meth:`motorjax.parameters.ParameterTable.register`)."""
+    housing = table.get("housing")
+    if isinstance(housing, dict) and housing.get("model") == "mesh" and "parts" in housing:
+        PARAMETERS.register(mesh_moduli(parts_from_table(housing["parts"], file)), file)
+
+
+def _check_fit_names(cfg: MotorConfig, file: str) -> None:
+    """The fit's parameters are the config's own (:func:`motorjax.parameters.
+    parameter_table`): its EM orders' amplitudes ``<order>_n``, its housing's moduli."""
     if cfg.fit is None:
         return
     orders = {f"{o.name}_n" for o in cfg.excitation.orders}
+    own = parameter_table(cfg)
     for key, names in (("free", cfg.fit.free), ("initial", cfg.fit.initial),
                        ("prior", cfg.fit.prior), ("consider", cfg.fit.consider)):
         for name in names:
@@ -62,6 +76,10 @@ def _check_em_names(cfg: MotorConfig, file: str) -> None:
                 raise ConfigError(f"{file}: key 'fit.{key}': {name!r} is no EM order's "
                                   f"amplitude; the config's [[excitation.orders]] give "
                                   f"{sorted(orders)}")
+            if effect_of(name) is None and name not in own:
+                raise ConfigError(f"{file}: key 'fit.{key}': {name!r} is no parameter of "
+                                  f"this motor; its own: "
+                                  f"{sorted(n for n, p in own.items() if p.effect is None)}")
 
 
 def atlas_config(**section_changes) -> MotorConfig:

@@ -32,6 +32,7 @@ import jax.numpy as jnp
 
 from motorjax.bearing.base import AbstractBearing
 from motorjax.coupling import AbstractCoupling
+from motorjax.errors import InputError
 from motorjax.excitation import EMForcing
 from motorjax.flexbody.modal import ModalBody
 from motorjax.rotor import RigidRotor
@@ -63,15 +64,38 @@ class MotorModel(eqx.Module):
     bearings: tuple[AbstractBearing, AbstractBearing]
     bearing_z: jax.Array          # (2,) shaft stations [m], in the config's [[bearings]] order
     excitation: EMForcing
-    accelerometer_direction: jax.Array  # (3,) unit vector
+    sensor_directions: jax.Array  # (n_sensors, 3) unit vectors, in the config's [[sensors]] order
     gravity: jax.Array
     bearing_names: tuple[str, str] = eqx.field(static=True)   # the positions ("KTA", "KT")
     seat_nodes: tuple[int, int] = eqx.field(static=True)
     armature_nodes: tuple[int, ...] = eqx.field(static=True)
-    accelerometer_node: int = eqx.field(static=True)
+    sensor_nodes: tuple[int, ...] = eqx.field(static=True)
+    sensor_names: tuple[str, ...] = eqx.field(static=True)
     settings: SimSettings = eqx.field(static=True)
     couplings: tuple[AbstractCoupling, ...] = ()  # extra rotor–housing force elements (effects)
     seat_compliance: bool = eqx.field(static=True, default=False)  # see bearing_forces
+    # the sensor accelerometer() reads; None: every sensor, a (n_sensors,) signal
+    channel: int | None = eqx.field(static=True, default=0)
+
+    @property
+    def accelerometer_node(self) -> int:
+        """The housing node of the sensor :meth:`accelerometer` reads."""
+        return self.sensor_nodes[self.channel]
+
+    @property
+    def accelerometer_direction(self) -> jax.Array:
+        """(3,) sensing direction of the sensor :meth:`accelerometer` reads."""
+        return self.sensor_directions[self.channel]
+
+    def with_channel(self, sensor: str | None) -> "MotorModel":
+        """The same model read at sensor ``sensor`` (a [[sensors]] name): every signal
+        of a simulation is that sensor's. ``None``: at every sensor, in the config's
+        order (a simulation's signals and spectra gain a leading sensor axis)."""
+        if sensor is not None and sensor not in self.sensor_names:
+            raise InputError(f"no sensor {sensor!r} on this motor; its sensors: "
+                             f"{list(self.sensor_names)}")
+        return dataclasses.replace(
+            self, channel=None if sensor is None else self.sensor_names.index(sensor))
 
     @property
     def n_modes(self) -> int:
@@ -182,7 +206,8 @@ class MotorModel(eqx.Module):
         return jnp.concatenate([v_r, v_h, a_r, a_h])
 
     def accelerometer(self, t, y, args):
-        """Accelerometer acceleration [m/s²] along its sensing direction at state y.
+        """Accelerometer acceleration [m/s²] along its sensing direction at state y (with
+        ``channel`` None: every sensor's, (n_sensors,), one vector-field evaluation).
 
         With a truncated housing (``housing.residual_flexibility``) the EM forces' share of
         the modes left out is added, a_res = s · d·Σ_p (−1)^p R_p,acc,arm d^(2p+2)F/dt^(2p+2)
@@ -193,12 +218,20 @@ class MotorModel(eqx.Module):
         lines converge with the kept modes).
         """
         a_h = self.vector_field(t, y, args)[N_ROTOR + self.n_modes + N_ROTOR:]
-        acc = self.housing.shapes[self.accelerometer_node] @ a_h
+        if self.channel is None:
+            return jnp.stack([self._sensor_signal(t, args, a_h, k)
+                              for k in range(len(self.sensor_nodes))])
+        return self._sensor_signal(t, args, a_h, self.channel)
+
+    def _sensor_signal(self, t, args, a_h, k: int):
+        """Sensor k's acceleration [m/s²] for the housing's modal accelerations a_h."""
+        node = self.sensor_nodes[k]
+        acc = self.housing.shapes[node] @ a_h
         r = self.housing.residual_flexibility
         if r is not None:
-            r_arm = r[:, self.accelerometer_node][:, :, jnp.asarray(self.armature_nodes)]
+            r_arm = r[:, node][:, :, jnp.asarray(self.armature_nodes)]
             ps = range(r.shape[0])
             dF = self.excitation.forces_derivatives(t, args["omega"], tuple(2 * p + 2 for p in ps))
             acc = acc + self.ramp(t) * sum((-1) ** p * jnp.einsum("dkj,kj->d", r_arm[p], dF[p])
                                            for p in ps)
-        return self.accelerometer_direction @ acc
+        return self.sensor_directions[k] @ acc

@@ -234,8 +234,22 @@ def _effect_parameters(effect: str) -> tuple[Parameter, ...]:
 class ParameterTable(dict):
     """The fixed parameters by name, and every EM order's amplitude ``<order>_n`` on
     lookup (:func:`em_amplitude`): the orders are the config's, so their parameters are
-    made from the name. Iterating gives the fixed ones; :func:`parameter_table` adds a
-    config's orders."""
+    made from the name. Iterating gives the fixed ones and the mesh housings' material
+    moduli registered so far (:meth:`register`); :func:`parameter_table` gives a
+    config's own."""
+
+    def register(self, params, file: str) -> None:
+        """Add a mesh housing's modulus parameters (:func:`mesh_moduli`), whose bounds are
+        its config's; the same name with other bounds is refused (two configs in one
+        process that give one material two ranges)."""
+        for p in params:
+            old = dict.get(self, p.name)
+            if old is not None and (old.lo, old.hi, old.materials) != (p.lo, p.hi, p.materials):
+                raise InputError(f"{file}: parameter {p.name} is already declared with range "
+                                 f"[{old.lo:g}, {old.hi:g}] by another config; got "
+                                 f"[{p.lo:g}, {p.hi:g}]: give the part or material another "
+                                 "name")
+            self[p.name] = p
 
     def __missing__(self, name: str) -> Parameter:
         if not is_em_amplitude(name):
@@ -269,11 +283,46 @@ def internal_values(names, values: dict) -> np.ndarray:
 EM_AFTER = "unbalance_phase_rad"    # the EM amplitudes' place among the model's parameters
 
 
+def modulus_name(part: str, material: str) -> str:
+    """The modulus parameter of a mesh housing's material: ``housing.<part>.<material>.
+    modulus_pa`` (the names of the config's ``[[housing.parts]]`` tables)."""
+    return f"housing.{part}.{material}.modulus_pa"
+
+
+def _mesh_modulus(part: str, material: str) -> Callable:
+    def read(cfg):
+        return next(m.modulus_pa for m in cfg.housing.part.materials if m.name == material)
+    return read
+
+
+def mesh_moduli(parts) -> tuple[Parameter, ...]:
+    """The modulus parameters of a mesh housing's ``[[housing.parts]]``: one per material
+    with a ``modulus_range_pa`` (the range the reduced basis is enriched over, and so
+    the bounds; a material without one is held at its modulus_pa)."""
+    return tuple(Parameter(modulus_name(part.name, m.name), "Pa", *m.modulus_range_pa,
+                           doc=f"{part.name} {m.name} E",
+                           source=f"housing.parts {part.name!r} material {m.name!r}: "
+                                  "modulus_range_pa",
+                           read=_mesh_modulus(part.name, m.name), materials=(m.name,))
+                 for part in parts for m in part.materials if m.modulus_range_pa)
+
+
+BUILTIN_ONLY = frozenset(p.name for p in MODEL_PARAMETERS
+                         if p.materials or p.density_of)
+"""The built-in Atlas housing's material moduli and part density factors, which a mesh
+housing has not (its moduli are :func:`mesh_moduli`)."""
+
+
 def parameter_table(cfg) -> dict[str, Parameter]:
-    """A config's parameters: the model's own, its EM orders' amplitudes and those of
-    the effects it switches on."""
-    out = {}
+    """A config's parameters: the model's own (the built-in housing's moduli and
+    density factors, or a mesh housing's material moduli first), its EM orders'
+    amplitudes and those of the effects it switches on."""
+    out = {p.name: p for p in mesh_moduli(cfg.housing.parts)} if cfg.is_mesh else {}
     for n, p in PARAMETERS.items():
+        if cfg.is_mesh and (n in BUILTIN_ONLY or n.startswith("housing.")):
+            continue
+        if not cfg.is_mesh and n.startswith("housing."):
+            continue
         if p.effect is None or p.effect in cfg.effects:
             out[n] = p
         if n == EM_AFTER:
@@ -287,8 +336,16 @@ def config_values(cfg) -> dict[str, float]:
 
 
 def config_moduli(cfg) -> dict[str, float]:
-    """{FE material: E [Pa]} of a config, in the reduced models' material names."""
+    """{FE material: E [Pa]} of a config, in the reduced models' material names (a mesh
+    housing's: every material's modulus_pa)."""
+    if cfg.is_mesh:
+        return {m.name: m.modulus_pa for m in cfg.housing.part.materials}
     return {m: p.read(cfg) for p in MODEL_PARAMETERS for m in p.materials}
+
+
+def moduli_names(cfg) -> tuple[str, ...]:
+    """The config's FE modulus parameters (:data:`MODULI` for the built-in housing)."""
+    return tuple(n for n, p in parameter_table(cfg).items() if p.materials)
 
 
 def effect_of(name: str) -> str | None:

@@ -120,7 +120,8 @@ def _args(rpm):
 
 def integrate_fixed(model: MotorModel, y0, rpm, n_settle_steps: int, n_samples: int,
                     checkpoint_steps: bool = True):
-    """RK4 in ``lax.scan``: accelerometer samples (n_samples,) after the settling steps.
+    """RK4 in ``lax.scan``: accelerometer samples (n_samples,) after the settling steps
+    ((n_sensors, n_samples) for a model read at every sensor).
 
     Steps have dt = 1/step_hz; a sample is taken every ``output_decimation`` steps.
     Returns (signal, final state).
@@ -154,7 +155,7 @@ def integrate_fixed(model: MotorModel, y0, rpm, n_settle_steps: int, n_samples: 
     if n_settle_steps:
         carry, _ = jax.lax.scan(step, carry, None, length=n_settle_steps)
     carry, signal = jax.lax.scan(sample, carry, None, length=n_samples)
-    return signal, carry[1]
+    return jnp.moveaxis(signal, 0, -1), carry[1]      # samples last (after any sensor axis)
 
 
 def integrate_adaptive(model: MotorModel, y0, rpm, n_settle_steps: int, n_samples: int,
@@ -174,7 +175,7 @@ def integrate_adaptive(model: MotorModel, y0, rpm, n_settle_steps: int, n_sample
                                                   icoeff=1.0),
         max_steps=max_steps, throw=False)
     signal = jax.vmap(lambda t, y: model.accelerometer(t, y, args))(ts, sol.ys)
-    return signal, sol
+    return jnp.moveaxis(signal, 0, -1), sol
 
 
 def sample_times(model: MotorModel, n_settle_steps: int, n_samples: int):
@@ -228,7 +229,8 @@ def _finish(model, rpm, signal, ok, n_settle):
     freq = jnp.asarray(spectrum_frequencies(model, signal.shape[-1]))   # static: also under jit
     keep = freq.shape[0]
     t = sample_times(model, n_settle, signal.shape[-1])
-    ok = ok & jnp.all(jnp.isfinite(signal), axis=-1)
+    # one flag per speed: every sample of every sensor finite
+    ok = ok & jnp.all(jnp.isfinite(signal).reshape(*jnp.shape(rpm), -1), axis=-1)
     return SteadyState(jnp.asarray(rpm, dtype=jnp.float64), t, signal, freq,
                        amp[..., :keep], to_db(amp[..., :keep]), ok, model.settings.sample_hz)
 
@@ -274,8 +276,8 @@ class Sweep(eqx.Module):
 
     rpm: jax.Array
     freq_hz: jax.Array
-    amplitude_db: jax.Array       # (n_rpm, n_freq) dB re 1 m/s² peak
-    acceleration: jax.Array       # (n_rpm, n_samples)
+    amplitude_db: jax.Array       # (n_rpm, n_freq) dB re 1 m/s² peak; (n_rpm, n_sensors, n_freq)
+    acceleration: jax.Array       # (n_rpm, n_samples)          for a model read at every sensor
     ok: jax.Array                 # (n_rpm,)
 
     def failures(self) -> list[float]:

@@ -83,3 +83,30 @@ def test_the_reduced_modes_are_the_full_fe_modes_below_6_khz(frame):
     band = full < 6000.0
     assert band.sum() >= 3
     np.testing.assert_allclose(red[band], full[band], rtol=0.005)
+
+
+@pytest.mark.slow
+def test_the_build_command_makes_the_shipped_frame(frame, tmp_path):
+    """``python -m motorjax.flexbody.build --config configs/cwru/cwru.toml`` on the CAD
+    script's mesh gives the shipped data/cwru_housing/frame.npz: the same nodes and the
+    same free-free modes to 1e-6 (ARPACK's start vector leaves rounding)."""
+    from motorjax.flexbody.reduce import load_reduced
+
+    mesh = tmp_path / "frame.msh"
+    subprocess.run([sys.executable, str(CAD), str(mesh), "--size", SIZE], check=True,
+                   capture_output=True)
+    run = subprocess.run([sys.executable, "-m", "motorjax.flexbody.build", "--config",
+                          str(ROOT / "configs" / "cwru" / "cwru.toml"), "--mesh", str(mesh),
+                          "--out", str(tmp_path / "out")], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    built, shipped = (load_reduced(p / "frame.npz") for p in
+                      (tmp_path / "out", ROOT / "data" / "cwru_housing"))
+    assert built.node_names == shipped.node_names
+    np.testing.assert_allclose(built.node_positions, shipped.node_positions, atol=1e-12)
+    modes = []
+    for red in (built, shipped):
+        pf = ParametricFlexbody.from_reduced(red)
+        e = np.array([red.nominal_modulus[x] for x in pf.materials])
+        r = np.array([red.nominal_density[x] for x in pf.materials])
+        modes.append(np.asarray(pf.natural_frequencies_hz(e, r, 30))[6:])
+    np.testing.assert_allclose(modes[0], modes[1], rtol=1e-6)

@@ -88,7 +88,7 @@ def test_the_amplitude_parameters_follow_the_orders():
 
 def _replace_excitation(config_path, tmp_path, new):
     text = config_path.read_text()
-    start, end = text.index("[excitation]"), text.index("[simulation]")
+    start, end = text.index("[excitation]"), text.index("[measurement]")
     p = tmp_path / "c.toml"
     p.write_text(text[:start] + new + "\n" + text[end:])
     return p

@@ -286,9 +286,9 @@ def test_the_running_stage_fits_every_spectrum_with_role_fit(cfg, data):
     assert [r.rpm for r in fit_spectra(_with_fit_speeds(data, (8500.0, 10000.0)))] == \
         [8500.0, 10000.0]
     only_8500 = _with_fit_speeds(data, (8500.0,))
-    assert "running" in [stage.name for _, stage, _ in stages_to_run(cfg.fit, only_8500)]
+    assert "running" in [stage.name for _, stage, _ in stages_to_run(cfg, cfg.fit, only_8500)]
     with pytest.raises(FitError, match="has no spectrum of the motor with role fit"):
-        stages_to_run(cfg.fit, _with_fit_speeds(data, ()))
+        stages_to_run(cfg, cfg.fit, _with_fit_speeds(data, ()))
 
 
 @pytest.mark.slow

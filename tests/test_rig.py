@@ -8,6 +8,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from motorjax.load import atlas_config
+
 from motorjax import load_config
 from motorjax.flexbody.housing import modal_damping
 from motorjax.io import read_set, write_set
@@ -83,7 +85,9 @@ TINY = RigSettings(hammer=HammerSettings(averages=3), averages=2,
 def test_a_fit_speed_must_be_one_the_rig_measures():
     with pytest.raises(InputError, match=r"fit_rpm \[9000.0\] are not measured; expected "
                                          r"speeds among other_rpm \[7000.0, 8500.0\]"):
-        RigSettings(fit_rpm=(9000.0,))
+        RigSettings(fit_rpm=(9000.0,)).for_config(atlas_config())   # the config's heldout_rpm
+    with pytest.raises(InputError, match=r"fit_rpm \[9000.0\] are not measured"):
+        RigSettings(other_rpm=(7000.0,), fit_rpm=(9000.0,))
 
 
 @pytest.mark.slow
@@ -207,12 +211,13 @@ def test_a_shipped_hammer_frf_regenerates_from_the_committed_code_and_seed():
 def test_a_shipped_running_spectrum_regenerates_from_the_committed_code_and_seed():
     shipped = read_set(DATA)
     cfg = load_config(TRUTH)
-    settings = RigSettings()
+    settings = RigSettings().for_config(cfg)
     rpm = settings.other_rpm[0]
     model = motor_from_config(cfg)
     speeds = jittered_speeds(rpm, 0, settings)
     acc = np.asarray(sweep(model, speeds).acceleration)
-    new = running_records(cfg, rpm, acc, model.settings.sample_hz, 0, settings)[0]
+    new = running_records(cfg, rpm, acc, model.settings.sample_hz, 0, settings,
+                          ("accelerometer", "y"))[0]
     old = shipped.get(new.id)
     # relative to the record's norm: the shipped sweep ran 48 speeds sharded over two
     # devices, this one 4 on one, and the different batching reorders float sums

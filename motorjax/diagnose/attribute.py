@@ -50,7 +50,8 @@ import numpy as np
 from motorjax.diagnose.gap import blocks, noise_ratio, stage_residual
 from motorjax.diagnose.screen import BaseStage, Screen
 from motorjax.effects import EFFECTS, with_effect
-from motorjax.fit.job import NOISE_RATIO_LIMIT, STAGES, FitError, fit, jvals, start_values
+from motorjax.fit.job import NOISE_RATIO_LIMIT, STAGES, FitError, fit, jvals, stages, \
+    start_values
 from motorjax.fit.model import FitModel
 from motorjax.least_squares import compiled, levenberg_marquardt
 from motorjax.fit.settings import FitSettings
@@ -117,7 +118,7 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
     cfg_c = with_effect(cfg, screened.effect)
     fm = FitModel.from_config(cfg_c).with_damping(damping or {})
     job = cfg.fit or FitSettings()
-    effect_stage = fitting_stage(screened.effect)
+    effect_stage = fitting_stage(screened.effect, fm.cfg)
     order = [b.name for b in base]
     if effect_stage not in order:
         raise FitError(f"{screened.effect}: the data have no {effect_stage} records to fit it")
@@ -160,9 +161,10 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
     return vals, fm, label
 
 
-def fitting_stage(effect: str) -> str:
-    """The updating job's stage that fits ``effect`` (:data:`motorjax.fit.job.STAGES`)."""
-    return next(s.name for s in STAGES if effect in s.effects)
+def fitting_stage(effect: str, cfg=None) -> str:
+    """The updating job's stage that fits ``effect`` (:func:`motorjax.fit.job.stages` of
+    ``cfg``; the Atlas' by default)."""
+    return next(s.name for s in (STAGES if cfg is None else stages(cfg)) if effect in s.effects)
 
 
 def job_start(fm, settings: FitSettings, values: dict, free: list, effect_names) -> dict:

@@ -26,10 +26,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from motorjax.fit.features import defect_lines_hz, informative_lines
-from motorjax.fit.job import (LEVEL_SIGMA_DB, SPACING_SIGMA_HZ, STAGE, RunningTarget,
-                              fit_spectra, frf_pairs, frf_stage_residual, running_residual,
-                              running_stage_residual)
-from motorjax.io import FIT, HAMMER_PARTS, MOTOR, SPECTRUM
+from motorjax.fit.job import LEVEL_SIGMA_DB, SPACING_SIGMA_HZ, RunningTarget, frf_pairs, \
+    frf_stage_residual, running_residual, stage_named
+from motorjax.fit.job import stage_residual as fit_stage_residual
+from motorjax.flexbody.housing import hammer_parts
+from motorjax.io import MOTOR, SPECTRUM
 
 @dataclass(frozen=True)
 class Block:
@@ -51,20 +52,25 @@ class Block:
         return 0.5 * float(self.residual @ self.residual)
 
 
+def defect_lines(rec, fm) -> dict:
+    """The defect lines {name: Hz} of the model's second bearing (the Atlas' KT, the
+    CWRU motor's DE) at a spectrum record's speed."""
+    return defect_lines_hz(fm.motor.bearings[1], rec.rpm / 60.0)
+
+
 def running_target(rec, fm) -> RunningTarget:
-    """The measured features of a spectrum record, with the defect lines of the model's
-    KT bearing (both bearings are 6202s) at the record's speed."""
-    return RunningTarget.from_record(rec, defect_lines_hz(fm.motor.bearings[1], rec.rpm / 60.0))
+    """The measured features of a spectrum record, with the :func:`defect_lines`."""
+    return RunningTarget.from_record(rec, defect_lines(rec, fm), fm.features)
 
 
 def blocks(fm, data, values: dict, role: str, averages: int) -> list[Block]:
     """Every FRF and spectrum record of ``role`` as a :class:`Block` at ``values``."""
     out = []
-    for rec, coh in frf_pairs(data, HAMMER_PARTS, role):
+    for rec, coh in frf_pairs(data, hammer_parts(fm.cfg), role):
         r = np.asarray(frf_stage_residual(fm, [(rec, coh)], [], values, averages,
                                           data.exponential_window_s)(np.zeros(0)))
         f = np.asarray(rec.x)
-        band = informative_lines(coh.data, f, averages)          # the lines r holds
+        band = informative_lines(coh.data, f, averages, fm.features.frf_band_hz)  # r's lines
         h = np.asarray(fm.hammer_frf(rec, values, data.exponential_window_s))
         err = 20 * np.log10(np.abs(h[band]) / np.abs(np.asarray(rec.data)[band]))
         out.append(Block(rec.id, role, "frf", rec.part, None, tuple(map(float, f[band])), r,
@@ -88,11 +94,7 @@ def noise_ratio(bs: list[Block]) -> float | None:
 
 
 def stage_residual(fm, stage: str, data, names, fixed: dict, averages: int):
-    """u ↦ r of one stage's fit records (:data:`motorjax.fit.job.STAGES`) in the internal
-    variables of ``names``; the running stage with the defect lines among its features."""
-    spec = STAGE[stage]
-    if spec.is_running:
-        return running_stage_residual(fm, [running_target(rec, fm) for rec in
-                                           fit_spectra(data)], names, fixed)
-    return frf_stage_residual(fm, frf_pairs(data, spec.parts, FIT), names, fixed, averages,
-                              data.exponential_window_s)
+    """u ↦ r of the fit's stage ``stage`` (:func:`motorjax.fit.job.stage_residual`), the
+    running stage with the defect lines among its features."""
+    return fit_stage_residual(fm, stage_named(fm.cfg, stage), data, names, fixed, averages,
+                              lambda rec: defect_lines(rec, fm))

@@ -80,10 +80,11 @@ from motorjax.diagnose.localize import localize, mode_features, residual_map
 from motorjax.diagnose.profile import PROFILE_LEVEL, profile
 from motorjax.diagnose.screen import Screen, base_stages, screen_all
 from motorjax.effects import NAMES, with_effect
-from motorjax.fit.job import FitError, damping_from_json, fit, frf_pairs
+from motorjax.fit.job import FitError, damping_from_json, fit, frf_pairs, stages
 from motorjax.fit.model import FitModel
 from motorjax.fit.settings import FitSettings
-from motorjax.io import FIT, HAMMER_PARTS, HELDOUT
+from motorjax.flexbody.housing import hammer_parts
+from motorjax.io import FIT, HELDOUT
 
 TOP = 3                       # refitted after the screen ("top"); the sequential rule: at most
 RULES = ("top", "sequential", "every")        # the refit rules (module docstring, step 4)
@@ -95,8 +96,11 @@ STATE = ".diagnose_state.json"
 
 
 def candidates_of(cfg, only=None) -> list[str]:
-    """The effects of the library the model class does not have (``only``: a subset)."""
-    out = [n for n in NAMES if n not in cfg.effects]
+    """The effects of the library the model class does not have and one of its stages
+    can fit (:func:`motorjax.fit.job.stages`: a mesh housing has no cover joints or
+    stator stack of the Atlas' to fit); ``only``: a subset."""
+    fitted = {e for s in stages(cfg) for e in s.effects}
+    out = [n for n in NAMES if n not in cfg.effects and n in fitted]
     if only:
         unknown = [n for n in only if n not in NAMES]
         if unknown:
@@ -198,9 +202,9 @@ def _step(cfg, data, names: list, rule: str, out: Path | None, resume: bool, pro
     base = base_stages(fm, data, values, base_fit["stages"], averages)
     by_role = {role: blocks(fm, data, values, role, averages) for role in (FIT, HELDOUT)}
     gap0 = gap_of(fm, data, values, base, averages, by_role[HELDOUT])
-    located = {role: localize(bs) for role, bs in by_role.items()}
-    rmap = residual_map(by_role[FIT] + by_role[HELDOUT])
-    modes = mode_features(fm, data, values, frf_pairs(data, HAMMER_PARTS, FIT))
+    located = {role: localize(bs, fm.features) for role, bs in by_role.items()}
+    rmap = residual_map(by_role[FIT] + by_role[HELDOUT], fm.features)
+    modes = mode_features(fm, data, values, frf_pairs(data, hammer_parts(cfg), FIT))
     seconds["base_point"] = time.perf_counter() - t0
     todo = [n for n in names if n not in state["screens"]]
     if todo:

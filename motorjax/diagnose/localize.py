@@ -2,7 +2,8 @@
 
 Each record's block (:mod:`motorjax.diagnose.gap`) is cut into features:
 
-* an FRF record: 200 Hz bands 100–3200 Hz (gap: rms model − measured, dB);
+* an FRF record: 200 Hz bands over the motor's FRF lines (the Atlas' 100–3200 Hz; gap:
+  rms model − measured, dB);
 * a spectrum record: each order line kX at its speed, the sideband pair at 2X and its
   spacing, the bearing defect lines k·BPFO and k·BPFI, the resonance-band levels and
   the overall level (gap: level error, dB; the spacing in Hz);
@@ -21,11 +22,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from motorjax.fit.features import FRF_BAND_HZ, ORDERS
+from motorjax.fit.features import ATLAS_FEATURES, FeatureSet
 
 BAND_WIDTH_HZ = 200.0
-FRF_BANDS_HZ = tuple((lo, min(lo + BAND_WIDTH_HZ, FRF_BAND_HZ[1]))
-                     for lo in np.arange(FRF_BAND_HZ[0], FRF_BAND_HZ[1], BAND_WIDTH_HZ))
+
+
+def frf_bands(band_hz: tuple[float, float]) -> tuple[tuple[float, float], ...]:
+    """The 200 Hz bands an FRF record's gap is cut into over ``band_hz``."""
+    lo, hi = band_hz
+    return tuple((a, min(a + BAND_WIDTH_HZ, hi)) for a in np.arange(lo, hi, BAND_WIDTH_HZ))
+
 
 
 def _spectrum_feature(label: str, rpm: float, centres_hz: dict) -> dict:
@@ -46,15 +52,16 @@ def _spectrum_feature(label: str, rpm: float, centres_hz: dict) -> dict:
     raise ValueError(f"unknown spectrum feature {label!r}")
 
 
-def localize(bs) -> list[dict]:
+def localize(bs, features: FeatureSet = ATLAS_FEATURES) -> list[dict]:
     """The features of the blocks ``bs`` (one role), ranked by share (module docstring)."""
     total = sum(float(b.residual @ b.residual) for b in bs) or 1.0
+    top = features.frf_band_hz[1]
     out = []
     for b in bs:
         if b.kind == "frf":
             f = np.asarray(b.labels)
-            for lo, hi in FRF_BANDS_HZ:
-                m = (f >= lo) & ((f < hi) if hi < FRF_BAND_HZ[1] else (f <= hi))
+            for lo, hi in frf_bands(features.frf_band_hz):
+                m = (f >= lo) & ((f < hi) if hi < top else (f <= hi))
                 out.append({"feature": "FRF band", "record": b.record, "part": b.part,
                             "role": b.role, "band_hz": [float(lo), float(hi)],
                             "gap": float(np.sqrt(np.mean(b.error[m] ** 2))), "unit": "dB rms",
@@ -87,7 +94,7 @@ def mode_features(fm, data, values: dict, pairs) -> list[dict]:
     for rec, coh in pairs:
         h = np.asarray(fm.hammer_frf(rec, values, data.exponential_window_s))
         measured, (model,) = paired_modes(rec.x, rec.data, coh.data, (h,),
-                                          data.exponential_window_s)
+                                          data.exponential_window_s, fm.features.frf_band_hz)
         for k, (m, p) in enumerate(zip(measured, model)):
             out.append({"feature": "mode", "record": rec.id, "part": rec.part, "role": rec.role,
                         "mode": k + 1, "band_hz": [m.frequency_hz, m.frequency_hz],
@@ -99,20 +106,22 @@ def mode_features(fm, data, values: dict, pairs) -> list[dict]:
     return out
 
 
-def residual_map(bs) -> dict:
+def residual_map(bs, features: FeatureSet = ATLAS_FEATURES) -> dict:
     """{"frf": (record ids, bands, gap dB [records × bands]), "orders": (orders, rpms,
     level error dB [orders × speeds])} of the blocks ``bs``."""
     frf = [b for b in bs if b.kind == "frf"]
     spectra = sorted((b for b in bs if b.kind == "spectrum"), key=lambda b: b.rpm)
-    feats = [f for f in localize(frf) if f["feature"] == "FRF band"]
+    feats = [f for f in localize(frf, features) if f["feature"] == "FRF band"]
     ids = [b.record for b in frf]
-    gap = np.full((len(ids), len(FRF_BANDS_HZ)), np.nan)
+    bands = frf_bands(features.frf_band_hz)
+    gap = np.full((len(ids), len(bands)), np.nan)
     for f in feats:
-        gap[ids.index(f["record"]), [list(x) for x in FRF_BANDS_HZ].index(f["band_hz"])] = f["gap"]
-    orders = np.full((len(ORDERS), len(spectra)), np.nan)
+        gap[ids.index(f["record"]), [list(x) for x in bands].index(f["band_hz"])] = f["gap"]
+    orders = features.orders
+    level = np.full((len(orders), len(spectra)), np.nan)
     for j, b in enumerate(spectra):
         for label, e in zip(b.labels, b.error):
             if label.startswith("order "):
-                orders[ORDERS.index(int(label.split()[1][:-1])), j] = e
-    return {"frf": (ids, FRF_BANDS_HZ, gap),
-            "orders": (ORDERS, [b.rpm for b in spectra], orders)}
+                level[orders.index(int(label.split()[1][:-1])), j] = e
+    return {"frf": (ids, bands, gap),
+            "orders": (orders, [b.rpm for b in spectra], level)}

@@ -70,7 +70,7 @@ from scipy.stats import chi2
 
 from motorjax.effects import EFFECTS, with_effect
 from motorjax.diagnose.gap import stage_residual
-from motorjax.fit.job import jvals
+from motorjax.fit.job import RUNNING, STAGES, jvals, stages
 from motorjax.fit.model import FitModel
 from motorjax.parameters import PARAMETERS, internal_values
 
@@ -119,11 +119,13 @@ class Screen:
                    d["step"], tuple(d["secant"]), tuple(d["stages"]), tuple(d["chord"]))
 
 
-def effect_stages(effect: str) -> tuple[str, ...]:
+def effect_stages(effect: str, cfg=None) -> tuple[str, ...]:
     """The stages an effect acts on: a structural one changes the parts' FRFs and the
-    motor's housing (every stage), the others the running motor only."""
-    return ("components", "assembly", "running") if EFFECTS[effect].structural \
-        else ("running",)
+    motor's housing (every stage of ``cfg``, :func:`motorjax.fit.job.stages`; the Atlas'
+    by default), the others the running motor only."""
+    if not EFFECTS[effect].structural:
+        return (RUNNING.name,)
+    return tuple(s.name for s in (STAGES if cfg is None else stages(cfg)))
 
 
 def screened_names(effect: str) -> tuple[str, ...]:
@@ -171,7 +173,7 @@ def candidate_residuals(cfg, data, values: dict, base: list, effects, averages: 
     theta0 = np.asarray([p.read(fm.cfg) for p in specs])
     out = []
     for b in base:
-        columns = [i for i, p in enumerate(specs) if b.name in effect_stages(p.effect)]
+        columns = [i for i, p in enumerate(specs) if b.name in effect_stages(p.effect, fm.cfg)]
         if not columns:
             continue
         fixed = {k: v for k, v in values.items() if k not in b.free}

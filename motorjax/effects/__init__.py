@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from motorjax.effects.base import AbstractEffect, EffectContext, bearing_index, is_null, \
+from motorjax.effects.base import BOTH, AbstractEffect, EffectContext, bearing_index, is_null, \
     numeric_fields
 from motorjax.effects.contact_angle import ContactAngle
 from motorjax.effects.joint_compliance import JointCompliance, soften_joints
@@ -86,9 +86,20 @@ def effects_from_table(table, file: str) -> dict:
 
 def with_effect(cfg, name: str, **params):
     """A copy of config ``cfg`` with effect ``name`` switched on (null values where not
-    given; an effect already on keeps its other values)."""
+    given; an effect already on keeps its other values). A new effect that sits at one
+    bearing or node takes the config's own where not given: its last ``[[bearings]]``
+    (the Atlas' KT) and its first ``[[sensors]]`` node."""
     where = cfg.source or "<with_effect>"
-    base = cfg.effects[name] if name in cfg.effects else effect_class(name, where)()
+    if name in cfg.effects:
+        base = cfg.effects[name]
+    else:
+        cls = effect_class(name, where)
+        fields = {f.name: f.default for f in dataclasses.fields(cls)}
+        if fields.get("bearing", BOTH) != BOTH:
+            params.setdefault("bearing", cfg.bearings[-1].name)
+        if "node" in fields:
+            params.setdefault("node", cfg.sensors[0].name)
+        base = cls()
     new = dataclasses.replace(base, **params)
     validate(new, f"effects.{name}", where)
     return dataclasses.replace(cfg, effects={**cfg.effects, name: new})

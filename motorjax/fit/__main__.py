@@ -69,9 +69,9 @@ def write_outputs(out: Path, result, cfg, data, log) -> None:
     import numpy as np
 
     from motorjax.fit import report
-    from motorjax.fit.job import RUNNING_RPM, RunningTarget, frf_pairs, model_features, \
-        spectrum_record
-    from motorjax.io import FIT, HAMMER_PARTS
+    from motorjax.fit.job import RunningTarget, frf_pairs, model_features
+    from motorjax.flexbody.housing import hammer_parts
+    from motorjax.io import FIT
     from motorjax.fit.model import FitModel
 
     start = FitModel.from_config(cfg)                   # the model before the fit
@@ -79,23 +79,25 @@ def write_outputs(out: Path, result, cfg, data, log) -> None:
     before = {k: jnp.asarray(v["initial"]) for k, v in result.parameters.items()}
     after = {k: jnp.asarray(v["value"]) for k, v in result.parameters.items()}
     curves, coherence = [], {}
-    for rec, coh in frf_pairs(data, HAMMER_PARTS, FIT):
+    for rec, coh in frf_pairs(data, hammer_parts(cfg), FIT):
         coherence[rec.id] = coh.data
         hs = [np.asarray(fm.hammer_frf(rec, v, data.exponential_window_s))
               for fm, v in ((start, before), (fitted, after))]
         curves.append((rec.id, rec.x, rec.data, *hs))
     if curves:
         atomic_write_bytes(out / "frf_overlay.png", report.frf_overlay_png(curves))
-    s1 = spectrum_record(data, RUNNING_RPM, FIT)
+    s1 = next((r for r in data.records if r.kind == 'spectrum' and r.rpm == cfg.measurement.rpm
+               and r.role == FIT and r.response[0] == cfg.sensors[0].name), None)
     if s1 is not None:
-        target = RunningTarget.from_record(s1)
+        target = RunningTarget.from_record(s1, features=start.features)
         spectra = [np.asarray(model_features(fm, v, target)[2][1])
                    for fm, v in ((start, before), (fitted, after))]
         atomic_write_bytes(out / "spectrum_overlay.png",
                            report.spectrum_overlay_png(s1.x, s1.data, *spectra, s1.rpm))
     atomic_write_bytes(out / "report.md",
                        report.markdown(result, data.name, cfg.source, curves, coherence,
-                                       data.exponential_window_s).encode())
+                                       data.exponential_window_s, start.features.frf_band_hz,
+                                       cfg.measurement.rpm).encode())
     atomic_write_bytes(out / "fit.json", json.dumps(result.to_json(), indent=1).encode())
 
 

@@ -12,7 +12,12 @@ model's and the measured spectrum (Hann, peak scaling, same 1 Hz grid):
 * sideband spacing at 2X: measured by :func:`motorjax.signal.sideband_pair`, modelled
   exactly as BPFO − round(BPFO/f)·f from the contact circles (the nearest pair around
   kX);
-* band levels of the resonance regions and the overall level 10–3200 Hz.
+* band levels of the resonance regions and the overall level 10 Hz to the band's end.
+
+Which orders, bands and FRF lines are compared is a motor's :class:`FeatureSet`, from
+its config's ``[measurement]`` (:func:`feature_set`); the Atlas' is
+:data:`ATLAS_FEATURES` (orders 1–19X, up to 3200 Hz at 10000 RPM; its four resonance
+regions; FRF lines 100–3200 Hz).
 
 Modal features of an FRF (natural frequencies and damping ratios) are identified by
 LSCF in :mod:`motorjax.fit.modal`.
@@ -34,6 +39,8 @@ The reported FRF metric (:func:`frf_rms_db`) is the RMS in dB with the same weig
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import jax.numpy as jnp
 import numpy as np
 
@@ -43,6 +50,28 @@ LINE_HALF_WIDTH_HZ = 2.5
 ORDERS = tuple(range(1, 20))
 FRF_BAND_HZ = (100.0, 3200.0)     # the FRF lines the fit and the metrics compare
 RESONANCE_BANDS_HZ = ((1150.0, 1450.0), (1850.0, 2150.0), (2500.0, 2850.0), (2950.0, 3200.0))
+
+
+@dataclass(frozen=True)
+class FeatureSet:
+    """What a motor's spectra and FRFs are compared on (module docstring)."""
+
+    orders: tuple[int, ...] = ORDERS
+    resonance_bands_hz: tuple[tuple[float, float], ...] = RESONANCE_BANDS_HZ
+    overall_hz: tuple[float, float] = (10.0, 3200.0)
+    frf_band_hz: tuple[float, float] = FRF_BAND_HZ
+
+
+ATLAS_FEATURES = FeatureSet()
+
+
+def feature_set(cfg) -> FeatureSet:
+    """A config's :class:`FeatureSet`: orders 1…``measurement.max_order``, its
+    ``resonance_bands_hz``, the overall level 10 Hz–``simulation.band_hz`` and FRF lines
+    100 Hz–``measurement.frf_band_hz``."""
+    m = cfg.measurement
+    return FeatureSet(tuple(range(1, m.max_order + 1)), m.resonance_bands_hz,
+                      (10.0, cfg.simulation.band_hz), (100.0, m.frf_band_hz))
 
 
 def line_power(freq_hz, amplitude, centre_hz, half_width_hz: float = LINE_HALF_WIDTH_HZ):
@@ -77,17 +106,19 @@ def model_spacing_hz(bearing, shaft_hz):
 
 
 def spectrum_features(freq_hz, amplitude, shaft_hz: float, spacing_hz: float | None,
-                      floor_power: float) -> dict:
-    """{name: level [dB]} of the 10000 RPM features (module docstring); no sideband
-    levels when spacing_hz is None."""
+                      floor_power: float, features: FeatureSet = ATLAS_FEATURES) -> dict:
+    """{name: level [dB]} of a running spectrum's ``features`` (module docstring); no
+    sideband levels when spacing_hz is None."""
     lvl = lambda p: 10.0 * jnp.log10(p + floor_power)  # noqa: E731
-    out = {f"order {k}X": lvl(line_power(freq_hz, amplitude, k * shaft_hz)) for k in ORDERS}
+    out = {f"order {k}X": lvl(line_power(freq_hz, amplitude, k * shaft_hz))
+           for k in features.orders}
     for side, sign in (("lower", -1), ("upper", 1)) if spacing_hz is not None else ():
         out[f"sideband 2X {side}"] = lvl(line_power(freq_hz, amplitude,
                                                     2 * shaft_hz + sign * spacing_hz, 1.5))
-    for lo, hi in RESONANCE_BANDS_HZ:
+    for lo, hi in features.resonance_bands_hz:
         out[f"band {lo:.0f}-{hi:.0f} Hz"] = lvl(band_power(freq_hz, amplitude, lo, hi))
-    out["overall 10-3200 Hz"] = lvl(band_power(freq_hz, amplitude, 10.0, 3200.0))
+    lo, hi = features.overall_hz
+    out[f"overall {lo:.0f}-{hi:.0f} Hz"] = lvl(band_power(freq_hz, amplitude, lo, hi))
     return out
 
 

@@ -63,7 +63,7 @@ import numpy as np
 from motorjax.cli import atomic_write_bytes
 from motorjax.effects import NAMES, STRUCTURAL
 from motorjax.errors import InputError
-from motorjax.fit.features import (frf_noise_cost, frf_noise_rms_db, frf_rms_db,
+from motorjax.fit.features import (ATLAS_FEATURES, FeatureSet, feature_set, frf_noise_cost, frf_noise_rms_db, frf_rms_db,
                                    frf_standardised_residuals, informative_lines,
                                    line_levels, measured_spacing_hz, model_spacing_hz,
                                    noise_floor_power, spectrum_features)
@@ -72,13 +72,13 @@ from motorjax.fit.mode_damping import (ModeDamping, housing_damping, measured_da
 from motorjax.fit.modal import distinct_damping, mean_damping_error, median_damping, \
     record_modes
 from motorjax.fit.model import FitModel
-from motorjax.flexbody.nodes import ACCELEROMETER
 from motorjax.fit.search import multi_starts
 from motorjax.least_squares import LMState, NonFiniteError, compiled, levenberg_marquardt
 from motorjax.fit.settings import FitSettings
-from motorjax.io import COHERENCE, FIT, FRF, HAMMER_PARTS, MOTOR, ROLES, SPECTRUM
+from motorjax.flexbody.housing import hammer_parts, housing_modes_from
+from motorjax.io import COHERENCE, FIT, FRF, MOTOR, ROLES, SPECTRUM
 from motorjax.parameters import DENSITY_SCALES, MODULI, PARAMETERS, effect_of, internal_values, \
-    is_em_amplitude, parameter_table
+    is_em_amplitude, moduli_names, parameter_table
 from motorjax.simulate import record_lengths, static_equilibrium, steady_state
 
 
@@ -111,16 +111,37 @@ class Stage:
 
 
 JOINTS = ("joint_compliance.kt_compliance_m3_per_n", "joint_compliance.kta_compliance_m3_per_n")
+RUNNING = Stage("running", ("unbalance_kg_m", "unbalance_phase_rad", "clearance_m"),
+                tuple(n for n in NAMES if n not in STRUCTURAL), (MOTOR,), kind=RUNNING_STAGE)
 STAGES = (
     Stage("components", (*MODULI, *DENSITY_SCALES, "damping_ratio"), ("sensor_mass",),
           ("KT", "KTA", "stator"),
           MODULI),
     Stage("assembly", ("damping_ratio",), ("joint_compliance", "lamination_damping"),
           ("assembly",), JOINTS),
-    Stage("running", ("unbalance_kg_m", "unbalance_phase_rad", "clearance_m"),
-          tuple(n for n in NAMES if n not in STRUCTURAL), (MOTOR,), kind=RUNNING_STAGE),
+    RUNNING,
 )
-STAGE = {s.name: s for s in STAGES}
+"""The Atlas' stages (the module docstring's table)."""
+
+
+def stages(cfg) -> tuple[Stage, ...]:
+    """The updating job's stages for ``cfg``: the Atlas' :data:`STAGES`, or for a mesh
+    housing its components stage (the one part's moduli and modal damping against its
+    hammer FRFs, the moduli searched on a grid first; the sensor mass) and the running
+    stage. An effect is fitted in the stage of the same name either way."""
+    if not cfg.is_mesh:
+        return STAGES
+    moduli = moduli_names(cfg)
+    return (Stage("components", (*moduli, "damping_ratio"), ("sensor_mass",),
+                  (cfg.housing.part.name,), moduli), RUNNING)
+
+
+def stage_named(cfg, name: str) -> Stage:
+    """The stage ``name`` of ``cfg`` (:func:`stages`)."""
+    found = {s.name: s for s in stages(cfg)}
+    if name not in found:
+        raise InputError(f"{cfg.source}: no fit stage {name!r}; its stages: {list(found)}")
+    return found[name]
 NOISE_RATIO_LIMIT = 2.0       # a stage whose cost exceeds this × the noise level did not fit
 STARTS = 3                    # local fits per FRF stage, from the best distinct grid points
 RUNNING_RPM = 10000.0         # S1, the thesis' steady state: the fit's spectrum overlay
@@ -214,18 +235,18 @@ def has_stage_data(stage: Stage, data) -> bool:
     return bool(frf_pairs(data, stage.parts, FIT))
 
 
-def stages_to_run(settings: FitSettings, data) -> list[tuple[int, Stage, list]]:
+def stages_to_run(cfg, settings: FitSettings, data) -> list[tuple[int, Stage, list]]:
     """(index, stage, free) of the stages that run: those with free parameters and data.
     Every free parameter must have data that sees it (clear error otherwise); a stage
     without data is skipped if another stage fits all its free parameters (a set with
     the stator FRFs alone still fits the damping in the components stage)."""
     out, covered = [], set()
-    for i, stage in enumerate(STAGES):
+    for i, stage in enumerate(stages(cfg)):
         free = stage_free(stage, settings.free)
         if free and has_stage_data(stage, data):
             out.append((i, stage, free))
             covered.update(free)
-    for stage in STAGES:
+    for stage in stages(cfg):
         free = stage_free(stage, settings.free)
         if not set(free) <= covered:
             what = ("no spectrum of the motor" if stage.is_running
@@ -245,13 +266,14 @@ def measured_modes(fm: FitModel, pairs, window_s) -> dict:
         return {p: [[m.frequency_hz, m.damping_ratio] for m in fm.damping[p].modes]
                 for p in parts}
     return {k: [[m.frequency_hz, m.damping_ratio] for m in ms]
-            for k, ms in record_modes(pairs, window_s).items()}
+            for k, ms in record_modes(pairs, window_s, fm.features.frf_band_hz).items()}
 
 
 def sensor_node(cfg) -> str:
-    """Where the accelerometer (and its mass) sits on the motor's housing."""
+    """Where the accelerometer (and its mass) sits on the motor's housing: the
+    sensor_mass effect's node, else the first sensor's."""
     sensor = cfg.effects.get("sensor_mass")
-    return sensor.node if sensor is not None else ACCELEROMETER
+    return sensor.node if sensor is not None else cfg.sensors[0].name
 
 
 def identify_stage_modes(fm: FitModel, spec: Stage, data, values: dict,
@@ -266,22 +288,25 @@ def identify_stage_modes(fm: FitModel, spec: Stage, data, values: dict,
     if look_at_model:
         v = jvals(values)
         near = {rec.id: visible_model_modes(fm.part_body(rec.part, v, rec.response[0]),
-                                            record_dofs(rec)) for rec, _ in pairs}
-    return measured_damping(pairs, data.exponential_window_s, near)
+                                            record_dofs(rec), fm.features.frf_band_hz)
+                for rec, _ in pairs}
+    return measured_damping(pairs, data.exponential_window_s, near, fm.features.frf_band_hz)
 
 
 def with_housing_damping(fm: FitModel, values: dict) -> FitModel:
-    """``fm`` with the motor's housing taking the assembly's measured modes (by MAC,
+    """``fm`` with the motor's housing taking the measured modes of the structure that
+    stands for it (the assembly, or a mesh housing's part: by MAC,
     :func:`motorjax.fit.mode_damping.housing_damping`) at ``values``; ``fm`` itself
-    without measured assembly modes."""
-    if "assembly" not in fm.damping:
+    without them."""
+    source = housing_modes_from(fm.cfg)
+    if source not in fm.damping:
         return fm
     v, node = jvals(values), sensor_node(fm.cfg)
     bare = fm.with_damping({"housing": None})
-    carried = housing_damping(bare.part_body("assembly", v, node),
+    carried = housing_damping(bare.part_body(source, v, node),
                               bare.part_body("housing", v, node,
                                              n_modes=fm.cfg.flexbody.n_modes),
-                              fm.damping["assembly"])
+                              fm.damping[source])
     return fm.with_damping({"housing": carried})
 
 
@@ -378,7 +403,7 @@ def frf_stage_residual(fm: FitModel, pairs, names, fixed: dict, averages: int,
         for rec, coh in pairs:
             h = fm.hammer_frf(rec, values, window_s)
             out.append(frf_standardised_residuals(h, rec.data, coh.data, rec.x, averages,
-                                                  FRF_SIGMA_LN))
+                                                  FRF_SIGMA_LN, fm.features.frf_band_hz))
         return jnp.concatenate(out)
     return residual
 
@@ -395,9 +420,12 @@ class RunningTarget:
     step_hz: float                # the measured grid: 0, step_hz, …, (n_freq − 1)·step_hz
     record_id: str
     lines_hz: dict = field(default_factory=dict)   # extra named lines (their levels too)
+    sensor: str = ""              # the sensor (housing node) that measured it
+    feature_set: FeatureSet = ATLAS_FEATURES   # the orders and bands compared
 
     @classmethod
-    def from_record(cls, rec, lines_hz: dict | None = None) -> "RunningTarget":
+    def from_record(cls, rec, lines_hz: dict | None = None,
+                    features: FeatureSet = ATLAS_FEATURES) -> "RunningTarget":
         """Measured features; the sideband spacing and levels only where the pair stands
         at least 10 dB above the noise floor (else the estimator would pick noise);
         ``lines_hz``: extra lines {name: centre [Hz]} whose levels join the features
@@ -415,7 +443,7 @@ class RunningTarget:
             raise FitError(f"record {rec.id!r} ({rec.rpm:g} RPM): sideband search around "
                            f"2X = {2 * shaft:g} Hz: {exc}") from None
         feats = {k: float(v) for k, v in spectrum_features(rec.x, rec.data, shaft, spacing,
-                                                           floor).items()}
+                                                           floor, features).items()}
         floor_db = 10 * np.log10(floor)
         sidebands = [k for k in feats if k.startswith("sideband")]
         if min(feats[k] for k in sidebands) < floor_db + 10.0:
@@ -423,7 +451,8 @@ class RunningTarget:
             feats = {k: v for k, v in feats.items() if k not in sidebands}
         lines = dict(lines_hz or {})
         feats.update({k: float(v) for k, v in line_levels(rec.x, rec.data, lines, floor).items()})
-        return cls(rec.rpm, feats, spacing, floor, rec.x.size, step, rec.id, lines)
+        return cls(rec.rpm, feats, spacing, floor, rec.x.size, step, rec.id, lines,
+                   rec.response[0], features)
 
     def residual_labels(self) -> list[str]:
         """What each entry of :func:`running_residual` is: the features by name, then
@@ -444,45 +473,94 @@ class RunningTarget:
 
 
 def model_features(fm: FitModel, values: dict, target: RunningTarget):
-    """(features, spacing, model spectrum) of the model at the target's speed."""
+    """(features, spacing, model spectrum) of the model at the target's speed and sensor."""
+    return model_features_at(fm, values, [target])[0]
+
+
+def model_features_at(fm: FitModel, values: dict, targets: list) -> list:
+    """:func:`model_features` of targets measured at one speed, from one integration
+    that reads each target's sensor (every sensor at once where they are several:
+    :meth:`~motorjax.motor.MotorModel.with_channel`)."""
     motor = fm.motor_at(values)
+    for t in targets:
+        if t.sensor not in motor.sensor_names:
+            raise FitError(f"record {t.record_id!r}: measured at {t.sensor!r}, which is "
+                           f"none of the config's [[sensors]] {list(motor.sensor_names)}")
+    sensors = list(dict.fromkeys(t.sensor for t in targets))
+    motor = motor.with_channel(sensors[0] if len(sensors) == 1 else None)
     freq = np.fft.rfftfreq(record_lengths(motor)[1], 1.0 / motor.settings.sample_hz)
-    target.check_grid(freq)                                  # static: before simulating
-    freq = freq[:target.n_freq]
+    for t in targets:
+        t.check_grid(freq)                                   # static: before simulating
     # the start state does not carry gradients: after the settling time the spectrum no
     # longer depends on it (and the Newton solve's implicit derivative is reverse-only)
     y0 = jax.lax.stop_gradient(static_equilibrium(motor))
-    res = steady_state(motor, target.rpm, y0=y0)
-    shaft = target.rpm / 60.0
+    res = steady_state(motor, targets[0].rpm, y0=y0)
+    shaft = targets[0].rpm / 60.0
     spacing = model_spacing_hz(motor.bearings[1], shaft)
-    amp = res.amplitude[:target.n_freq]
-    feats = spectrum_features(freq, amp, shaft, target.spacing_hz, target.floor_power)
-    feats.update(line_levels(freq, amp, target.lines_hz, target.floor_power))
-    return {k: v for k, v in feats.items() if k in target.features}, spacing, (freq, amp)
+    out = []
+    for t in targets:
+        f = freq[:t.n_freq]
+        amp = (res.amplitude if len(sensors) == 1 else
+               res.amplitude[motor.sensor_names.index(t.sensor)])[:t.n_freq]
+        feats = spectrum_features(f, amp, shaft, t.spacing_hz, t.floor_power, t.feature_set)
+        feats.update(line_levels(f, amp, t.lines_hz, t.floor_power))
+        out.append(({k: v for k, v in feats.items() if k in t.features}, spacing, (f, amp)))
+    return out
 
 
-def running_residual(fm: FitModel, target: RunningTarget, names, fixed: dict):
-    """u ↦ [(L_model − L_measured)/1 dB per feature, (spacing error)/0.01 Hz], in the
-    order of :meth:`RunningTarget.residual_labels`."""
+def target_residual(target: RunningTarget, feats: dict, spacing):
+    """[(L_model − L_measured)/1 dB per feature, (spacing error)/0.01 Hz] of one target,
+    in the order of :meth:`RunningTarget.residual_labels`."""
+    levels = jnp.stack([feats[k] - target.features[k] for k in sorted(target.features)]) \
+        / LEVEL_SIGMA_DB
+    if target.spacing_hz is None:
+        return levels
+    return jnp.concatenate([levels, jnp.atleast_1d((spacing - target.spacing_hz)
+                                                   / SPACING_SIGMA_HZ)])
+
+
+def running_residual(fm: FitModel, target, names, fixed: dict):
+    """u ↦ the :func:`target_residual` of a target, or of targets measured at one speed
+    (a list: one integration for all, their residuals end to end)."""
     specs = [PARAMETERS[n] for n in names]
-    keys = sorted(target.features)
+    targets = target if isinstance(target, list) else [target]
 
     def residual(u):
         values = dict(fixed)
         values.update({p.name: p.to_physical(u[i]) for i, p in enumerate(specs)})
-        feats, spacing, _ = model_features(fm, values, target)
-        levels = jnp.stack([feats[k] - target.features[k] for k in keys]) / LEVEL_SIGMA_DB
-        if target.spacing_hz is None:
-            return levels
-        return jnp.concatenate([levels, jnp.atleast_1d((spacing - target.spacing_hz)
-                                                       / SPACING_SIGMA_HZ)])
+        parts = [target_residual(t, feats, spacing) for t, (feats, spacing, _) in
+                 zip(targets, model_features_at(fm, values, targets))]
+        return parts[0] if len(parts) == 1 else jnp.concatenate(parts)
     return residual
 
 
+def running_targets(fm: FitModel, data, lines_of=None) -> list[RunningTarget]:
+    """The targets of the spectra the running stage fits (:func:`fit_spectra`), on the
+    motor's features; ``lines_of(rec)``: a record's extra named lines {name: Hz} (the
+    diagnosis' bearing defect lines), none by default."""
+    return [RunningTarget.from_record(r, lines_of(r) if lines_of else None, fm.features)
+            for r in fit_spectra(data)]
+
+
+def stage_residual(fm: FitModel, spec: Stage, data, names, fixed: dict, averages: int,
+                   lines_of=None):
+    """u ↦ r of one stage's fit records in the internal variables of ``names``: the one
+    builder of the stage residuals of the fit and of the diagnosis (which adds its
+    defect lines through ``lines_of``, :func:`running_targets`)."""
+    if spec.is_running:
+        return running_stage_residual(fm, running_targets(fm, data, lines_of), names, fixed)
+    return frf_stage_residual(fm, frf_pairs(data, spec.parts, FIT), names, fixed, averages,
+                              data.exponential_window_s)
+
+
 def running_stage_residual(fm: FitModel, targets: list, names, fixed: dict):
-    """u ↦ the :func:`running_residual` of each target (one per fitted speed), end to
-    end: the running stage's residual."""
-    parts = [running_residual(fm, t, names, fixed) for t in targets]
+    """u ↦ the :func:`running_residual` of each fitted speed's targets (its sensors' one
+    integration), end to end in the targets' order: the running stage's residual."""
+    speeds = list(dict.fromkeys(t.rpm for t in targets))
+    groups = [[t for t in targets if t.rpm == r] for r in speeds]
+    if [t for g in groups for t in g] != list(targets):
+        raise FitError("the running targets must come ordered by speed (fit_spectra)")
+    parts = [running_residual(fm, g if len(g) > 1 else g[0], names, fixed) for g in groups]
     if len(parts) == 1:
         return parts[0]
     return lambda u: jnp.concatenate([r(u) for r in parts])
@@ -513,19 +591,21 @@ def metrics(fm: FitModel, values: dict, data, averages: int) -> dict:
     :func:`motorjax.fit.features.frf_rms_db` at ``averages`` hammer averages."""
     out = {}
     for role in ROLES:
-        for rec, coh in frf_pairs(data, HAMMER_PARTS, role):
+        for rec, coh in frf_pairs(data, hammer_parts(fm.cfg), role):
             h = fm.hammer_frf(rec, values, data.exponential_window_s)
             out[f"{role} FRF rms dB: {rec.id}"] = frf_rms_db(np.asarray(h), rec.data, coh.data,
-                                                            rec.x, averages, FRF_SIGMA_LN)
+                                                            rec.x, averages, FRF_SIGMA_LN,
+                                                            fm.features.frf_band_hz)
     for rec in data.records:
         if rec.kind != SPECTRUM or rec.part != MOTOR:
             continue
-        target = RunningTarget.from_record(rec)
+        target = RunningTarget.from_record(rec, features=fm.features)
         feats, spacing, _ = model_features(fm, values, target)
         errors = {k: float(feats[k]) - v for k, v in target.features.items()}
         above = [k for k, v in target.features.items() if k.startswith("order")
                  and v > 10 * np.log10(target.floor_power) + 10.0]
-        tag = f"{rec.role} {rec.rpm:.0f} RPM"
+        tag = f"{rec.role} {rec.rpm:.0f} RPM" + ("" if len(fm.cfg.sensors) == 1
+                                                 else f" {target.sensor}")
         out[f"{tag}: order level rms error dB"] = float(np.sqrt(np.mean(
             [errors[k] ** 2 for k in above])))
         if rec.role == FIT:
@@ -540,11 +620,12 @@ def metrics(fm: FitModel, values: dict, data, averages: int) -> dict:
 
 # ------------------------------------------------------------------------------ job
 
-def frf_noise_floor(data, averages: int) -> dict:
+def frf_noise_floor(cfg, data, averages: int) -> dict:
     """record id → what its FRF metric reads for an error-free model: the records' own
     random error (:func:`motorjax.fit.features.frf_noise_rms_db`)."""
-    return {rec.id: frf_noise_rms_db(coh.data, rec.x, averages, FRF_SIGMA_LN)
-            for role in ROLES for rec, coh in frf_pairs(data, HAMMER_PARTS, role)}
+    band = feature_set(cfg).frf_band_hz
+    return {rec.id: frf_noise_rms_db(coh.data, rec.x, averages, FRF_SIGMA_LN, band)
+            for role in ROLES for rec, coh in frf_pairs(data, hammer_parts(cfg), role)}
 
 
 def _du_dp(names, u) -> np.ndarray:
@@ -655,9 +736,8 @@ def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSe
     values = {k: float(v) for k, v in state["values"].items()}
     search: dict = {}
     if spec.is_running:
-        targets = [RunningTarget.from_record(r) for r in fit_spectra(data)]
-        base = running_stage_residual(fm, targets, free, jvals(
-            {k: v for k, v in values.items() if k not in free}))
+        base = stage_residual(fm, spec, data, free, jvals(
+            {k: v for k, v in values.items() if k not in free}), settings.frf_averages)
         grid_parts: dict = {}
     else:
         pairs = frf_pairs(data, spec.parts, FIT)
@@ -675,7 +755,7 @@ def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSe
                          "(LSCF)")
         fixed = jvals({k: v for k, v in values.items() if k not in free})
         tau = data.exponential_window_s
-        base = frf_stage_residual(fm, pairs, free, fixed, settings.frf_averages, tau)
+        base = stage_residual(fm, spec, data, free, fixed, settings.frf_averages)
         grid_parts = {part: frf_stage_residual(fm, [q for q in pairs if q[0].part == part], free,
                                                fixed, settings.frf_averages, tau)
                       for part in spec.parts if any(q[0].part == part for q in pairs)}
@@ -689,12 +769,13 @@ def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSe
     problem = StageProblem(spec.name, with_prior(base, free, settings.prior), starts, n_data,
                            can_move, search)
     if not spec.is_running:
+        band = fm.features.frf_band_hz
         problem.noise_only = sum(frf_noise_cost(coh.data, rec.x, settings.frf_averages,
-                                                FRF_SIGMA_LN) for rec, coh in pairs)
+                                                FRF_SIGMA_LN, band) for rec, coh in pairs)
         measured = search.get("measured_modes") or measured_modes(fm, pairs,
                                                                   data.exponential_window_s)
         problem.blocks = tuple(
-            (int(informative_lines(coh.data, rec.x, settings.frf_averages).sum()),
+            (int(informative_lines(coh.data, rec.x, settings.frf_averages, band).sum()),
              misfit_lag_lines(measured, float(rec.x[1] - rec.x[0]))) for rec, coh in pairs)
         problem.consider = tuple(n for n in settings.consider if n not in free)
     if problem.consider:
@@ -807,7 +888,7 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
     """
     t0 = time.perf_counter()
     settings = settings or cfg.fit or FitSettings()
-    plan = stages_to_run(settings, data)
+    plan = stages_to_run(cfg, settings, data)
     fm = FitModel.from_config(cfg)
     per_mode = settings.damping == "per_mode"
     if per_mode and damping:
@@ -938,4 +1019,4 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
     return FitResult(params, {k: {"before": before[k], "after": after.get(k)} for k in before},
                      converged, sum(s["iterations"] for s in state["stages"]),
                      time.perf_counter() - t0, state["stages"], msgs, state["damping"],
-                     frf_noise_floor(data, settings.frf_averages))
+                     frf_noise_floor(cfg, data, settings.frf_averages))

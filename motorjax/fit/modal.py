@@ -81,9 +81,10 @@ def resonance_peaks(freq_hz, frf, band=BAND_HZ, coherence=None,
     return f[keep][peaks]
 
 
-def record_modes(pairs, window_s: float | None) -> dict:
-    """record id → identified modes, for [(FRF record, coherence record)]."""
-    return {rec.id: identify_modes(rec.x, rec.data, coh.data, window_s) for rec, coh in pairs}
+def record_modes(pairs, window_s: float | None, band=BAND_HZ) -> dict:
+    """record id → identified modes in ``band``, for [(FRF record, coherence record)]."""
+    return {rec.id: identify_modes(rec.x, rec.data, coh.data, window_s, band)
+            for rec, coh in pairs}
 
 
 def median_damping(modes: dict) -> float | None:
@@ -122,16 +123,17 @@ def mean_damping_error(stage_zeta: list[float], earlier_zeta: list[float]) -> fl
 PAIRING_RTOL = 0.10             # a model pole further from the measured mode is unpaired
 
 
-def paired_modes(freq_hz, measured, coherence, models, window_s: float | None):
+def paired_modes(freq_hz, measured, coherence, models, window_s: float | None,
+                 band=BAND_HZ):
     """(measured modes, [model modes paired with them, per model FRF]): LSCF on the
     measured FRF (where γ² ≥ 0.9), then on each model FRF the stable pole nearest each
     measured mode, the same estimator on both sides; a model pole more than
     ``PAIRING_RTOL`` away is unpaired (None)."""
-    m = identify_modes(freq_hz, measured, coherence, window_s)
+    m = identify_modes(freq_hz, measured, coherence, window_s, band)
     near = [x.frequency_hz for x in m]
     paired = []
     for h in models:
-        modes = identify_modes(freq_hz, h, None, window_s, near_hz=near) if near else []
+        modes = identify_modes(freq_hz, h, None, window_s, band, near_hz=near) if near else []
         paired.append([_nearest(f, modes) for f in near])
     return m, paired
 

@@ -74,13 +74,15 @@ class ModeDamping:
     shape_dofs: tuple[tuple[str, ...], ...] | None = None
     rtol: float | None = PAIR_RTOL        # None: by shape alone, at any frequency
     mac_min: float = MAC_MIN
+    band_hz: tuple[float, float] = BAND_HZ   # the FRF band the modes were identified in
 
     @property
     def rule(self) -> str:
         return "frequency" if self.shape_dofs is None else "MAC"
 
     def to_json(self) -> dict:
-        return {"rule": self.rule, "rtol": self.rtol, "mac_min": self.mac_min, "shape_dofs": None if self.shape_dofs is None else
+        return {"rule": self.rule, "rtol": self.rtol, "mac_min": self.mac_min,
+                "band_hz": list(self.band_hz), "shape_dofs": None if self.shape_dofs is None else
                 [list(d) for d in self.shape_dofs],
                 "modes": [{"frequency_hz": m.frequency_hz, "damping_ratio": m.damping_ratio,
                            "dofs": [list(d) for d in m.dofs],
@@ -96,7 +98,7 @@ class ModeDamping:
                                    tuple(complex(a, b) for a, b in m["shape"]))
                       for m in d["modes"])
         dofs = None if d["shape_dofs"] is None else tuple(tuple(x) for x in d["shape_dofs"])
-        return cls(modes, dofs, d["rtol"], d["mac_min"])
+        return cls(modes, dofs, d["rtol"], d["mac_min"], tuple(d.get("band_hz", BAND_HZ)))
 
 
 def _dof_products(body, dofs) -> jax.Array:
@@ -118,8 +120,8 @@ def pairing(body, damping: ModeDamping):
     f = jax.lax.stop_gradient(body.omega) / (2 * jnp.pi)
     elastic = jnp.arange(body.n_modes) >= body.n_rigid
     if damping.rtol is not None:                   # pairs with test modes: in their band
-        elastic = elastic & (f >= BAND_HZ[0] * (1 - damping.rtol)) & \
-            (f <= BAND_HZ[1] * (1 + damping.rtol))
+        elastic = elastic & (f >= damping.band_hz[0] * (1 - damping.rtol)) & \
+            (f <= damping.band_hz[1] * (1 + damping.rtol))
     f_meas = jnp.asarray([m.frequency_hz for m in damping.modes])
     offset = jnp.abs(jnp.log(f[None, :] / f_meas[:, None]))              # (K, n)
     near = offset <= (jnp.inf if damping.rtol is None else jnp.log1p(damping.rtol))
@@ -225,13 +227,14 @@ def record_dofs(rec) -> tuple[str, str, str, str]:
     return (rec.response[0], rec.response[1], rec.reference[0], rec.reference[1])
 
 
-def _record_modes(rec, coh, window_s, near_hz):
-    """A record's modes: LSCF at its resonance peaks, and (``near_hz``) the stable poles
-    nearest those frequencies, kept where within PAIR_RTOL of one and at γ² ≥ 0.9."""
-    modes = identify_modes(rec.x, rec.data, coh.data, window_s)
+def _record_modes(rec, coh, window_s, near_hz, band=BAND_HZ):
+    """A record's modes in ``band``: LSCF at its resonance peaks, and (``near_hz``) the
+    stable poles nearest those frequencies, kept where within PAIR_RTOL of one and at
+    γ² ≥ 0.9."""
+    modes = identify_modes(rec.x, rec.data, coh.data, window_s, band)
     if near_hz:
         f = np.asarray(rec.x)
-        for m in identify_modes(rec.x, rec.data, coh.data, window_s, near_hz=near_hz):
+        for m in identify_modes(rec.x, rec.data, coh.data, window_s, band, near_hz=near_hz):
             target = min(near_hz, key=lambda x: abs(x - m.frequency_hz))
             line = int(np.argmin(np.abs(f - m.frequency_hz)))
             if abs(m.frequency_hz / target - 1) <= PAIR_RTOL and \
@@ -252,7 +255,7 @@ def _shape_group(pairs):
     return best if len({record_dofs(r) for r, _ in best}) >= MAC_MIN_DOFS else None
 
 
-def _residues(group, freqs_hz):
+def _residues(group, freqs_hz, band=BAND_HZ):
     """LSFD modal constants (len(group), len(freqs_hz)) of the group's FRFs at the stable
     LSCF poles nearest ``freqs_hz`` (one pole set for all records; sdypy-EMA)."""
     import sdypy.EMA as ema
@@ -262,7 +265,7 @@ def _residues(group, freqs_hz):
     frf = np.stack([np.asarray(r.data)[keep] for r, _ in group])
     with warnings.catch_warnings(), contextlib.redirect_stderr(io.StringIO()):
         warnings.simplefilter("ignore")
-        model = ema.Model(frf=frf, freq=f[keep], lower=BAND_HZ[0], upper=BAND_HZ[1],
+        model = ema.Model(frf=frf, freq=f[keep], lower=band[0], upper=band[1],
                           pol_order_high=POLE_ORDER, frf_form="accelerance")
         model.get_poles(show_progress=False)
         model.select_closest_poles(list(freqs_hz))
@@ -270,16 +273,18 @@ def _residues(group, freqs_hz):
     return np.asarray(a)
 
 
-def measured_damping(pairs, window_s: float | None, near_hz: dict | None = None) -> dict:
+def measured_damping(pairs, window_s: float | None, near_hz: dict | None = None,
+                     band=BAND_HZ) -> dict:
     """part → :class:`ModeDamping` from the parts' fit records [(FRF, coherence)]: each
-    record's modes (:func:`_record_modes`; ``near_hz``: {record id: model frequencies
-    [Hz] to look for stable poles at}), merged across one part's records within 1 %
-    (mean f and ζ), with residue shapes where the records allow MAC (module docstring)."""
+    record's modes in ``band`` (:func:`_record_modes`; ``near_hz``: {record id: model
+    frequencies [Hz] to look for stable poles at}), merged across one part's records
+    within 1 % (mean f and ζ), with residue shapes where the records allow MAC (module
+    docstring)."""
     out = {}
     for part in dict.fromkeys(rec.part for rec, _ in pairs):
         mine = [(r, c) for r, c in pairs if r.part == part]
         found = sorted((m.frequency_hz, m.damping_ratio, record_dofs(r)) for r, c in mine
-                       for m in _record_modes(r, c, window_s, (near_hz or {}).get(r.id)))
+                       for m in _record_modes(r, c, window_s, (near_hz or {}).get(r.id), band))
         groups: list[list] = []
         for item in found:
             if groups and item[0] <= groups[-1][0][0] * (1 + MERGE_RTOL):
@@ -292,37 +297,38 @@ def measured_damping(pairs, window_s: float | None, near_hz: dict | None = None)
         group = _shape_group(mine) if modes else None
         shape_dofs = None
         if group is not None:
-            a = _residues(group, [m.frequency_hz for m in modes])
+            a = _residues(group, [m.frequency_hz for m in modes], band)
             shape_dofs = tuple(record_dofs(r) for r, _ in group)
             modes = [MeasuredMode(m.frequency_hz, m.damping_ratio, m.dofs,
                                   tuple(complex(x) for x in a[:, k]))
                      for k, m in enumerate(modes)]
-        out[part] = ModeDamping(tuple(modes), shape_dofs)
+        out[part] = ModeDamping(tuple(modes), shape_dofs, band_hz=tuple(band))
     return out
 
 
-def visible_indices(body, dofs) -> list[int]:
-    """Indices of the body's elastic modes in the band that are visible in a record at
+def visible_indices(body, dofs, band=BAND_HZ) -> list[int]:
+    """Indices of the body's elastic modes in ``band`` that are visible in a record at
     ``dofs`` (module docstring)."""
     f = np.asarray(body.omega) / (2 * np.pi)
     peak = np.abs(np.asarray(_dof_products(body, [dofs])[0])) / np.asarray(body.zeta)
-    elastic = (np.arange(body.n_modes) >= body.n_rigid) & (f >= BAND_HZ[0]) & (f <= BAND_HZ[1])
+    elastic = (np.arange(body.n_modes) >= body.n_rigid) & (f >= band[0]) & (f <= band[1])
     peak = np.where(elastic, peak, 0.0)
     return [int(i) for i in np.flatnonzero(peak >= VISIBLE_SHARE * peak.max())] \
         if peak.max() > 0 else []
 
 
-def visible_model_modes(body, dofs) -> list[float]:
+def visible_model_modes(body, dofs, band=BAND_HZ) -> list[float]:
     """Frequencies [Hz] of the modes :func:`visible_indices` names: where a later stage
     looks for poles."""
     f = np.asarray(body.omega) / (2 * np.pi)
-    return [float(f[i]) for i in visible_indices(body, dofs)]
+    return [float(f[i]) for i in visible_indices(body, dofs, band)]
 
 
 def unpaired_visible(body, damping: ModeDamping | None, records_dofs) -> list[int]:
     """Indices of the modes visible in any of the records (``records_dofs``) that no
     measured mode pairs with: the modes whose damping is the fitted ζ."""
-    visible = sorted({i for dofs in records_dofs for i in visible_indices(body, dofs)})
+    band = BAND_HZ if damping is None else damping.band_hz
+    visible = sorted({i for dofs in records_dofs for i in visible_indices(body, dofs, band)})
     if damping is None or not damping.modes:
         return visible
     index, paired, _ = pairing(body, damping)
@@ -349,4 +355,4 @@ def housing_damping(assembly, housing, damping: ModeDamping) -> ModeDamping:
     modes = tuple(MeasuredMode(float(f[int(i)]), m.damping_ratio, (),
                                tuple(complex(x) for x in phi[:, int(i)]))
                   for m, i, ok in zip(damping.modes, np.asarray(index), np.asarray(paired)) if ok)
-    return ModeDamping(modes, shared, None, HOUSING_MAC_MIN)
+    return ModeDamping(modes, shared, None, HOUSING_MAC_MIN, damping.band_hz)

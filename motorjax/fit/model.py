@@ -31,10 +31,10 @@ from motorjax.assemble import motor_from_config
 from motorjax.effects import NAMES, STRUCTURAL, EffectContext, apply_effects, on_structure, \
     part_moduli
 from motorjax.errors import InputError
+from motorjax.fit.features import feature_set
 from motorjax.fit.mode_damping import with_measured_damping
-from motorjax.flexbody.housing import FEHousing, density_part, fe_housing, load_part
-from motorjax.flexbody.nodes import ACCELEROMETER
-from motorjax.io import HAMMER_PARTS
+from motorjax.flexbody.housing import FEHousing, density_part, fe_housing, hammer_parts, \
+    load_part
 from motorjax.motor import MotorModel
 from motorjax.parameters import PARAMETERS, config_values
 
@@ -47,15 +47,21 @@ class FitModel:
     parts: dict              # part → (ParametricFlexbody, E, ρ)
     damping: dict = dataclasses.field(default_factory=dict)   # structure → ModeDamping
 
+    @property
+    def features(self):
+        """What the fit compares (:func:`motorjax.fit.features.feature_set`)."""
+        return feature_set(self.cfg)
+
     def with_damping(self, damping: dict) -> "FitModel":
         """The same model with these structures' measured modes (``damping``) added."""
         return dataclasses.replace(self, damping={**self.damping, **damping})
 
     @classmethod
     def from_config(cls, cfg) -> "FitModel":
-        if cfg.housing.model != "fe":
-            raise InputError(f"{cfg.source}: the updating job needs housing.model = \"fe\"")
-        parts = {p: load_part(cfg, p)[1:] for p in HAMMER_PARTS}
+        if cfg.housing.model == "modes":
+            raise InputError(f"{cfg.source}: the updating job needs an FE housing "
+                             "(housing.model = \"fe\" or \"mesh\")")
+        parts = {p: load_part(cfg, p)[1:] for p in hammer_parts(cfg)}
         structural = {k: v for k, v in cfg.effects.items() if k in STRUCTURAL}
         motor = motor_from_config(dataclasses.replace(cfg, effects=structural))
         return cls(cfg, motor, fe_housing(cfg), parts)
@@ -122,7 +128,7 @@ class FitModel:
         m = self.motor
         if any(PARAMETERS[k].rebuilds_housing for k in values):
             sensor = self.cfg.effects.get("sensor_mass")
-            node = sensor.node if sensor is not None else ACCELEROMETER
+            node = sensor.node if sensor is not None else self.cfg.sensors[0].name
             m = eqx.tree_at(lambda x: x.housing, m, self.part_body(
                 "housing", values, node, n_modes=self.cfg.flexbody.n_modes))
         for name, v in values.items():

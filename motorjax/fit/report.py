@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from motorjax.fit.modal import BAND_HZ
+
 
 def _fmt(v) -> str:
     if v is None:
@@ -13,18 +15,19 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def modal_table(curves, coherence: dict, window_s=None) -> list[str]:
+def modal_table(curves, coherence: dict, window_s=None, band_hz=BAND_HZ) -> list[str]:
     """Thesis-style table of the fit FRFs' modes: f_n and ζ identified by LSCF on the
     measured FRF (coherence ``coherence[id]``) and the model's poles before and after
     paired with them (:func:`motorjax.fit.modal.paired_modes`; unpaired: –). ζ corrected
-    for the window ``window_s`` that both the data and the model curves are seen through."""
+    for the window ``window_s`` that both the data and the model curves are seen through;
+    the modes in ``band_hz`` (the fit's FRF band)."""
     from motorjax.fit.modal import paired_modes
 
     lines = ["## Natural frequencies and damping (LSCF modes of the fit FRFs)", "",
              "| record | mode | measured (Hz) | ζ measured | model before (Hz) | model after (Hz) | "
              "error after (%) | ζ model after |", "|---|---|---|---|---|---|---|---|"]
     for title, f, meas, before, after in curves:
-        m, (b, a) = paired_modes(f, meas, coherence[title], (before, after), window_s)
+        m, (b, a) = paired_modes(f, meas, coherence[title], (before, after), window_s, band_hz)
         near = [x.frequency_hz for x in m]
         for k, mode in enumerate(m):
             err = "–" if a[k] is None else f"{100 * (a[k].frequency_hz / near[k] - 1):+.2f}"
@@ -63,10 +66,11 @@ def _fmt_hz(mode) -> str:
 
 
 def markdown(result, data_name: str, config_source: str, curves=(), coherence=None,
-             window_s=None) -> str:
+             window_s=None, band_hz=BAND_HZ, rpm: float = 10000.0) -> str:
     """curves: [(record id, freq, measured, model before, model after)] of the fit FRFs;
     coherence: record id → its coherence (for the resonance table); window_s: the
-    hammer tests' exponential-window time constant."""
+    hammer tests' exponential-window time constant; band_hz: the fit's FRF band; rpm:
+    the fitted steady state's speed (the spectrum overlay's)."""
     r = result
     lines = [f"# Model updating report: {config_source} on {data_name}", "",
              f"Converged: **{r.converged}**, {r.iterations} iterations, {r.seconds:.0f} s.", ""]
@@ -103,14 +107,15 @@ def markdown(result, data_name: str, config_source: str, curves=(), coherence=No
             lines += [f"- {s['stage']}: all free parameters separable (max |ρ| = "
                       f"{np.nanmax(np.abs(corr - np.eye(len(corr)))) if len(corr) > 1 else 0:.2f})"]
     lines += [""] + damping_table(r.stages)
-    lines += modal_table(curves, coherence, window_s) if curves else []
+    lines += modal_table(curves, coherence, window_s, band_hz) if curves else []
     lines += ["## Metrics (model vs measured)", "", "| metric | before | after |", "|---|---|---|"]
     for k, v in r.metrics.items():
         lines.append(f"| {k} | {_fmt(v['before'])} | {_fmt(v['after'])} |")
     if not any("sideband spacing" in k for k in r.metrics):
         lines += ["", "Sideband spacing at 2X: not fitted; the measured pair does not stand "
                   "10 dB above the noise floor, so its estimate would pick noise."]
-    lines += ["", "Plots: `frf_overlay.png` (fit FRFs), `spectrum_overlay.png` (10000 RPM).", ""]
+    lines += ["", f"Plots: `frf_overlay.png` (fit FRFs), `spectrum_overlay.png` ({rpm:.0f} RPM).",
+              ""]
     return "\n".join(lines)
 
 

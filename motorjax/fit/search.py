@@ -30,7 +30,16 @@ from motorjax.parameters import PARAMETERS
 GRID_POINTS = 17               # per parameter, for one or two parameters of a part
 GRID_POINTS_3D = 9             # per parameter, for three
 GRID_SPAN = 2.0                # the grid spans [p0 / span, p0 * span]
-CHUNK = 64                     # grid points per vmapped evaluation (memory)
+CHUNK = 64                     # grid points per vmapped evaluation, at most
+GRID_MEMORY_BYTES = 1.2e9      # a chunk whose vmapped XLA temporaries pass this runs as a
+                               # sequential lax.map instead. Vmapped, the CWRU frame's FRFs
+                               # with the sensor mass (an eigh per record and point, 60 MB a
+                               # point) wedged XLA's CPU thread pool from 19 points on, idle
+                               # and never returning: a known XLA CPU hang on large vmap
+                               # graphs, its cause not known. The criterion is empirical: it
+                               # keeps every Atlas grid vmapped (at most 1.14 GB at 64
+                               # points) and sends the CWRU frame's (3.9 GB) to lax.map,
+                               # which runs its 64 points in 4.8 s
 
 
 def grid_values(name: str, p0: float, points: int, span: float = GRID_SPAN) -> np.ndarray:
@@ -50,10 +59,24 @@ def part_grid(names, indices, u0, values: dict) -> np.ndarray:
     return grid
 
 
+def grid_cost_function(residual, n_params: int):
+    """The compiled cost ½‖r(u)‖² of :data:`CHUNK` grid rows: vmapped, or a sequential
+    ``lax.map`` where the vmapped program's XLA temporaries (its memory analysis;
+    nothing runs) would pass :data:`GRID_MEMORY_BYTES`."""
+    one = lambda u: 0.5 * jnp.sum(residual(u) ** 2)  # noqa: E731
+    rows = jnp.zeros((CHUNK, n_params))
+    batched = jax.jit(jax.vmap(one)).lower(rows).compile()
+    stats = batched.memory_analysis()
+    if stats is None or stats.temp_size_in_bytes <= GRID_MEMORY_BYTES:
+        return batched
+    return jax.jit(lambda us: jax.lax.map(one, us)).lower(rows).compile()
+
+
 def grid_costs(residual, grid: np.ndarray) -> np.ndarray:
-    """½‖r(u)‖² at every grid row (vmapped in chunks; +inf where the model fails, so
-    that a failed point is never picked)."""
-    cost = jax.jit(jax.vmap(lambda u: 0.5 * jnp.sum(residual(u) ** 2)))
+    """½‖r(u)‖² at every grid row (in chunks of :data:`CHUNK`,
+    :func:`grid_cost_function`; +inf where the model fails, so that a failed point is
+    never picked)."""
+    cost = grid_cost_function(residual, grid.shape[1])
     out = []
     for k in range(0, grid.shape[0], CHUNK):
         chunk = grid[k:k + CHUNK]

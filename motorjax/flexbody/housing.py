@@ -22,6 +22,7 @@ from motorjax.errors import InputError
 from motorjax.flexbody.modal import ModalBody
 from motorjax.flexbody.parametric import ParametricFlexbody
 from motorjax.flexbody.reduce import check_parameters, load_reduced
+from motorjax.io.manifest import HAMMER_PARTS
 from motorjax.parameters import config_moduli
 
 
@@ -36,7 +37,8 @@ def load_part(cfg, part: str):
     check_parameters(reduced, {m: v for m, v in moduli.items() if m in reduced.modulus_range})
     body = ParametricFlexbody.from_reduced(reduced)
     e = jnp.array([moduli[m] for m in body.materials])
-    rho = jnp.array([reduced.nominal_density[m] * density_scale(cfg.flexbody, m)
+    rho = jnp.array([reduced.nominal_density[m] * (1.0 if cfg.is_mesh else
+                                                   density_scale(cfg.flexbody, m))
                      for m in body.materials])
     return reduced, body, e, rho
 
@@ -100,10 +102,29 @@ def modal_damping(flexbody, n_modes: int, part: str = "housing") -> jax.Array:
     return jnp.asarray(flexbody.damping_ratio * np.exp(flexbody.damping_scatter * z))
 
 
+def housing_part(cfg) -> str:
+    """The reduced model of the motor's housing: the built-in welded assembly with its
+    seats (``housing``), or a mesh housing's one part."""
+    return cfg.housing.part.name if cfg.is_mesh else "housing"
+
+
+def hammer_parts(cfg) -> tuple[str, ...]:
+    """The structures hammer-tested free-free, whose FRFs the fit's structure stages
+    see: the Atlas' KT, KTA, stator and welded assembly (thesis Tables 4.2–4.5), or a
+    mesh housing's part."""
+    return (cfg.housing.part.name,) if cfg.is_mesh else HAMMER_PARTS
+
+
+def housing_modes_from(cfg) -> str:
+    """The hammer-tested structure whose measured modes the motor's housing takes: the
+    welded assembly, or a mesh housing's part itself."""
+    return cfg.housing.part.name if cfg.is_mesh else "assembly"
+
+
 def fe_housing(cfg) -> FEHousing:
-    """The motor's housing of ``cfg``: the welded assembly with its bearing seats
-    (``[flexbody]`` moduli, damping, mode count)."""
-    reduced, body, e, rho = load_part(cfg, "housing")
+    """The motor's housing of ``cfg``: the welded assembly with its bearing seats, or the
+    mesh housing's part (``[flexbody]`` damping and mode count)."""
+    reduced, body, e, rho = load_part(cfg, housing_part(cfg))
     fb, hs = cfg.flexbody, cfg.housing
     return FEHousing(body, e, rho, modal_damping(fb, fb.n_modes),
                      np.asarray(reduced.node_positions), fb.n_modes, hs.suspension_hz,

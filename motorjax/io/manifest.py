@@ -18,7 +18,8 @@
     file = "frf.uff"                     # UFF file in the folder
     index = 0                            # position among that file's datasets 58
     kind = "frf"                         # frf | coherence | spectrum | runup | time
-    part = "KT"                          # KT | KTA | stator | assembly | motor
+    part = "KT"                          # a hammer-tested part of the motor's config
+                                         #   (the Atlas: KT | KTA | stator | assembly) | motor
     response = "KT hammer:z"             # node:direction, direction x | y | z
     reference = "KT hammer:z"            # FRF/coherence: the force; else omitted
     rpm = 10000.0                        # running data (spectrum, runup, time)
@@ -54,9 +55,9 @@ KINDS = (FRF, COHERENCE, SPECTRUM, RUNUP, TIME)
 FUNCTION_OF_KIND = {FRF: "frf", COHERENCE: "coherence", SPECTRUM: "spectrum",
                     RUNUP: "spectrum", TIME: "time"}
 HAMMER_PARTS = ("KT", "KTA", "stator", "assembly")
-"""The parts hammer-tested free-free, in the thesis' order (Tables 4.2–4.5)."""
+"""The Atlas' parts hammer-tested free-free, in the thesis' order (Tables 4.2–4.5);
+another motor's are its config's (:func:`motorjax.flexbody.housing.hammer_parts`)."""
 MOTOR = "motor"
-PARTS = (*HAMMER_PARTS, MOTOR)
 FIT, HELDOUT = "fit", "heldout"
 ROLES = (FIT, HELDOUT)
 RUNNING = (SPECTRUM, RUNUP, TIME)
@@ -163,7 +164,11 @@ def _record_from(entry: dict, k: int, folder: Path, numbers: dict, cache: dict,
         if key not in entry:
             raise MeasurementError(f"{where}: missing field {key}")
     kind = _choice(entry, "kind", KINDS, where)
-    part = _choice(entry, "part", PARTS, where)
+    part = entry["part"]
+    if not isinstance(part, str) or not part.strip():
+        raise MeasurementError(f"{where}: field part = {part!r}; expected the name of one of "
+                               f"the motor config's hammer-tested parts (the Atlas: "
+                               f"{list(HAMMER_PARTS)}) or {MOTOR!r}")
     role = _choice(entry, "role", ROLES, where)
     where = f"{where} ({entry['id']})"
     response = _node_dir(entry["response"], numbers, f"{where}: field response")

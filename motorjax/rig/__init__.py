@@ -25,18 +25,20 @@ assembly modes); part densities ±1 % (0.48 %, +0.56 dB); suspension 5.2 Hz inst
 
 from __future__ import annotations
 
+import dataclasses
 import zlib
 from dataclasses import dataclass
+from pathlib import Path
 
 import jax.numpy as jnp
 import numpy as np
 
 from motorjax.config import MotorConfig
 from motorjax.effects import on_structure, part_moduli
-from motorjax.assemble import motor_from_config
+from motorjax.assemble import motor_from_config, sensor_direction
 from motorjax.errors import InputError
-from motorjax.flexbody.housing import load_part, modal_damping
-from motorjax.io import HAMMER_PARTS
+from motorjax.flexbody.housing import hammer_parts, housing_part, load_part, modal_damping
+from motorjax.flexbody.nodes import armature_node
 from motorjax.io.manifest import MeasurementSet, Record
 from motorjax.load import load_config
 from motorjax.rig.acquisition import (HammerSettings, RunningSettings, hammer_test,
@@ -44,7 +46,7 @@ from motorjax.rig.acquisition import (HammerSettings, RunningSettings, hammer_te
                                       window_time_constant_s)
 from motorjax.simulate import sweep
 
-# (part, response node:dir, reference node:dir, role) of the hammer tests
+# (part, response node:dir, reference node:dir, role) of the Atlas' hammer tests
 HAMMER_TESTS = (
     ("KT", "KT hammer:z", "KT hammer:z", "fit"),
     ("KTA", "KTA hammer:z", "KTA hammer:z", "fit"),
@@ -54,28 +56,84 @@ HAMMER_TESTS = (
     ("assembly", "accelerometer:y", "KT hammer:z", "fit"),
     ("assembly", "KTA hammer:z", "KTA hammer:z", "heldout"),
 )
-S1_RPM = 10000.0
-OTHER_RPM = (7000.0, 8500.0)           # held out (unless in RigSettings.fit_rpm)
-RUNUP_RPM = tuple(float(r) for r in range(6500, 10001, 100))
 
 
 @dataclass(frozen=True)
 class RigSettings:
-    hammer: HammerSettings = HammerSettings()
+    hammer: HammerSettings | None = None   # None: for the config's [measurement] frf_band_hz
     running: RunningSettings = RunningSettings()
     averages: int = 4                  # running spectra
     tacho_jitter_rpm: float = 3.0      # 1σ speed scatter between averages
-    hammer_tests: tuple = HAMMER_TESTS
-    s1_rpm: float = S1_RPM
-    other_rpm: tuple = OTHER_RPM
-    runup_rpm: tuple = RUNUP_RPM
+    hammer_tests: tuple | None = None  # None: the config's (:func:`hammer_tests`)
+    s1_rpm: float | None = None        # None: the config's [operating] rpm
+    other_rpm: tuple | None = None     # None: its heldout_rpm
+    runup_rpm: tuple | None = None     # None: its run-up speeds
     fit_rpm: tuple = ()                # speeds of other_rpm whose spectra get role fit too
 
     def __post_init__(self):
+        if self.other_rpm is None:
+            return
         stray = [r for r in self.fit_rpm if r not in self.other_rpm]
         if stray:
             raise InputError(f"rig settings: fit_rpm {stray} are not measured; expected "
                              f"speeds among other_rpm {list(self.other_rpm)}")
+
+    def for_config(self, cfg) -> "RigSettings":
+        """These settings with the speeds and the hammer not given taken from
+        ``cfg.measurement`` (:func:`hammer_for_band`)."""
+        op = cfg.measurement
+        return dataclasses.replace(
+            self, hammer=hammer_for_band(op.frf_band_hz) if self.hammer is None else self.hammer,
+            s1_rpm=op.rpm if self.s1_rpm is None else self.s1_rpm,
+            other_rpm=op.heldout_rpm if self.other_rpm is None else self.other_rpm,
+            runup_rpm=op.runup_speeds if self.runup_rpm is None else self.runup_rpm)
+
+
+def hammer_for_band(band_hz: float) -> HammerSettings:
+    """The hammer test of a band: the thesis' (0–3200 Hz, 8192 Hz sampling, a 0.25-ms
+    metal-tip pulse) scaled to ``band_hz``: sampling and the pulse's bandwidth (its
+    spectrum's first zero at 1.5/τ_pulse) in proportion, record length and windows
+    alike, so that the force spectrum over the band has the same shape."""
+    base = HammerSettings()
+    k = band_hz / base.band_hz
+    return dataclasses.replace(base, band_hz=band_hz, sample_hz=base.sample_hz * k,
+                               pulse_s=base.pulse_s / k)
+
+
+def sensor_axis(cfg, sensor, position) -> str:
+    """The global axis (x, y or z) a sensor measures along at its node ``position``: the
+    rig writes global directions, so a radial or tangential sensor must lie along one."""
+    d = sensor_direction(sensor.direction, position)
+    axis = int(np.argmax(np.abs(d)))
+    if abs(d[axis] - 1.0) > 1e-12:
+        raise InputError(f"{cfg.source}: sensors {sensor.name!r}: direction "
+                         f"{sensor.direction!r} at the node's angle is {np.round(d, 6).tolist()}; "
+                         f"the rig measures along +x, +y or +z: place the sensor where its "
+                         f"direction is one, or give the axis")
+    return "xyz"[axis]
+
+
+def hammer_tests(cfg, positions: dict) -> tuple:
+    """The hammer tests of ``cfg``'s structures: the Atlas' thesis campaign
+    (:data:`HAMMER_TESTS`), or for a mesh housing, with its sensors s_0, s_1, …: each
+    sensor's driving point (fit), the cross FRF s_1 / s_0 (fit) and s_0 / armature 0
+    along x (held out: a path the fit does not see). ``positions``: node → (3,) [m]."""
+    if not cfg.is_mesh:
+        return HAMMER_TESTS
+    part = cfg.housing.part.name
+    dofs = [f"{s.name}:{sensor_axis(cfg, s, positions[s.name])}" for s in cfg.sensors]
+    tests = [(part, d, d, "fit") for d in dofs]
+    if len(dofs) > 1:
+        tests.append((part, dofs[1], dofs[0], "fit"))
+    tests.append((part, dofs[0], f"{armature_node(0)}:x", "heldout"))
+    return tuple(tests)
+
+
+def channel_id(cfg, kind: str, rpm: float, sensor: str) -> str:
+    """A running record's id: ``<kind>/<rpm>``, and ``/<sensor>`` on a motor with
+    several sensors."""
+    base = f"{kind}/{rpm:.0f}"
+    return base if len(cfg.sensors) == 1 else f"{base}/{sensor}"
 
 
 def _split(text: str) -> tuple[str, str]:
@@ -97,12 +155,12 @@ def part_body(cfg, part: str, response_node: str):
     return on_structure(mb, cfg.effects, response_node)
 
 
-def mean_damping(cfg, parts=HAMMER_PARTS, below_hz: float = 3200.0) -> float:
+def mean_damping(cfg, parts=None, below_hz: float = 3200.0) -> float:
     """What one fitted ζ stands for against a truth with scattered damping: the mean of
-    the truth's ζ_i over the modes the FRF fit sees, the ``parts``' elastic modes below
-    ``below_hz`` (the FRF band)."""
+    the truth's ζ_i over the modes the FRF fit sees, the ``parts``' (default: the
+    hammer-tested ones) elastic modes below ``below_hz`` (the FRF band)."""
     zeta = []
-    for part in parts:
+    for part in parts or hammer_parts(cfg):
         _, body, e, rho = load_part(cfg, part)
         n = body.stiffness.shape[1] - 6
         f = np.asarray(body.natural_frequencies_hz(e, rho, n))
@@ -111,7 +169,7 @@ def mean_damping(cfg, parts=HAMMER_PARTS, below_hz: float = 3200.0) -> float:
 
 
 def _housing_positions(cfg) -> np.ndarray:
-    return np.asarray(load_part(cfg, "housing")[0].node_positions)
+    return np.asarray(load_part(cfg, housing_part(cfg))[0].node_positions)
 
 
 def stream(seed: int, name: str) -> np.random.Generator:
@@ -140,18 +198,18 @@ def jittered_speeds(rpm: float, seed: int, settings: "RigSettings") -> np.ndarra
 
 
 def running_records(cfg, rpm: float, signals, sim_hz: float, seed: int,
-                    settings: "RigSettings") -> list[Record]:
-    """The spectrum record at ``rpm`` from the twin's signals of its averages (and at
-    the fit speed, the analyser's time record of the first average)."""
-    resp = ("accelerometer", _accelerometer_dir(cfg))
+                    settings: "RigSettings", resp: tuple[str, str]) -> list[Record]:
+    """The spectrum record at ``rpm`` of sensor ``resp`` (node, axis) from the twin's
+    signals of its averages (and at the fit speed, the analyser's time record of the
+    first average)."""
     role = "fit" if rpm == settings.s1_rpm or rpm in settings.fit_rpm else "heldout"
-    f, amp = running_spectrum(signals, sim_hz, stream(seed, f"spectrum/{rpm:.0f}"),
-                              settings.running)
-    out = [Record(f"spectrum/{rpm:.0f}", "spectrum", "motor", resp, None, rpm, role, f, amp)]
+    rid = channel_id(cfg, "spectrum", rpm, resp[0])
+    f, amp = running_spectrum(signals, sim_hz, stream(seed, rid), settings.running)
+    out = [Record(rid, "spectrum", "motor", resp, None, rpm, role, f, amp)]
     if rpm == settings.s1_rpm:
-        t_sig = _analyser_time(signals[0], sim_hz, stream(seed, f"time/{rpm:.0f}"),
-                               settings.running)
-        out.append(Record(f"time/{rpm:.0f}", "time", "motor", resp, None, rpm, "fit",
+        tid = channel_id(cfg, "time", rpm, resp[0])
+        t_sig = _analyser_time(signals[0], sim_hz, stream(seed, tid), settings.running)
+        out.append(Record(tid, "time", "motor", resp, None, rpm, "fit",
                           np.arange(t_sig.size) / settings.running.analyser_hz, t_sig))
     return out
 
@@ -164,11 +222,15 @@ def measure(truth_config, *, seed: int = 0, settings: RigSettings = RigSettings(
     Every record draws from its own stream (:func:`stream`), so a record regenerated
     alone with the same seed is identical to the one in the set."""
     cfg = truth_config if isinstance(truth_config, MotorConfig) else load_config(truth_config)
+    settings = settings.for_config(cfg)
     model = motor_from_config(cfg)
     records = []
     names = model.housing.node_names
     positions = _housing_positions(cfg)
-    for part, resp, ref, role in settings.hammer_tests:
+    where = dict(zip(names, positions))
+    tests = settings.hammer_tests if settings.hammer_tests is not None else \
+        hammer_tests(cfg, where)
+    for part, resp, ref, role in tests:
         records.extend(hammer_record(cfg, part, resp, ref, role, seed, settings.hammer))
         progress(f"hammer test {part} {resp} / {ref}: {settings.hammer.averages} averages")
     node_xyz = {nm: (i + 1, tuple(float(v) for v in positions[i])) for i, nm in enumerate(names)}
@@ -178,16 +240,21 @@ def measure(truth_config, *, seed: int = 0, settings: RigSettings = RigSettings(
     rpms = np.concatenate([*(jittered_speeds(r, seed, settings) for r in speeds),
                            np.asarray(settings.runup_rpm)])
     done = lambda k, total: progress(f"running twin: {k}/{total} speeds")  # noqa: E731
-    result = sweep(model, rpms, chunk_size=12, progress=done)
+    several = len(cfg.sensors) > 1          # then one integration reads every sensor
+    result = sweep(model.with_channel(None) if several else model, rpms, chunk_size=12,
+                   progress=done)
     bad = result.failures()
     if bad:
         raise RuntimeError(f"the twin failed at {bad} RPM; no data written")
-    acc = np.asarray(result.acceleration)
+    channels = np.asarray(result.acceleration)
+    channels = channels if several else channels[:, None]       # (n_rpm, n_sensors, n_samples)
     sim_hz = model.settings.sample_hz
-    for k, rpm in enumerate(speeds):
-        records.extend(running_records(cfg, rpm, acc[k * n_avg:(k + 1) * n_avg], sim_hz, seed,
-                                       settings))
-    resp = ("accelerometer", _accelerometer_dir(cfg))
+    responses = [(s.name, sensor_axis(cfg, s, where[s.name])) for s in cfg.sensors]
+    for k_sensor, resp_k in enumerate(responses):
+        for k, rpm in enumerate(speeds):
+            records.extend(running_records(cfg, rpm, channels[k * n_avg:(k + 1) * n_avg, k_sensor],
+                                           sim_hz, seed, settings, resp_k))
+    acc, resp = channels[:, 0], responses[0]     # the run-up (Campbell diagram): the first's
     runup = []
     for j, rpm in enumerate(settings.runup_rpm):
         f, amp = running_spectrum(acc[len(speeds) * n_avg + j][None], sim_hz,
@@ -198,7 +265,7 @@ def measure(truth_config, *, seed: int = 0, settings: RigSettings = RigSettings(
     source = truth_config if not isinstance(truth_config, MotorConfig) else \
         f"<a MotorConfig from {truth_config.source}>"
     description = _description(cfg, source, seed, settings)
-    mset = MeasurementSet("atlas_rig", tuple(records), node_xyz, True, description,
+    mset = MeasurementSet(f"{rig_name(cfg)}_rig", tuple(records), node_xyz, True, description,
                           window_time_constant_s(settings.hammer))
     campbell = {"rpm": np.asarray(settings.runup_rpm),
                 "freq_hz": records[-1].x if runup else np.zeros(0),
@@ -207,13 +274,10 @@ def measure(truth_config, *, seed: int = 0, settings: RigSettings = RigSettings(
     return mset, campbell
 
 
-def _accelerometer_dir(cfg) -> str:
-    """The FE accelerometer sits on top (y); the radial direction there is y."""
-    if cfg.housing.accelerometer_direction not in ("radial", "y"):
-        raise InputError(f"{cfg.source}: the rig's accelerometer measures radially (y); "
-                         f"housing.accelerometer_direction = "
-                         f"{cfg.housing.accelerometer_direction!r}")
-    return "y"
+def rig_name(cfg) -> str:
+    """The measurement set's name stem: ``atlas`` for the built-in housing, else the truth
+    config's file name without ``_truth`` (``cwru_truth.toml``: ``cwru``)."""
+    return Path(cfg.source).stem.removesuffix("_truth") if cfg.is_mesh else "atlas"
 
 
 def _analyser_time(signal, sim_hz, rng, s: RunningSettings) -> np.ndarray:

@@ -31,10 +31,11 @@ def main(argv: list[str] | None = None) -> int:
     mset, campbell = measure(args.truth_config, seed=args.seed, progress=log)
     out = Path(args.out)
     write_set(out, mset, file_of=lambda r: f"{r.kind}_{r.part}.uff")
-    atomic_write_npz(out / "campbell.npz", campbell)
-    atomic_write_bytes(out / "campbell.png", campbell_png(
-        campbell["rpm"], campbell["freq_hz"], campbell["amplitude_db"],
-        title="Measured run-up (virtual rig), accelerometer"))
+    if campbell["rpm"].size:             # a motor without [operating] runup_rpm has none
+        atomic_write_npz(out / "campbell.npz", campbell)
+        atomic_write_bytes(out / "campbell.png", campbell_png(
+            campbell["rpm"], campbell["freq_hz"], campbell["amplitude_db"],
+            title="Measured run-up (virtual rig), accelerometer"))
     log(f"wrote {len(mset.records)} records to {out}")
     return 0
 
