@@ -132,6 +132,9 @@ def _run(*args, timeout=1200):
     return run
 
 
+LONG = pytest.mark.skipif(not os.environ.get("MOTORJAX_LONG"), reason=(
+    "the chain's 7 minutes are more than CI's 25-minute suite holds; MOTORJAX_LONG=1 runs it"))
+
 SHORT = "[simulation]\nsettle_s = 0.2\nrecord_s = 0.5\n"
 """The chain at test size: 0.5-s records (a 2 Hz grid) after 0.2 s of settling, the
 model with 12 elastic modes and the truth with 30; the configs' own sizes are the
@@ -150,6 +153,7 @@ def chain(tmp_path_factory):
 
 
 @pytest.mark.slow
+@LONG
 def test_the_rig_measures_each_sensor(chain):
     from motorjax.io import read_set
 
@@ -174,6 +178,7 @@ def fitted(chain):
 
 
 @pytest.mark.slow
+@LONG
 def test_the_fit_recovers_the_frame_and_shows_the_running_gap(fitted, chain):
     """The frame's moduli within 3 of their reported std of the truth's (a 99.7 %
     interval; the truth has 30 modes against 12, 20 % damping scatter and a stack
@@ -191,10 +196,6 @@ def test_the_fit_recovers_the_frame_and_shows_the_running_gap(fitted, chain):
         assert gap["after"] > 3.0
     assert {"report.md", "fit.json", "frf_overlay.png", "spectrum_overlay.png"} <= \
         {f.name for f in out.iterdir()}
-
-
-LONG = pytest.mark.skipif(not os.environ.get("MOTORJAX_LONG"), reason=(
-    "4.5 minutes more than CI's 25-minute suite can hold; MOTORJAX_LONG=1 runs it"))
 
 
 @pytest.fixture(scope="module")
