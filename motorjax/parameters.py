@@ -289,7 +289,7 @@ def modulus_name(part: str, material: str) -> str:
     return f"housing.{part}.{material}.modulus_pa"
 
 
-def _mesh_modulus(part: str, material: str) -> Callable:
+def _mesh_modulus(material: str) -> Callable:
     def read(cfg):
         return next(m.modulus_pa for m in cfg.housing.part.materials if m.name == material)
     return read
@@ -303,12 +303,11 @@ def mesh_moduli(parts) -> tuple[Parameter, ...]:
                            doc=f"{part.name} {m.name} E",
                            source=f"housing.parts {part.name!r} material {m.name!r}: "
                                   "modulus_range_pa",
-                           read=_mesh_modulus(part.name, m.name), materials=(m.name,))
+                           read=_mesh_modulus(m.name), materials=(m.name,))
                  for part in parts for m in part.materials if m.modulus_range_pa)
 
 
-BUILTIN_ONLY = frozenset(p.name for p in MODEL_PARAMETERS
-                         if p.materials or p.density_of)
+BUILTIN_ONLY = frozenset((*MODULI, *DENSITY_SCALES))
 """The built-in Atlas housing's material moduli and part density factors, which a mesh
 housing has not (its moduli are :func:`mesh_moduli`)."""
 
@@ -319,10 +318,8 @@ def parameter_table(cfg) -> dict[str, Parameter]:
     amplitudes and those of the effects it switches on."""
     out = {p.name: p for p in mesh_moduli(cfg.housing.parts)} if cfg.is_mesh else {}
     for n, p in PARAMETERS.items():
-        if cfg.is_mesh and (n in BUILTIN_ONLY or n.startswith("housing.")):
-            continue
-        if not cfg.is_mesh and n.startswith("housing."):
-            continue
+        if n.startswith("housing.") or (cfg.is_mesh and n in BUILTIN_ONLY):
+            continue                     # registered mesh moduli: only the config's own
         if p.effect is None or p.effect in cfg.effects:
             out[n] = p
         if n == EM_AFTER:

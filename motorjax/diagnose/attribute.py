@@ -50,8 +50,7 @@ import numpy as np
 from motorjax.diagnose.gap import blocks, noise_ratio, stage_residual
 from motorjax.diagnose.screen import BaseStage, Screen
 from motorjax.effects import EFFECTS, with_effect
-from motorjax.fit.job import NOISE_RATIO_LIMIT, STAGES, FitError, fit, jvals, stages, \
-    start_values
+from motorjax.fit.job import NOISE_RATIO_LIMIT, FitError, fit, jvals, stages, start_values
 from motorjax.fit.model import FitModel
 from motorjax.least_squares import compiled, levenberg_marquardt
 from motorjax.fit.settings import FitSettings
@@ -164,7 +163,7 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
 def fitting_stage(effect: str, cfg=None) -> str:
     """The updating job's stage that fits ``effect`` (:func:`motorjax.fit.job.stages` of
     ``cfg``; the Atlas' by default)."""
-    return next(s.name for s in (STAGES if cfg is None else stages(cfg)) if effect in s.effects)
+    return next(s.name for s in stages(cfg) if effect in s.effects)
 
 
 def job_start(fm, settings: FitSettings, values: dict, free: list, effect_names) -> dict:

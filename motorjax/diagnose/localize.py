@@ -33,7 +33,6 @@ def frf_bands(band_hz: tuple[float, float]) -> tuple[tuple[float, float], ...]:
     return tuple((a, min(a + BAND_WIDTH_HZ, hi)) for a in np.arange(lo, hi, BAND_WIDTH_HZ))
 
 
-
 def _spectrum_feature(label: str, rpm: float, centres_hz: dict) -> dict:
     """The descriptor of a spectrum residual: its feature name with an order or band."""
     shaft = rpm / 60.0

@@ -70,7 +70,7 @@ from scipy.stats import chi2
 
 from motorjax.effects import EFFECTS, with_effect
 from motorjax.diagnose.gap import stage_residual
-from motorjax.fit.job import RUNNING, STAGES, jvals, stages
+from motorjax.fit.job import RUNNING, jvals, stages
 from motorjax.fit.model import FitModel
 from motorjax.parameters import PARAMETERS, internal_values
 
@@ -125,7 +125,7 @@ def effect_stages(effect: str, cfg=None) -> tuple[str, ...]:
     by default), the others the running motor only."""
     if not EFFECTS[effect].structural:
         return (RUNNING.name,)
-    return tuple(s.name for s in (STAGES if cfg is None else stages(cfg)))
+    return tuple(s.name for s in stages(cfg))
 
 
 def screened_names(effect: str) -> tuple[str, ...]:

@@ -69,7 +69,7 @@ def write_outputs(out: Path, result, cfg, data, log) -> None:
     import numpy as np
 
     from motorjax.fit import report
-    from motorjax.fit.job import RunningTarget, frf_pairs, model_features
+    from motorjax.fit.job import RunningTarget, frf_pairs, model_features, spectrum_record
     from motorjax.flexbody.housing import hammer_parts
     from motorjax.io import FIT
     from motorjax.fit.model import FitModel
@@ -86,8 +86,7 @@ def write_outputs(out: Path, result, cfg, data, log) -> None:
         curves.append((rec.id, rec.x, rec.data, *hs))
     if curves:
         atomic_write_bytes(out / "frf_overlay.png", report.frf_overlay_png(curves))
-    s1 = next((r for r in data.records if r.kind == 'spectrum' and r.rpm == cfg.measurement.rpm
-               and r.role == FIT and r.response[0] == cfg.sensors[0].name), None)
+    s1 = spectrum_record(data, cfg.measurement.rpm, FIT, cfg.sensors[0].name)
     if s1 is not None:
         target = RunningTarget.from_record(s1, features=start.features)
         spectra = [np.asarray(model_features(fm, v, target)[2][1])

@@ -124,12 +124,13 @@ STAGES = (
 """The Atlas' stages (the module docstring's table)."""
 
 
-def stages(cfg) -> tuple[Stage, ...]:
-    """The updating job's stages for ``cfg``: the Atlas' :data:`STAGES`, or for a mesh
-    housing its components stage (the one part's moduli and modal damping against its
-    hammer FRFs, the moduli searched on a grid first; the sensor mass) and the running
-    stage. An effect is fitted in the stage of the same name either way."""
-    if not cfg.is_mesh:
+def stages(cfg=None) -> tuple[Stage, ...]:
+    """The updating job's stages for ``cfg``: the Atlas' :data:`STAGES` (also for no
+    config), or for a mesh housing its components stage (the one part's moduli and
+    modal damping against its hammer FRFs, the moduli searched on a grid first; the
+    sensor mass) and the running stage. An effect is fitted in the stage of the same
+    name either way."""
+    if cfg is None or not cfg.is_mesh:
         return STAGES
     moduli = moduli_names(cfg)
     return (Stage("components", (*moduli, "damping_ratio"), ("sensor_mass",),
@@ -203,10 +204,12 @@ def frf_pairs(data, parts, role):
     return out
 
 
-def spectrum_record(data, rpm, role=None):
-    """The spectrum record at ``rpm`` (with ``role`` if given), None if there is none."""
+def spectrum_record(data, rpm, role=None, sensor=None):
+    """The spectrum record at ``rpm`` (with ``role`` and measured at ``sensor`` if given),
+    None if there is none."""
     recs = [r for r in data.records if r.kind == SPECTRUM and r.rpm == rpm
-            and (role is None or r.role == role)]
+            and (role is None or r.role == role)
+            and (sensor is None or r.response[0] == sensor)]
     return recs[0] if recs else None
 
 
@@ -240,13 +243,13 @@ def stages_to_run(cfg, settings: FitSettings, data) -> list[tuple[int, Stage, li
     Every free parameter must have data that sees it (clear error otherwise); a stage
     without data is skipped if another stage fits all its free parameters (a set with
     the stator FRFs alone still fits the damping in the components stage)."""
-    out, covered = [], set()
-    for i, stage in enumerate(stages(cfg)):
+    out, covered, plan = [], set(), stages(cfg)
+    for i, stage in enumerate(plan):
         free = stage_free(stage, settings.free)
         if free and has_stage_data(stage, data):
             out.append((i, stage, free))
             covered.update(free)
-    for stage in stages(cfg):
+    for stage in plan:
         free = stage_free(stage, settings.free)
         if not set(free) <= covered:
             what = ("no spectrum of the motor" if stage.is_running

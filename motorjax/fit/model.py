@@ -22,6 +22,7 @@ by MAC, :func:`motorjax.fit.mode_damping.housing_damping`).
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 
 import equinox as eqx
@@ -47,7 +48,7 @@ class FitModel:
     parts: dict              # part → (ParametricFlexbody, E, ρ)
     damping: dict = dataclasses.field(default_factory=dict)   # structure → ModeDamping
 
-    @property
+    @functools.cached_property
     def features(self):
         """What the fit compares (:func:`motorjax.fit.features.feature_set`)."""
         return feature_set(self.cfg)

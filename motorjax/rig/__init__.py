@@ -65,7 +65,7 @@ class RigSettings:
     averages: int = 4                  # running spectra
     tacho_jitter_rpm: float = 3.0      # 1σ speed scatter between averages
     hammer_tests: tuple | None = None  # None: the config's (:func:`hammer_tests`)
-    s1_rpm: float | None = None        # None: the config's [operating] rpm
+    s1_rpm: float | None = None        # None: the config's [measurement] rpm
     other_rpm: tuple | None = None     # None: its heldout_rpm
     runup_rpm: tuple | None = None     # None: its run-up speeds
     fit_rpm: tuple = ()                # speeds of other_rpm whose spectra get role fit too
