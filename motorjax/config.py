@@ -255,9 +255,13 @@ ORDER_NAME = re.compile(r"[a-z][a-z0-9_]*")
 class MeasurementConfig:
     """What the test campaign measures: the speeds (the fit's steady state, the Atlas'
     S1 at 10000 RPM; the held-out steady states; the run-up as start, stop, step) and
-    the hammer tests' band (the Atlas': 0–3200 Hz, Section 3.1)."""
+    the hammer tests' band (the Atlas': 0–3200 Hz, Section 3.1), and the monitored
+    bearing: the [[bearings]] position whose defect lines the diagnosis searches the
+    spectra at and whose BPFO alias sets the 2X sideband spacing (the Atlas' KT, the
+    thesis' Eq. 2.10 and Fig. 5.4)."""
 
     rpm: float = field(metadata=spec(1.0, 1e6, doc="the fitted steady state [RPM]"))
+    monitored_bearing: str = field(metadata=spec(doc="a [[bearings]] name"))
     frf_band_hz: float = field(metadata=spec(100.0, 1e5, doc="hammer FRFs from 100 Hz to it"))
     max_order: int = field(metadata=spec(1, 500, doc="the running fit's orders: 1X to it"))
     heldout_rpm: tuple = ()
@@ -411,6 +415,11 @@ class MotorConfig:
         raise ConfigError(f"{self.source}: no bearing named {name!r}; the config's "
                           f"[[bearings]]: {[b.name for b in self.bearings]}")
 
+    @property
+    def monitored_index(self) -> int:
+        """The index in ``bearings`` of ``measurement.monitored_bearing``."""
+        return [b.name for b in self.bearings].index(self.measurement.monitored_bearing)
+
     def without_effects(self) -> "MotorConfig":
         """The base model: the same config with every effect off."""
         return dataclasses.replace(self, effects={})
@@ -480,4 +489,9 @@ def motor_config(table: dict, file: str, builders: dict[str, Builder]) -> MotorC
                                                "sensors": sensors_from_table,
                                                "measurement": measurement_from_table, **kind,
                                                **builders})
+    names = [b.name for b in cfg.bearings]
+    if cfg.measurement.monitored_bearing not in names:
+        raise ConfigError(f"{file}: key 'measurement.monitored_bearing': expected one of the "
+                          f"[[bearings]] names {names}, got "
+                          f"{cfg.measurement.monitored_bearing!r}")
     return dataclasses.replace(cfg, source=str(file))

@@ -1,7 +1,6 @@
 """The CWRU test motor's housing from its parametric CAD script: gmsh meshes it, the
 mesh build reduces it, and the reduced modes are the full FE model's."""
 
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -87,8 +86,6 @@ def test_the_reduced_modes_are_the_full_fe_modes_below_6_khz(frame):
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not os.environ.get("MOTORJAX_LONG"), reason="outside CI's 25-minute "
-                    "budget; MOTORJAX_LONG=1 runs it")
 def test_the_build_command_makes_the_shipped_frame(frame, tmp_path):
     """``python -m motorjax.flexbody.build --config configs/cwru/cwru.toml`` on the CAD
     script's mesh gives the shipped data/cwru_housing/frame.npz: the same nodes, and

@@ -7,7 +7,6 @@ reduced frame (data/cwru_housing/frame.npz, made by the first two commands of
 configs/cwru/cwru.toml's header)."""
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -73,6 +72,28 @@ def test_the_hammer_tests_follow_the_sensors():
         ("frame", "DE accelerometer:y", "armature 0:x", "heldout"))
 
 
+def test_the_monitored_bearing_gives_the_defect_lines_and_the_effects_bearing(tmp_path):
+    """The DE 6205's lines: BPFO = N f (1 − d/D cos α)/2 = 3.5848 f for 9 balls of
+    0.3126 in on a 1.537 in pitch at α = 0 (the CWRU site's 3.5848 × shaft speed);
+    monitoring the FE 6203 (8 balls, 0.2656 in on 1.122 in) moves them to 3.0530 f. The
+    model takes the cage ratio from its contact circles (groove radii, 4 µm clearance),
+    not the nominal pitch circle: within 0.1 %, a tenth of the few tenths of a per cent
+    that the measured CWRU lines sit off these nominal values."""
+    from motorjax.diagnose.gap import defect_lines
+    from motorjax.effects import with_effect
+    from motorjax.fit.model import FitModel
+
+    rec = type("Rec", (), {"rpm": 1797.0})
+    for text, bearing, bpfo in (("", "DE", 3.5848), ('[measurement]\nmonitored_bearing = "FE"\n',
+                                                     "FE", 3.0530)):
+        cfg = load_config(_derived(tmp_path, text))
+        assert cfg.bearings[cfg.monitored_index].name == bearing
+        lines = defect_lines(rec, FitModel.from_config(cfg))
+        assert lines["BPFO 1"] / (1797.0 / 60.0) == pytest.approx(bpfo, rel=1e-3)
+        effect = with_effect(cfg, "outer_race_defect", depth_m=1e-6).effects
+        assert effect["outer_race_defect"].bearing == bearing
+
+
 def test_a_channel_reads_its_own_sensor():
     model = motor_from_config(load_config(CWRU))
     fe = model.with_channel("FE accelerometer")
@@ -89,6 +110,9 @@ def test_a_channel_reads_its_own_sensor():
      r"\['clearance_m', 'damping_ratio', 'housing.frame.core.modulus_pa'"),
     ('[[bearings]]\nname = "DE"\nz_m = 0.150\n',
      r"bearings\[1\]\.z_m = 0.15 m but the housing's DE seat is at z = 0.197 m"),
+    ('[measurement]\nmonitored_bearing = "NDE"\n',
+     r"key 'measurement.monitored_bearing': expected one of the \[\[bearings\]\] names "
+     r"\['FE', 'DE'\], got 'NDE'"),
 ])
 def test_malformed_descriptions_give_one_line_errors(tmp_path, text, message):
     p = _derived(tmp_path, text)
@@ -132,13 +156,10 @@ def _run(*args, timeout=1200):
     return run
 
 
-LONG = pytest.mark.skipif(not os.environ.get("MOTORJAX_LONG"), reason=(
-    "the chain's 7 minutes are more than CI's 25-minute suite holds; MOTORJAX_LONG=1 runs it"))
-
-SHORT = "[simulation]\nsettle_s = 0.2\nrecord_s = 0.5\n"
-"""The chain at test size: 0.5-s records (a 2 Hz grid) after 0.2 s of settling, the
-model with 12 elastic modes and the truth with 30; the configs' own sizes are the
-documented run (docs/own-motor.md)."""
+SHORT = "[simulation]\nsettle_s = 0.1\nramp_s = 0.1\nrecord_s = 0.5\n"
+"""The chain at test size: 0.5-s records (a 2 Hz grid) after a 0.1-s ramp and 0.1 s of
+settling, the model with 12 elastic modes and the truth with 30; the configs' own sizes
+are the documented run (docs/own-motor.md)."""
 
 
 @pytest.fixture(scope="module")
@@ -153,7 +174,6 @@ def chain(tmp_path_factory):
 
 
 @pytest.mark.slow
-@LONG
 def test_the_rig_measures_each_sensor(chain):
     from motorjax.io import read_set
 
@@ -178,7 +198,6 @@ def fitted(chain):
 
 
 @pytest.mark.slow
-@LONG
 def test_the_fit_recovers_the_frame_and_shows_the_running_gap(fitted, chain):
     """The frame's moduli within 3 of their reported std of the truth's (a 99.7 %
     interval; the truth has 30 modes against 12, 20 % damping scatter and a stack
@@ -215,7 +234,6 @@ def diagnosed(fitted, chain):
 
 
 @pytest.mark.slow
-@LONG
 def test_the_diagnosis_places_the_gap_at_the_defect_lines(diagnosed):
     """The gap is real (no verdict "none"), and the drive-end bearing's defect lines are
     among its features: the truth's outer-race bump puts lines at k·BPFO that the
@@ -223,15 +241,21 @@ def test_the_diagnosis_places_the_gap_at_the_defect_lines(diagnosed):
     a line level)."""
     d = diagnosed
     assert d["verdict"] != "none"
+    # judged against the base point (decision 0004): the fit's running stage
+    # re-minimised on these features, the defect lines among them
+    moved = d["base_point"]
+    assert moved["stage"] == "running" and moved["cost"] < moved["cost_at_fit"]
+    assert d["gap"]["stage_costs"]["running"] == pytest.approx(moved["cost"], rel=1e-9)
     defect = [f for f in d["localization"] if f["feature"].startswith(("BPFO", "BPFI"))
               and f["role"] == "fit"]
     assert defect and max(abs(f["gap"]) for f in defect) > 10.0
 
 
 @pytest.mark.slow
-@LONG
-@pytest.mark.xfail(strict=True, reason="the score test sees nothing at the defect's null: "
-                   "a line's power goes with depth², so its level's derivative there is "
-                   "zero, and the refit from the base fit stays at depth 0 (docs/own-motor.md)")
+@pytest.mark.xfail(strict=True, reason=(
+    "the running cost along the defect's depth is rugged at the base point (+67 at 20 nm, "
+    "-18 at 40 nm, +1008 at 0.2 um, -1950 at the truth's 2 um): its slope at the null "
+    "points uphill, so the score test there and a refit started there stay at depth 0 "
+    "(docs/own-motor.md)"))
 def test_the_diagnosis_names_the_withheld_defect(diagnosed):
     assert diagnosed["verdict"] == "outer_race_defect"

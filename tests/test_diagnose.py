@@ -605,3 +605,37 @@ def test_a_running_refit_also_starts_where_the_updating_job_started():
     assert start["radial_8x_n"] == pytest.approx(2.1, rel=1e-6)
     assert start["contact_angle.delta_angle_rad"] == 0.063
     assert start["clearance_m"] == 1.8e-5
+
+
+def test_the_base_point_is_the_minimum_of_the_diagnosis_features(monkeypatch):
+    """The running stage re-minimised on the diagnosis' features (decision 0004): on a
+    linear residual r(u) = A u − b in the internal parameters, whose extra rows (the
+    defect lines) move the least-squares solution away from the fit's (which saw the
+    first rows only), LM from the fit's û lands on the full problem's solution."""
+    from motorjax.diagnose import attribute
+    from motorjax.fit.settings import FitSettings
+    from motorjax.parameters import PARAMETERS
+
+    rng = np.random.default_rng(3)
+    a, b = rng.normal(size=(30, 2)), rng.normal(size=30)
+    u_fit = np.linalg.lstsq(a[:24], b[:24], rcond=None)[0]          # the job's features
+    u_all = np.linalg.lstsq(a, b, rcond=None)[0]
+    monkeypatch.setattr(attribute, "stage_residual",
+                        lambda fm, stage, data, free, fixed, averages: lambda u: a @ u - b)
+    names = ("unbalance_kg_m", "clearance_m")        # log- and linear-transformed alike
+    values = {n: float(PARAMETERS[n].to_physical(u)) for n, u in zip(names, u_fit)}
+    values["damping_ratio"] = 0.02                                  # fixed: not moved
+    stage = {"stage": "running", "free": list(names)}
+    moved, record = attribute.rebased(None, None, values, stage, 10,
+                                      FitSettings(tolerance=1e-12), 12)
+    # LM stops when the cost falls by less than tol = 1e-12 relative: the cost is then
+    # within ~tol of its minimum and u within ~√tol
+    assert record["cost"] == pytest.approx(0.5 * float((a @ u_all - b) @ (a @ u_all - b)),
+                                           rel=1e-11)
+    np.testing.assert_allclose(moved.u, u_all, rtol=1e-6)
+    np.testing.assert_allclose(moved.r, a @ moved.u - b, rtol=1e-15)
+    np.testing.assert_allclose(moved.jac, a, rtol=1e-12)
+    fit_cost = 0.5 * float((a @ u_fit - b) @ (a @ u_fit - b))
+    assert record["cost"] < record["cost_at_fit"] == pytest.approx(fit_cost, rel=1e-12)
+    assert record["values"] == {n: pytest.approx(float(PARAMETERS[n].to_physical(u)),
+                                                 rel=1e-12) for n, u in zip(names, moved.u)}

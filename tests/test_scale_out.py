@@ -70,30 +70,35 @@ def test_a_lost_worker_costs_its_chunk_only_and_the_chunk_is_run_again(tmp_path)
 
 
 SWEEP_SETS = [{}, {"armature_modulus_pa": 6.0e9, "unbalance_kg_m": 2.0e-5}]
-SWEEP_RPM = [7000.0, 8000.0, 9000.0, 10000.0]
+SWEEP_RPM = [8000.0, 10000.0]
+SHORT = "[simulation]\nsettle_s = 0.1\nrecord_s = 0.25\n"   # what is compared is bit-identity
 
 
 @pytest.mark.slow
 def test_the_sweep_is_the_same_in_process_and_over_dask(tmp_path):
-    """Two parameter sets × 4 speeds in chunks of 2 speeds, over a 2-worker LocalCluster
+    """Two parameter sets × 2 speeds in chunks of one speed, over a 2-worker LocalCluster
     and in one process with the workers' thread settings (WORKER_ENV): bit for bit.
     (XLA's multi-threaded CPU kernels sum in another order: in a process with its
-    default threads the spectra differ by about 1e-9 relative, docs/scale-out.md.)"""
-    code = ("import numpy as np, motorjax as mj; from motorjax.scale_out import "
-            "sweep_parameter_sets as s; import sys; "
-            f"s(mj.atlas_config(), np.array({SWEEP_RPM}), {SWEEP_SETS!r}, sys.argv[1], "
-            "speeds_per_chunk=2)")
+    default threads the spectra differ by about 1e-9 relative, docs/scale-out.md.)
+    Short records (0.25 s after 0.1 s): identity does not depend on the length."""
+    config = tmp_path / "short.toml"
+    config.write_text(f'base = "{ROOT / "configs" / "atlas.toml"}"\n{SHORT}')
+    code = ("import sys, numpy as np, motorjax as mj; from motorjax.scale_out import "
+            "sweep_parameter_sets as s; "
+            f"s(mj.load_config(sys.argv[2]), np.array({SWEEP_RPM}), {SWEEP_SETS!r}, sys.argv[1], "
+            "speeds_per_chunk=1)")
     env = {**os.environ, **WORKER_ENV}
-    subprocess.run([sys.executable, "-c", code, str(tmp_path / "here")], env=env, check=True)
-    cfg = mj.atlas_config()
+    subprocess.run([sys.executable, "-c", code, str(tmp_path / "here"), str(config)], env=env,
+                   check=True)
+    cfg = mj.load_config(config)
     here = sweep_parameter_sets(cfg, np.array(SWEEP_RPM), SWEEP_SETS, tmp_path / "here",
-                                speeds_per_chunk=2)          # read back: every chunk is there
+                                speeds_per_chunk=1)          # read back: every chunk is there
     with dask_client(n_workers=2) as client:
         there = sweep_parameter_sets(cfg, np.array(SWEEP_RPM), SWEEP_SETS, tmp_path / "dask",
-                                     speeds_per_chunk=2, client=client)
+                                     speeds_per_chunk=1, client=client)
     for k in ("rpm", "freq_hz", "amplitude_db", "ok"):
         np.testing.assert_array_equal(here[k], there[k])
-    assert here["ok"].all()
+    assert here["ok"].all() and here["amplitude_db"].shape[:2] == (2, 2)
     # the second set is another motor: its spectra differ
     assert np.max(np.abs(here["amplitude_db"][1] - here["amplitude_db"][0])) > 1.0
 
@@ -109,8 +114,11 @@ def test_the_sweep_command_rejects_a_worker_count_below_one(tmp_path):
 def test_the_sweep_command_over_two_workers_saves_its_chunks_and_resumes(tmp_path):
     """3 speeds in chunks of 2 over a 2-worker LocalCluster: campbell.npz and one chunk
     file per task; after one chunk is lost, a rerun computes only that one again and
-    writes the same campbell.npz."""
-    args = (ROOT / "configs" / "atlas.toml", "--rpm", "8000:10000:1000", "--chunk", "2",
+    writes the same campbell.npz (short records, as above)."""
+    config = tmp_path / "short.toml"
+    config.write_text(f'base = "{ROOT / "configs" / "atlas.toml"}"\n{SHORT}')
+    tmp_path = tmp_path / "out"
+    args = (config, "--rpm", "8000:10000:1000", "--chunk", "2",
             "--workers", "2", "--out", tmp_path)
     code, stdout, stderr = run_cli(sweep_main, *args)
     assert code == 0, stderr

@@ -50,7 +50,8 @@ import numpy as np
 from motorjax.diagnose.gap import blocks, noise_ratio, stage_residual
 from motorjax.diagnose.screen import BaseStage, Screen
 from motorjax.effects import EFFECTS, with_effect
-from motorjax.fit.job import NOISE_RATIO_LIMIT, FitError, fit, jvals, stages, start_values
+from motorjax.fit.job import NOISE_RATIO_LIMIT, RUNNING, FitError, fit, jvals, stages, \
+    start_values
 from motorjax.fit.model import FitModel
 from motorjax.least_squares import compiled, levenberg_marquardt
 from motorjax.fit.settings import FitSettings
@@ -99,6 +100,36 @@ def gap_of(fm, data, values: dict, base: list[BaseStage], averages: int,
     held = heldout_blocks if heldout_blocks is not None else blocks(fm, data, values, HELDOUT,
                                                                      averages)
     return Gap(costs, n, fit_ratio, noise_ratio(held))
+
+
+def rebased(fm, data, values: dict, stage: dict, averages: int, job: FitSettings,
+            max_iterations: int, progress=lambda m: None) -> tuple[BaseStage, dict]:
+    """(the :class:`BaseStage`, the move's record) of a fit's running ``stage`` (its
+    fit.json entry) re-minimised on the diagnosis' features from the fit's values
+    (decision 0004).
+
+    The updating job minimises the running features the model class is meant to explain;
+    the diagnosis adds the monitored bearing's defect lines (:mod:`motorjax.diagnose.gap`).
+    At the job's û the diagnosis' cost C_d is then not at its minimum wherever the class's
+    parameters move those lines, and a candidate's refit, which minimises C_d, would be
+    credited with the class's own share of the decrease. So the base point is
+    arg min_u C_d(u), by Levenberg–Marquardt from û (``max_iterations`` at the job's
+    tolerance); every candidate is judged against it. The record: the stage, its cost on
+    the diagnosis' features at û and after, the iterations, the moved values."""
+    free = tuple(stage["free"])
+    fixed = jvals({k: v for k, v in values.items() if k not in free})
+    functions = compiled(stage_residual(fm, stage["stage"], data, list(free), fixed, averages))
+    st, jac = levenberg_marquardt(None, internal_values(free, values),
+                                  max_iterations=max_iterations, tol=job.tolerance,
+                                  functions=functions, progress=lambda s: progress(
+                                      f"base point, {stage['stage']}, on the diagnosis' "
+                                      f"features: iteration {s.iteration}, cost {s.cost:.6g}"))
+    u = np.asarray(st.u, dtype=float)
+    record = {"stage": stage["stage"], "cost_at_fit": st.history[0]["cost"], "cost": st.cost,
+              "iterations": st.iteration,
+              "values": {n: float(PARAMETERS[n].to_physical(u[i])) for i, n in enumerate(free)}}
+    return BaseStage(stage["stage"], free, u, np.asarray(functions[0](jnp.asarray(u))),
+                     np.asarray(jac)), record
 
 
 def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, averages: int,

@@ -53,9 +53,9 @@ class Block:
 
 
 def defect_lines(rec, fm) -> dict:
-    """The defect lines {name: Hz} of the model's second bearing (the Atlas' KT, the
-    CWRU motor's DE) at a spectrum record's speed."""
-    return defect_lines_hz(fm.motor.bearings[1], rec.rpm / 60.0)
+    """The defect lines {name: Hz} of the config's ``measurement.monitored_bearing`` (the
+    Atlas' KT, the CWRU motor's DE) at a spectrum record's speed."""
+    return defect_lines_hz(fm.motor.bearings[fm.cfg.monitored_index], rec.rpm / 60.0)
 
 
 def running_target(rec, fm) -> RunningTarget:

@@ -1,7 +1,10 @@
 """The diagnosis job: fit the model class, localise the gap, screen, refit, rank, verdict.
 
 1. **Base fit**: the updating job (:func:`motorjax.fit.fit`) of the config's model class,
-   with its own checkpoint in ``OUT/base``.
+   with its own checkpoint in ``OUT/base``; its running stage is then re-minimised on
+   the diagnosis' features, which add the monitored bearing's defect lines
+   (:func:`motorjax.diagnose.attribute.rebased`, decision 0004): the base point every
+   candidate is judged against.
 2. **Localisation** of the gap on fit and held-out records apart
    (:mod:`motorjax.diagnose.localize`).
 3. **Screening** of every candidate of the effect library that the model class does not
@@ -72,7 +75,7 @@ from pathlib import Path
 import numpy as np
 
 from motorjax.cli import atomic_write_bytes
-from motorjax.diagnose.attribute import EVIDENCE, Gap, at_noise_level, \
+from motorjax.diagnose.attribute import EVIDENCE, Gap, at_noise_level, rebased, \
     common_overdispersion, delta_qbic, explains_heldout, fitting_stage, gap_of, \
     heldout_shrink, refit, verdict
 from motorjax.diagnose.gap import blocks
@@ -80,7 +83,7 @@ from motorjax.diagnose.localize import localize, mode_features, residual_map
 from motorjax.diagnose.profile import PROFILE_LEVEL, profile
 from motorjax.diagnose.screen import Screen, base_stages, screen_all
 from motorjax.effects import NAMES, with_effect
-from motorjax.fit.job import FitError, damping_from_json, fit, frf_pairs, stages
+from motorjax.fit.job import RUNNING, FitError, damping_from_json, fit, frf_pairs, stages
 from motorjax.fit.model import FitModel
 from motorjax.fit.settings import FitSettings
 from motorjax.flexbody.housing import hammer_parts
@@ -199,7 +202,9 @@ def _step(cfg, data, names: list, rule: str, out: Path | None, resume: bool, pro
     averages = settings.frf_averages
     progress("base point: stage Jacobians and the gap")
     t0 = time.perf_counter()
-    base = base_stages(fm, data, values, base_fit["stages"], averages)
+    base = base_at_point(fm, data, values, base_fit["stages"], averages, settings, state,
+                         progress)
+    save()
     by_role = {role: blocks(fm, data, values, role, averages) for role in (FIT, HELDOUT)}
     gap0 = gap_of(fm, data, values, base, averages, by_role[HELDOUT])
     located = {role: localize(bs, fm.features) for role, bs in by_role.items()}
@@ -267,7 +272,7 @@ def _step(cfg, data, names: list, rule: str, out: Path | None, resume: bool, pro
             "candidates": names, "base_fit": {"converged": base_fit["converged"],
                                               "messages": base_fit["messages"],
                                               "parameters": base_fit["parameters"]},
-            "gap": gap0.to_json(), "overdispersion": c_hat,
+            "base_point": state["rebased"], "gap": gap0.to_json(), "overdispersion": c_hat,
             "localization": located[FIT] + located[HELDOUT] + modes,
             "ranking": ranking, "verdict": verdict(gap0, ranking), "refit_rule": rule,
             "residual_map": {"frf": {"records": rmap["frf"][0],
@@ -279,6 +284,26 @@ def _step(cfg, data, names: list, rule: str, out: Path | None, resume: bool, pro
             "seconds_by_step": dict(seconds),
             "refit_values": {e: r["values"] for e, r in done.items()},
             "refit_gaps": {e: r["gap"] for e, r in done.items()}}
+
+
+def base_at_point(fm, data, values: dict, stages: list, averages: int,
+                  settings: FitSettings, state: dict, progress) -> list:
+    """The :class:`~motorjax.diagnose.screen.BaseStage` of each of a fit's ``stages`` at
+    the diagnosis' base point, ``values`` moved to it: the running stage re-minimised on
+    the diagnosis' features first (:func:`motorjax.diagnose.attribute.rebased`; its
+    record kept in ``state["rebased"]``, taken from there on a resume), then the others
+    at the moved values."""
+    running = [st for st in stages if st["stage"] == RUNNING.name and st["free"]]
+    moved = {}
+    if running and state.get("rebased") is None:
+        moved[RUNNING.name], state["rebased"] = rebased(fm, data, values, running[0], averages,
+                                                        settings, REFIT_ITERATIONS, progress)
+    values.update((state.get("rebased") or {}).get("values", {}))
+    state.setdefault("rebased", None)
+    rest = base_stages(fm, data, values, [st for st in stages if st["stage"] not in moved],
+                       averages)
+    by_name = {b.name: b for b in rest} | moved
+    return [by_name[st["stage"]] for st in stages]
 
 
 def base_point(cfg, base_fit: dict) -> tuple:

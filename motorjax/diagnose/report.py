@@ -105,6 +105,12 @@ def markdown(d: dict) -> str:
              f"Verdict: **{d['verdict']}**", "", summary(d), "",
              f"Model class: effects {d['model_class'] or 'none'}; base fit converged: "
              f"{d['base_fit']['converged']}. Candidates: {', '.join(d['candidates'])}.", ""]
+    moved = d.get("base_point")
+    if moved:
+        lines += [f"Base point: the {moved['stage']} stage re-minimised on the diagnosis' "
+                  f"features (the defect lines added), cost {moved['cost_at_fit']:.6g} → "
+                  f"{moved['cost']:.6g} in {moved['iterations']} iterations; the candidates "
+                  "are judged against it.", ""]
     for role, title in (("fit", "Fit records"), ("heldout", "Held-out records")):
         feats = [f for f in d["localization"] if f["role"] == role and f["share"] is not None]
         lines += [f"## Where the gap lies: {title.lower()} (share of ½‖r‖²)", "",

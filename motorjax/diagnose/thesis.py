@@ -298,7 +298,7 @@ def _levels_db(residual) -> list[float]:
 def _sidebands_at(fm, values: dict, name: str, value: float):
     """(residual, spacing [Hz]) of the sideband feature with ``name`` at ``value``."""
     vals = {**values, name: value}
-    spacing = float(model_spacing_hz(fm.motor_at(jvals(vals)).bearings[1], RPM / 60.0))
+    spacing = float(model_spacing_hz(fm.motor_at(jvals(vals)).bearings[fm.cfg.monitored_index], RPM / 60.0))
     r = _sideband_residual(fm, vals, (name,), spacing)
     return r, spacing
 
@@ -359,7 +359,7 @@ def diagnose_running(cfg, *, candidates=tuple(RUNNING_CANDIDATES), progress=prin
     in its amplitude (module docstring)."""
     fm = FitModel.from_config(cfg)
     values = config_values(cfg)
-    base_spacing = float(model_spacing_hz(fm.motor_at(jvals(values)).bearings[1], RPM / 60.0))
+    base_spacing = float(model_spacing_hz(fm.motor_at(jvals(values)).bearings[fm.cfg.monitored_index], RPM / 60.0))
     base = _sideband_residual(fm, values, (), base_spacing)(jnp.zeros(0))
     progress(f"running: the model's sidebands at {_fmt(_levels_db(base))} dB re carrier")
     return {"rpm": RPM, "target_db": SIDEBAND_TARGET_DB, "sigma_db": SIDEBAND_SIGMA_DB,

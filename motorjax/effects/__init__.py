@@ -87,7 +87,7 @@ def effects_from_table(table, file: str) -> dict:
 def with_effect(cfg, name: str, **params):
     """A copy of config ``cfg`` with effect ``name`` switched on (null values where not
     given; an effect already on keeps its other values). A new effect that sits at one
-    bearing or node takes the config's own where not given: its last ``[[bearings]]``
+    bearing or node takes the config's own where not given: its ``measurement.monitored_bearing``
     (the Atlas' KT) and its first ``[[sensors]]`` node."""
     where = cfg.source or "<with_effect>"
     if name in cfg.effects:
@@ -96,7 +96,7 @@ def with_effect(cfg, name: str, **params):
         cls = effect_class(name, where)
         fields = {f.name: f.default for f in dataclasses.fields(cls)}
         if fields.get("bearing", BOTH) != BOTH:
-            params.setdefault("bearing", cfg.bearings[-1].name)
+            params.setdefault("bearing", cfg.measurement.monitored_bearing)
         if "node" in fields:
             params.setdefault("node", cfg.sensors[0].name)
         base = cls()

@@ -499,7 +499,7 @@ def model_features_at(fm: FitModel, values: dict, targets: list) -> list:
     y0 = jax.lax.stop_gradient(static_equilibrium(motor))
     res = steady_state(motor, targets[0].rpm, y0=y0)
     shaft = targets[0].rpm / 60.0
-    spacing = model_spacing_hz(motor.bearings[1], shaft)
+    spacing = model_spacing_hz(motor.bearings[fm.cfg.monitored_index], shaft)
     out = []
     for t in targets:
         f = freq[:t.n_freq]

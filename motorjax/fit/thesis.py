@@ -103,7 +103,7 @@ def _fit_running(cfg, ss, progress) -> dict:
         n = res.acceleration.shape[-1]
         freq = np.fft.rfftfreq(n, 1.0 / motor.settings.sample_hz)[:res.amplitude.shape[-1]]
         one_x = 10 * jnp.log10(line_power(freq, res.amplitude, rpm / 60.0))
-        return one_x, model_spacing_hz(motor.bearings[1], shaft)
+        return one_x, model_spacing_hz(motor.bearings[fm.cfg.monitored_index], shaft)
 
     def residual(u):
         one_x, spacing = features(u)
