@@ -3,7 +3,7 @@ importing a library module changes nothing outside Python.
 
 The layers, lowest first (a module may import from its own layer and those below):
 schema/CLI plumbing and the least-squares solver → config (with its part tables) → physics (bearing, flexbody, rotor, excitation, em_orders,
-signal, io, plots, coupling, effects, parameters) → motor → simulate/assemble → fit →
+signal, envelope, io, plots, coupling, effects, parameters) → motor → simulate/assemble → fit →
 diagnose → entry points (the loader, the rig, the sweep, the faults, every ``__main__`` and the
 flexbody build and calibrate commands, the package itself).
 """
@@ -19,8 +19,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "motorjax"
 LAYERS = (
     ("errors", "schema", "cli", "least_squares"),
     ("config", "part_config"),
-    ("bearing", "flexbody", "rotor", "excitation", "em_orders", "signal", "io", "plots",
-     "coupling", "effects", "parameters"),
+    ("bearing", "flexbody", "rotor", "excitation", "em_orders", "signal", "envelope", "io",
+     "plots", "coupling", "effects", "parameters"),
     ("motor",),
     ("simulate", "assemble"),
     ("fit",),

@@ -7,6 +7,7 @@ reduced frame (data/cwru_housing/frame.npz, made by the first two commands of
 configs/cwru/cwru.toml's header)."""
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -156,6 +157,11 @@ def _run(*args, timeout=1200):
     return run
 
 
+LONG = pytest.mark.skipif(not os.environ.get("MOTORJAX_LONG"), reason=(
+    "the fit and diagnosis commands take 7 of the suite's minutes in CI (427 s in the "
+    "fresh-clone run of 2026-12-24, which went to 26:19 with them); MOTORJAX_LONG=1 "
+    "runs them"))
+
 SHORT = "[simulation]\nsettle_s = 0.1\nramp_s = 0.1\nrecord_s = 0.5\n"
 """The chain at test size: 0.5-s records (a 2 Hz grid) after a 0.1-s ramp and 0.1 s of
 settling, the model with 12 elastic modes and the truth with 30; the configs' own sizes
@@ -198,6 +204,7 @@ def fitted(chain):
 
 
 @pytest.mark.slow
+@LONG
 def test_the_fit_recovers_the_frame_and_shows_the_running_gap(fitted, chain):
     """The frame's moduli within 3 of their reported std of the truth's (a 99.7 %
     interval; the truth has 30 modes against 12, 20 % damping scatter and a stack
@@ -234,6 +241,7 @@ def diagnosed(fitted, chain):
 
 
 @pytest.mark.slow
+@LONG
 def test_the_diagnosis_places_the_gap_at_the_defect_lines(diagnosed):
     """The gap is real (no verdict "none"), and the drive-end bearing's defect lines are
     among its features: the truth's outer-race bump puts lines at k·BPFO that the
@@ -252,6 +260,7 @@ def test_the_diagnosis_places_the_gap_at_the_defect_lines(diagnosed):
 
 
 @pytest.mark.slow
+@LONG
 @pytest.mark.xfail(strict=True, reason=(
     "the running cost along the defect's depth is rugged at the base point (+67 at 20 nm, "
     "-18 at 40 nm, +1008 at 0.2 um, -1950 at the truth's 2 um): its slope at the null "

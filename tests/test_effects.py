@@ -10,6 +10,7 @@ import motorjax as mj
 import motorjax.signal
 from motorjax import ConfigError
 from motorjax.effects import EFFECTS, NAMES, EffectContext
+from motorjax.fit.features import LINE_HALF_WIDTH_HZ
 from motorjax.flexbody.housing import fe_housing, load_part
 from motorjax.flexbody.modal import add_point_mass
 from motorjax.signal import order_amplitudes, to_db
@@ -112,6 +113,63 @@ def test_outer_race_defect_line_sits_at_bpfo_and_grows_with_depth(cfg):
         levels.append(float(to_db(mj.signal.amplitude_at(res.acceleration, res.sample_hz,
                                                          jnp.array([bpfo])))[0]))
     assert levels[0] < levels[1] < levels[2]
+
+
+def _kt_rates(model, rpm):
+    """(f_r, FTF, BPFI, BSF) [Hz] of the KT bearing from its contact circles: FTF = f_r c,
+    BPFI = N f_r (1 − c) (Eqs. 2.8–2.12), BSF = (f_r − FTF) r_i / r_b (rolling without
+    slip), c = r_i/(r_i + r_o) the cage ratio."""
+    kt = model.bearings[1]
+    circles = kt.circles()
+    f_r = rpm / 60.0
+    c = float(circles.cage_ratio)
+    spin = float(circles.inner_radius / (0.5 * circles.effective_ball_diameter))
+    return f_r, f_r * c, kt.n_balls * f_r * (1 - c), f_r * (1 - c) * spin
+
+
+def _line_levels(cfg, effect, depths, lines_of):
+    """Per depth, (the peak frequency near each line [Hz] or None at depth 0, the level at
+    each line [dB]) of the 10000 RPM steady state with ``effect`` at that depth; the
+    lines from ``lines_of(model)``."""
+    out = []
+    for depth in depths:
+        model = mj.motor_from_config(mj.with_effect(cfg, effect, depth_m=depth))
+        res = mj.steady_state(model, 10000.0, record_s=0.5)       # 2 Hz lines
+        lines = lines_of(model)
+        f, a = np.asarray(res.freq_hz), np.asarray(res.amplitude_db)
+        peaks = [mj.signal.peak_frequency(f, a, 0.99 * c, 1.01 * c)[0] for c in lines] \
+            if depth > 0 else None
+        levels = np.asarray(to_db(mj.signal.amplitude_at(res.acceleration, res.sample_hz,
+                                                         jnp.asarray(lines))))
+        out.append((lines, peaks, levels))
+    return out
+
+
+@pytest.mark.slow
+def test_inner_race_defect_lines_sit_at_bpfi_and_its_shaft_sidebands(cfg):
+    """The bump turning with the shaft: a line at BPFI and, the load zone modulating it
+    once a revolution, at BPFI ± f_r (McFadden & Smith 1984), each within the ±2.5 Hz
+    window a line's level is read in (motorjax.fit.features) and rising with the depth
+    over the round bearing's level."""
+    def lines(model):
+        f_r, _, bpfi, _ = _kt_rates(model, 10000.0)
+        return [bpfi, bpfi - f_r, bpfi + f_r]
+    (_, _, l0), (c, peaks, l1) = _line_levels(cfg, "inner_race_defect", (0.0, 2e-6), lines)
+    np.testing.assert_allclose(peaks, c, rtol=0, atol=LINE_HALF_WIDTH_HZ)
+    assert np.all(l1 > l0)
+
+
+@pytest.mark.slow
+def test_ball_defect_lines_sit_at_twice_the_ball_spin_and_its_cage_sidebands(cfg):
+    """A bump on one ball meets both races once a spin: a line at 2·BSF and, the ball
+    carried round by the cage through the load zone, at 2·BSF ± FTF (Randall & Antoni
+    2011), each within the ±2.5 Hz line window and rising with the depth."""
+    def lines(model):
+        _, ftf, _, bsf = _kt_rates(model, 10000.0)
+        return [2 * bsf, 2 * bsf - ftf, 2 * bsf + ftf]
+    (_, _, l0), (c, peaks, l1) = _line_levels(cfg, "ball_defect", (0.0, 2e-6), lines)
+    np.testing.assert_allclose(peaks, c, rtol=0, atol=LINE_HALF_WIDTH_HZ)
+    assert np.all(l1 > l0)
 
 
 def test_sensor_mass_lowers_the_modes_as_rayleighs_quotient_predicts(cfg):

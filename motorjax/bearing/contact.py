@@ -96,19 +96,26 @@ def ball_contact_force(deflection, rate, stiffness, damping_time, width):
 
 
 class RaceProfile(eqx.Module):
-    """Departures of the raceways from round [m], added to each ball's deflection.
+    """Departures of the raceways and balls from round [m], added to each ball's
+    deflection.
 
     Outer race (fixed in the housing), at ball angle θ_j:
 
-        d · exp((cos(θ_j − θ_d) − 1)/w²)  +  a_o cos(n_o θ_j + φ_o)
+        d_o · b(θ_j − θ_o, w_o)  +  a_o cos(n_o θ_j + φ_o),
 
-    a localized bump of depth d and angular half-width ≈ w at θ_d (the thesis'
-    0.001/0.002 mm bump on the outer contact circle), and waviness with n_o waves.
-    Inner race (turning with the shaft angle ψ): a_i cos(n_i (θ_j − ψ) + φ_i).
-    A positive value raises the contact interference. The von Mises-shaped bump is
-    smooth and periodic, so gradients stay finite at any angle. Used by the
-    ``outer_race_defect`` and ``race_waviness`` effects; all amplitudes zero is the
-    round bearing exactly.
+    a localized bump of depth d_o and angular half-width ≈ w_o at θ_o (the thesis'
+    0.001/0.002 mm bump on the outer contact circle), b(x, w) = exp((cos x − 1)/w²), and
+    waviness with n_o waves. Inner race (turning with the shaft angle ψ):
+
+        d_i · b(θ_j − ψ − θ_i, w_i)  +  a_i cos(n_i (θ_j − ψ) + φ_i),
+
+    a bump at θ_i on the ring, which passes each ball at BPFI and the load zone once a
+    revolution. Ball 0, spinning by φ = s (ψ − θ_cage) relative to the cage (s = r_i/r_b,
+    rolling without slip on the inner contact circle), with a bump at its spin angle
+    0: d_b [b(φ, w_b) + b(φ − π, w_b)], which meets the inner race and, half a spin later,
+    the outer race: twice the ball-spin frequency. A positive value raises the contact
+    interference. The von Mises-shaped bumps are smooth and periodic, so gradients stay
+    finite at any angle. Every amplitude zero is the round bearing exactly.
     """
 
     defect_depth: jax.Array
@@ -118,21 +125,38 @@ class RaceProfile(eqx.Module):
     outer_phase: jax.Array
     inner_amplitude: jax.Array
     inner_phase: jax.Array
+    inner_defect_depth: jax.Array
+    inner_defect_angle: jax.Array
+    inner_defect_width: jax.Array
+    ball_defect_depth: jax.Array
+    ball_defect_width: jax.Array
+    spin_ratio: jax.Array
     outer_waves: int = eqx.field(static=True, default=1)
     inner_waves: int = eqx.field(static=True, default=1)
 
-    def __call__(self, theta, shaft_angle):
-        bump = jnp.exp((jnp.cos(theta - self.defect_angle) - 1.0) / self.defect_width**2)
-        return (self.defect_depth * bump
+    def __call__(self, theta, shaft_angle, cage_angle):
+        spin = self.spin_ratio * (shaft_angle - cage_angle)
+        ball0 = (np.arange(theta.shape[-1]) == 0).astype(np.float64)
+        return (self.defect_depth * bump(theta - self.defect_angle, self.defect_width)
                 + self.outer_amplitude * jnp.cos(self.outer_waves * theta + self.outer_phase)
                 + self.inner_amplitude * jnp.cos(self.inner_waves * (theta - shaft_angle)
-                                                 + self.inner_phase))
+                                                 + self.inner_phase)
+                + self.inner_defect_depth * bump(theta - shaft_angle - self.inner_defect_angle,
+                                                 self.inner_defect_width)
+                + self.ball_defect_depth * ball0 * (bump(spin, self.ball_defect_width)
+                                                    + bump(spin - jnp.pi,
+                                                           self.ball_defect_width)))
+
+
+def bump(x, width):
+    """exp((cos x − 1)/w²): 1 at x = 0, a half-width of about w, periodic in x."""
+    return jnp.exp((jnp.cos(x) - 1.0) / width**2)
 
 
 def round_races(outer_waves: int = 1, inner_waves: int = 1) -> RaceProfile:
     """A :class:`RaceProfile` with every amplitude zero (round races)."""
-    z = jnp.zeros((), dtype=jnp.float64)
-    return RaceProfile(z, z, jnp.ones((), dtype=jnp.float64), z, z, z, z, outer_waves,
+    z, one = jnp.zeros((), dtype=jnp.float64), jnp.ones((), dtype=jnp.float64)
+    return RaceProfile(z, z, one, z, z, z, z, z, z, one, z, one, one, outer_waves,
                        inner_waves)
 
 
@@ -217,7 +241,7 @@ class HertzBearing(AbstractBearing):
         defl = cos_a * (delta[0] * cos_t + delta[1] * sin_t) - clearance
         if self.races is not None:
             defl = defl + self.races(self.ball_angles(cage_angle),
-                                     cage_angle / self.cage_ratio())
+                                     cage_angle / self.cage_ratio(), cage_angle)
         rate = cos_a * (delta_rate[0] * cos_t + delta_rate[1] * sin_t)
         q = ball_contact_force(defl, rate, self.stiffness, self.damping_time, self.width)
         return -cos_a * jnp.stack([jnp.sum(q * cos_t), jnp.sum(q * sin_t)])

@@ -16,10 +16,12 @@ module                            role
 ``lamination_damping``            friction damping of the stator's axial modes (structural)
 ``contact_angle``                 contact angle and clearance of the contact circles
 ``outer_race_defect``             localized bump on an outer race
+``inner_race_defect``             localized bump on an inner race, turning with the shaft
+``ball_defect``                   localized bump on a ball, meeting both races per spin
 ``race_waviness``                 distributed waviness of a race
 ``misalignment``                  1X/2X/3X force pair at a bearing
 ``rotor_em_forces``               EM reaction on the rotor, unbalanced magnetic pull
-``races``                         race profiles shared by the two race effects
+``races``                         race profiles shared by the race and ball effects
 ================================  ===================================================
 
 Effects are applied in the order of :data:`NAMES`: those that rebuild the housing
@@ -31,11 +33,13 @@ from __future__ import annotations
 
 import dataclasses
 
+from motorjax.effects.ball_defect import BallDefect
 from motorjax.effects.base import BOTH, AbstractEffect, EffectContext, bearing_index, is_null, \
     numeric_fields
 from motorjax.effects.contact_angle import ContactAngle
 from motorjax.effects.joint_compliance import JointCompliance, soften_joints
 from motorjax.effects.lamination_damping import LaminationDamping, damp_axial_modes
+from motorjax.effects.inner_race_defect import InnerRaceDefect
 from motorjax.effects.misalignment import Misalignment
 from motorjax.effects.outer_race_defect import OuterRaceDefect
 from motorjax.effects.race_waviness import RaceWaviness
@@ -47,7 +51,7 @@ from motorjax.schema import ConfigError, build, validate
 
 EFFECTS: dict[str, type[AbstractEffect]] = {cls.name: cls for cls in (
     JointCompliance, SensorMass, LaminationDamping, ContactAngle, OuterRaceDefect,
-    RaceWaviness, Misalignment, RotorEMForces)}
+    InnerRaceDefect, BallDefect, RaceWaviness, Misalignment, RotorEMForces)}
 """The registry: effect name → class, in the order effects are applied."""
 
 NAMES = tuple(EFFECTS)

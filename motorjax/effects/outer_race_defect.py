@@ -21,7 +21,7 @@ from typing import ClassVar
 import equinox as eqx
 
 from motorjax.effects.base import AbstractEffect
-from motorjax.effects.races import with_races
+from motorjax.effects.races import add_bump, with_races
 from motorjax.schema import spec
 
 
@@ -41,8 +41,7 @@ class OuterRaceDefect(AbstractEffect):
         if self.is_null():
             return model
 
-        def update(r):
-            return eqx.tree_at(lambda x: (x.defect_depth, x.defect_angle, x.defect_width), r,
-                               (r.defect_depth + self.depth_m, r.defect_angle * 0 + self.angle_rad,
-                                r.defect_width * 0 + self.width_rad))
+        def update(r, _bearing):
+            return add_bump(r, ("defect_depth", "defect_angle", "defect_width"),
+                            self.depth_m, self.angle_rad, self.width_rad)
         return with_races(model, self.bearing, update, ctx, self.name)

@@ -39,7 +39,7 @@ class RaceWaviness(AbstractEffect):
             return model
         prefix = self.race
 
-        def update(r):
+        def update(r, _bearing):
             return eqx.tree_at(lambda x: (getattr(x, f"{prefix}_amplitude"),
                                           getattr(x, f"{prefix}_phase")), r,
                                (getattr(r, f"{prefix}_amplitude") + self.amplitude_m,

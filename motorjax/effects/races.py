@@ -1,4 +1,5 @@
-"""Shared by ``outer_race_defect`` and ``race_waviness``: give the chosen bearings a
+"""Shared by the race and ball effects (``outer_race_defect``, ``inner_race_defect``,
+``ball_defect``, ``race_waviness``): give the chosen bearings a
 :class:`~motorjax.bearing.contact.RaceProfile` (both bearings get one, zero where the
 effect does not act, so that they stay one vmapped batch)."""
 
@@ -14,8 +15,9 @@ from motorjax.schema import ConfigError
 
 
 def with_races(model, which: str, update, ctx, effect: str, **waves):
-    """Apply ``update(profile) -> profile`` to the race profiles of bearings ``which``;
-    ``waves`` (outer_waves / inner_waves) sets the waviness orders on both bearings."""
+    """Apply ``update(profile, bearing) -> profile`` to the race profiles of bearings
+    ``which``; ``waves`` (outer_waves / inner_waves) sets the waviness orders on both
+    bearings."""
     bearings = list(model.bearings)
     for i, b in enumerate(bearings):
         if not isinstance(b, HertzBearing):
@@ -23,6 +25,16 @@ def with_races(model, which: str, update, ctx, effect: str, **waves):
                               "(bearing.model = \"hertz\")")
         profile = dataclasses.replace(b.races or round_races(), **waves)
         if i in bearing_index(which, model.bearing_names):
-            profile = update(profile)
+            profile = update(profile, b)
         bearings[i] = eqx.tree_at(lambda x: x.races, b, profile, is_leaf=lambda x: x is None)
     return eqx.tree_at(lambda m: m.bearings, model, tuple(bearings))
+
+
+def add_bump(profile, fields: tuple[str, str, str], depth, angle, width):
+    """``profile`` with ``depth`` added to its bump's depth field and the bump's angle and
+    width set: ``fields`` names the (depth, angle, width) fields of one bump (the outer
+    race's or the inner race's, :class:`~motorjax.bearing.contact.RaceProfile`)."""
+    def get(x):
+        return tuple(getattr(x, f) for f in fields)
+    d, a, w = get(profile)
+    return eqx.tree_at(get, profile, (d + depth, a * 0 + angle, w * 0 + width))

@@ -113,6 +113,19 @@ def sensor_axis(cfg, sensor, position) -> str:
     return "xyz"[axis]
 
 
+def sensor_channel(cfg, name: str) -> tuple[int, tuple, str]:
+    """(UFF node number, position [m], global axis) of the config's sensor ``name``, in
+    the numbering of the rig's sets: the housing's nodes in order, from 1."""
+    sensors = {s.name: s for s in cfg.sensors}
+    if name not in sensors:
+        raise InputError(f"{cfg.source}: no sensor {name!r}; the config's [[sensors]]: "
+                         f"{list(sensors)}")
+    names = list(motor_from_config(cfg).housing.node_names)
+    position = _housing_positions(cfg)[names.index(name)]
+    return (names.index(name) + 1, tuple(float(v) for v in position),
+            sensor_axis(cfg, sensors[name], position))
+
+
 def hammer_tests(cfg, positions: dict) -> tuple:
     """The hammer tests of ``cfg``'s structures: the Atlas' thesis campaign
     (:data:`HAMMER_TESTS`), or for a mesh housing, with its sensors s_0, s_1, …: each
