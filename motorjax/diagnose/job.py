@@ -55,8 +55,8 @@
    for Digital Computers, 1960). The verdict is the first step's, the largest cause;
    ``selected`` lists every effect added, in order, and the ranking starts with them.
 
-The state is saved after the base fit, the screens, each profile and each refit
-(``OUT/.diagnose_state.json``, atomically; step k ≥ 2 in ``OUT/step_k``):
+The state is saved after the base fit, the base point, the screens, each profile and
+each refit (``OUT/.diagnose_state.json``, atomically; step k ≥ 2 in ``OUT/step_k``):
 ``resume=True`` continues from it. It keeps the seconds each of them took
 (``seconds_by_step``: ``base``, ``base_point``, ``screen:EFFECT+EFFECT+…`` (the
 candidates screened together), ``profile:EFFECT``,
@@ -75,9 +75,9 @@ from pathlib import Path
 import numpy as np
 
 from motorjax.cli import atomic_write_bytes
-from motorjax.diagnose.attribute import EVIDENCE, Gap, at_noise_level, rebased, \
+from motorjax.diagnose.attribute import EVIDENCE, Gap, at_noise_level, \
     common_overdispersion, delta_qbic, explains_heldout, fitting_stage, gap_of, \
-    heldout_shrink, refit, verdict
+    heldout_shrink, rebased, refit, verdict
 from motorjax.diagnose.gap import blocks
 from motorjax.diagnose.localize import localize, mode_features, residual_map
 from motorjax.diagnose.profile import PROFILE_LEVEL, profile
