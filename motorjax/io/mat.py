@@ -119,4 +119,4 @@ def add_records(folder, records: list[Record], nodes: dict, *, name: str,
         raise MeasurementError(f"{folder}: node numbers {numbers} repeat")
     new = dataclasses.replace(old, records=old.records + tuple(records), nodes=merged)
     write_set(folder, new, file_of=lambda r: "time_motor.uff")
-    return read_set(folder)
+    return new
