@@ -258,7 +258,10 @@ class MeasurementConfig:
     the hammer tests' band (the Atlas': 0–3200 Hz, Section 3.1), and the monitored
     bearing: the [[bearings]] position whose defect lines the diagnosis searches the
     spectra at and whose BPFO alias sets the 2X sideband spacing (the Atlas' KT, the
-    thesis' Eq. 2.10 and Fig. 5.4)."""
+    thesis' Eq. 2.10 and Fig. 5.4). ``running_records`` says whether the running fit
+    compares the set's motor spectra or its motor time records (with their envelope
+    from ``envelope_min_hz`` up, and the healthy record's ``background_file``:
+    :mod:`motorjax.fit.running_records`)."""
 
     rpm: float = field(metadata=spec(1.0, 1e6, doc="the fitted steady state [RPM]"))
     monitored_bearing: str = field(metadata=spec(doc="a [[bearings]] name"))
@@ -267,6 +270,12 @@ class MeasurementConfig:
     heldout_rpm: tuple = ()
     runup_rpm: tuple = ()          # (start, stop, step) [RPM]; () : no run-up
     resonance_bands_hz: tuple = ()  # ((lo, hi), ...) [Hz]: band levels the running fit compares
+    running_records: str = field(default="spectrum", metadata=spec(
+        choices=("spectrum", "time"), doc="what the running fit compares: the set's motor "
+        "spectra, or its motor time records (their spectra and envelope spectra)"))
+    envelope_min_hz: float = field(default=0.0, metadata=spec(
+        0.0, 1e6, doc="time records: the envelope band's lowest edge [Hz] (> 0 required)"))
+    background_file: str = ""      # time records: the healthy record's background (fit --background)
 
     @property
     def runup_speeds(self) -> tuple[float, ...]:
@@ -303,6 +312,10 @@ def measurement_from_table(value, file: str) -> MeasurementConfig:
             and 0 < b[0] < b[1] for b in bands):
         raise ConfigError(f"{file}: key 'measurement.resonance_bands_hz' must be an array of "
                           f"[lo, hi] pairs [Hz], 0 < lo < hi; got {bands!r}")
+    if cfg.running_records == "time" and not cfg.envelope_min_hz > 0:
+        raise ConfigError(f"{file}: key 'measurement.envelope_min_hz' must be > 0 [Hz] when "
+                          "measurement.running_records = \"time\": the envelope band starts "
+                          "there, above the shaft orders")
     return dataclasses.replace(cfg, heldout_rpm=speeds("heldout_rpm"), runup_rpm=runup,
                                resonance_bands_hz=tuple((float(a), float(b)) for a, b in bands))
 
@@ -384,6 +397,10 @@ class MotorConfig:
     # candidate effects switched on: name → its parameter dataclass (motorjax.effects);
     # absent = off. TOML: [effects.outer_race_defect] depth_m = 2e-6
     effects: dict = field(default_factory=dict)
+    # the diagnosis' candidates as it adds them: name → the effect at its null with the
+    # other fields set (motorjax.effects.candidates_from_table). TOML:
+    # [candidates.outer_race_defect] width_rad = 0.0076
+    candidates: dict = field(default_factory=dict)
     # the updating job's settings (motorjax.fit.settings.FitSettings); None: defaults
     fit: Any = None
     source: str = ""

@@ -27,15 +27,24 @@ signal's squared magnitude |x_a|², its mean removed, and its one-sided amplitud
 spectrum (Randall & Antoni 2011, Sec. 3.2: the squared envelope, whose spectrum has no
 spurious components from the square root).
 
-These are pure functions of arrays: numpy here, for the measured records; the model's
-envelope is the same arithmetic in ``jax.numpy``.
+**The envelope power spectrum** compared by the running fit
+(:func:`envelope_power_spectrum`): the same squared envelope of a Hann-windowed record
+(:func:`motorjax.signal.hann`), so that the model's single record and the segments of a
+long measured one have the same leakage. For e(t) = w(t)² P (1 + m cos Ωt) the line at
+Ω has amplitude P m/2 · Σw²/n, so the line's power is (2 |E(Ω)| / Σw²)² = (P m)²
+[(m/s²)⁴]; a measured record's is averaged over its segments
+(:func:`mean_envelope_power`). Written in ``jax.numpy``: the model's envelope is
+differentiated through it.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import jax.numpy as jnp
 import numpy as np
+
+from motorjax.signal import hann
 
 
 @dataclass(frozen=True)
@@ -74,20 +83,24 @@ def kurtogram(x, sample_hz: float, levels=range(4, 11)) -> dict[int, tuple]:
     return {2 ** k: spectral_kurtosis(x, sample_hz, 2 ** k) for k in levels}
 
 
-def best_band(x, sample_hz: float, *, min_hz: float, levels=range(4, 11)) -> Band:
+def best_band(x, sample_hz: float, *, min_hz: float, max_hz: float | None = None,
+              levels=range(4, 11)) -> Band:
     """The kurtogram's band (module docstring): the (f, N_w) of the largest SK with the
-    whole band [f − Δf, f + Δf], Δf = f_s/N_w, above ``min_hz`` and below Nyquist."""
+    whole band [f − Δf, f + Δf], Δf = f_s/N_w, above ``min_hz`` and below ``max_hz``
+    (default: Nyquist; the running fit's, the model's band)."""
+    top = sample_hz / 2 if max_hz is None else min(max_hz, sample_hz / 2)
     best = None
     for window, (f, sk) in kurtogram(x, sample_hz, levels).items():
         df = sample_hz / window
-        ok = (f - df >= min_hz) & (f + df <= sample_hz / 2)
+        ok = (f - df >= min_hz) & (f + df <= top)
         if not ok.any():
             continue
         i = int(np.argmax(np.where(ok, sk, -np.inf)))
         if best is None or sk[i] > best.kurtosis:
             best = Band(float(f[i]), float(df), window, float(sk[i]))
     if best is None:
-        raise ValueError(f"no kurtogram band lies above {min_hz} Hz at {sample_hz} Hz sampling")
+        raise ValueError(f"no kurtogram band lies within {min_hz}-{top} Hz at {sample_hz} Hz "
+                         "sampling")
     return best
 
 
@@ -105,3 +118,29 @@ def squared_envelope_spectrum(x, sample_hz: float, band: tuple[float, float]):
     amp = np.abs(np.fft.rfft(env)) / n
     amp[1:] *= 2.0
     return np.fft.rfftfreq(n, 1.0 / sample_hz), amp
+
+
+def envelope_power_spectrum(x, sample_hz: float, band: tuple[float, float]):
+    """(frequencies [Hz], line power [(m/s²)⁴ for x in m/s²]) of the squared envelope of
+    the Hann-windowed ``x`` (last axis: time) in ``band`` [Hz] (module docstring):
+    (2 |FFT(e − ē)| / Σw²)² with e = |analytic(w x, band)|²."""
+    n = x.shape[-1]
+    w = hann(n)
+    f = np.fft.fftfreq(n, 1.0 / sample_hz)
+    keep = jnp.asarray((f >= band[0]) & (f <= band[1]))
+    analytic = jnp.fft.ifft(jnp.where(keep, 2.0 * jnp.fft.fft(x * w, axis=-1), 0.0), axis=-1)
+    env = jnp.abs(analytic) ** 2
+    env = env - jnp.mean(env, axis=-1, keepdims=True)
+    power = (2.0 * jnp.abs(jnp.fft.rfft(env, axis=-1)) / jnp.sum(w ** 2)) ** 2
+    return np.fft.rfftfreq(n, 1.0 / sample_hz), power
+
+
+def mean_envelope_power(x, sample_hz: float, band: tuple[float, float], n: int):
+    """:func:`envelope_power_spectrum` averaged over the consecutive ``n``-sample segments
+    of a long record (the remainder dropped): its estimate on a segment's grid."""
+    x = np.asarray(x, dtype=float)
+    k = x.size // n
+    if k < 1:
+        raise ValueError(f"a record of {x.size} samples is shorter than one {n}-sample segment")
+    f, p = envelope_power_spectrum(jnp.asarray(x[:k * n].reshape(k, n)), sample_hz, band)
+    return f, np.asarray(p).mean(axis=0)

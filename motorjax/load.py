@@ -17,7 +17,7 @@ from pathlib import Path
 
 from motorjax.assemble import motor_from_config
 from motorjax.config import MotorConfig, default_config_path, motor_config
-from motorjax.effects import effects_from_table
+from motorjax.effects import candidates_from_table, effects_from_table
 from motorjax.fit.settings import fit_settings_from_table
 from motorjax.motor import MotorModel
 from motorjax.effects.base import BOTH
@@ -34,7 +34,8 @@ def load_config(path: str | Path) -> MotorConfig:
     table = read_toml(path)
     _register_mesh_moduli(table, str(path))
     cfg = motor_config(table, str(path),
-                       {"effects": effects_from_table, "fit": fit_settings_from_table})
+                       {"effects": effects_from_table, "candidates": candidates_from_table,
+                        "fit": fit_settings_from_table})
     _check_fit_names(cfg, str(path))
     _check_effect_bearings(cfg, str(path))
     return cfg

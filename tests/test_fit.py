@@ -15,11 +15,12 @@ from motorjax import ConfigError, load_config
 from motorjax.fit import PARAMETERS, FitError, FitSettings, fit
 from motorjax.fit.__main__ import main as fit_main
 from motorjax.fit.features import measured_spacing_hz
-from motorjax.fit.job import (RUNNING_RPM, SPACING_SIGMA_HZ, RunningTarget, fit_spectra,
+from motorjax.fit.job import (RUNNING_RPM, SPACING_SIGMA_HZ, RunningTarget,
                               frf_pairs, model_features, spectrum_record, stages_to_run,
                               frf_stage_residual, running_residual, running_stage_residual)
 from motorjax.fit.model import FitModel
-from motorjax.io import read_set
+from motorjax.fit.running_records import raw_records
+from motorjax.io import FIT, read_set
 from motorjax.errors import InputError
 from motorjax.rig import RigSettings
 from motorjax.rig.acquisition import running_spectrum
@@ -282,8 +283,8 @@ def _with_fit_speeds(data, rpms):
 def test_the_running_stage_fits_every_spectrum_with_role_fit(cfg, data):
     """S1 alone on the shipped set; with 8500 RPM given role fit too, both (slowest
     first); with 8500 RPM alone, the running stage still runs on it."""
-    assert [r.rpm for r in fit_spectra(data)] == [10000.0]
-    assert [r.rpm for r in fit_spectra(_with_fit_speeds(data, (8500.0, 10000.0)))] == \
+    assert [r.rpm for r in raw_records(data, cfg, FIT)] == [10000.0]
+    assert [r.rpm for r in raw_records(_with_fit_speeds(data, (8500.0, 10000.0)), cfg, FIT)] == \
         [8500.0, 10000.0]
     only_8500 = _with_fit_speeds(data, (8500.0,))
     assert "running" in [stage.name for _, stage, _ in stages_to_run(cfg, cfg.fit, only_8500)]
@@ -296,7 +297,7 @@ def test_a_second_fitted_speed_adds_its_features_to_the_running_stage(fm, data):
     """With 8500 RPM given role fit, the running stage's residual is the 8500 RPM
     spectrum's features then S1's, each as fitted alone."""
     two = _with_fit_speeds(data, (8500.0, 10000.0))
-    targets = [RunningTarget.from_record(r) for r in fit_spectra(two)]
+    targets = [RunningTarget.from_record(r) for r in raw_records(two, fm.cfg, FIT)]
     values = fm.initial_values()
     names = ["unbalance_kg_m"]
     fixed = {k: jnp.asarray(v) for k, v in values.items() if k not in names}

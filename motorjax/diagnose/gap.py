@@ -9,7 +9,9 @@ The diagnosis works on the residuals the updating job minimises, one block per r
 * a spectrum record: each feature's level error over the 1 dB level weight (orders
   1X–19X, sidebands, resonance bands, the overall level, **and the bearing defect lines**
   k·BPFO, k·BPFI, k = 1–3, which the updating job does not fit but a defect would move),
-  and the sideband-spacing error.
+  and the sideband-spacing error; of a time record (``measurement.running_records =
+  "time"``, :mod:`motorjax.fit.running_records`) its spectrum's features and its
+  envelope lines, with no sideband spacing.
 
 So ½‖r‖² ≈ m/2 for a block whose model is right up to the noise (FRFs) or the level
 floor (spectra): the noise-level test of the updating job (:data:`motorjax.fit.job.NOISE_RATIO_LIMIT`).
@@ -26,11 +28,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from motorjax.fit.features import defect_lines_hz, informative_lines
-from motorjax.fit.job import LEVEL_SIGMA_DB, SPACING_SIGMA_HZ, RunningTarget, frf_pairs, \
-    frf_stage_residual, running_residual, stage_named
+from motorjax.fit.job import SPACING_SIGMA_HZ, frf_pairs, frf_stage_residual, \
+    running_residual, running_targets, stage_named
 from motorjax.fit.job import stage_residual as fit_stage_residual
 from motorjax.flexbody.housing import hammer_parts
-from motorjax.io import MOTOR, SPECTRUM
+from motorjax.io import MOTOR
+
 
 @dataclass(frozen=True)
 class Block:
@@ -58,11 +61,6 @@ def defect_lines(rec, fm) -> dict:
     return defect_lines_hz(fm.motor.bearings[fm.cfg.monitored_index], rec.rpm / 60.0)
 
 
-def running_target(rec, fm) -> RunningTarget:
-    """The measured features of a spectrum record, with the :func:`defect_lines`."""
-    return RunningTarget.from_record(rec, defect_lines(rec, fm), fm.features)
-
-
 def blocks(fm, data, values: dict, role: str, averages: int) -> list[Block]:
     """Every FRF and spectrum record of ``role`` as a :class:`Block` at ``values``."""
     out = []
@@ -75,15 +73,14 @@ def blocks(fm, data, values: dict, role: str, averages: int) -> list[Block]:
         err = 20 * np.log10(np.abs(h[band]) / np.abs(np.asarray(rec.data)[band]))
         out.append(Block(rec.id, role, "frf", rec.part, None, tuple(map(float, f[band])), r,
                          err))
-    for rec in data.records:
-        if rec.kind == SPECTRUM and rec.part == MOTOR and rec.role == role:
-            target = running_target(rec, fm)
-            r = np.asarray(running_residual(fm, target, [], values)(np.zeros(0)))
-            labels = target.residual_labels()
-            scale = np.asarray([SPACING_SIGMA_HZ if k.startswith("sideband spacing")
-                                else LEVEL_SIGMA_DB for k in labels])
-            out.append(Block(rec.id, role, "spectrum", MOTOR, rec.rpm, tuple(labels), r,
-                             r * scale, dict(target.lines_hz)))
+    for target in running_targets(fm, data, lambda rec: defect_lines(rec, fm), role):
+        r = np.asarray(running_residual(fm, target, [], values)(np.zeros(0)))
+        labels = target.residual_labels()
+        scale = np.asarray([SPACING_SIGMA_HZ if k.startswith("sideband spacing")
+                            else target.level_sigma_db for k in labels])
+        lines = dict(target.lines_hz) | (target.envelope.lines_hz if target.envelope else {})
+        out.append(Block(target.record_id, role, "spectrum", MOTOR, target.rpm,
+                         tuple(labels), r, r * scale, lines))
     return out
 
 

@@ -80,9 +80,9 @@ from motorjax.diagnose.attribute import EVIDENCE, Gap, at_noise_level, \
     heldout_shrink, rebased, refit, verdict
 from motorjax.diagnose.gap import blocks
 from motorjax.diagnose.localize import localize, mode_features, residual_map
-from motorjax.diagnose.profile import PROFILE_LEVEL, profile
+from motorjax.diagnose.profile import PROFILE_LEVEL, ladder_profile, profile
 from motorjax.diagnose.screen import Screen, base_stages, screen_all
-from motorjax.effects import NAMES, with_effect
+from motorjax.effects import EFFECTS, NAMES, with_effect
 from motorjax.fit.job import RUNNING, FitError, damping_from_json, fit, frf_pairs, stages
 from motorjax.fit.model import FitModel
 from motorjax.fit.settings import FitSettings
@@ -228,6 +228,15 @@ def _step(cfg, data, names: list, rule: str, out: Path | None, resume: bool, pro
             state["profiles"][s["effect"]] = profile(cfg, data, values, base,
                                                      Screen.from_json(s), averages,
                                                      damping).to_json()
+            seconds[f"profile:{s['effect']}"] = time.perf_counter() - t0
+            save()
+    for s in screens:
+        if EFFECTS[s["effect"]].ladder and s["effect"] not in state["profiles"]:
+            progress(f"profiling {s['effect']} on its ladder {EFFECTS[s['effect']].ladder}")
+            t0 = time.perf_counter()
+            state["profiles"][s["effect"]] = ladder_profile(cfg, data, values, base,
+                                                            s["effect"], averages,
+                                                            damping).to_json()
             seconds[f"profile:{s['effect']}"] = time.perf_counter() - t0
             save()
     profiles = {e: p for e, p in state["profiles"].items() if e in names}

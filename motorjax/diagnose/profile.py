@@ -32,6 +32,14 @@ rotor's EM forces at 100 µm eccentricity, D = −17 (−9). A search along each
 well as along the step (one sweep of a coordinate pattern search) finds no more in
 either case, so the profile goes along the step alone; the refit alone can tell those.
 
+**The ladder.** An effect whose signature's power grows as its field squared (a race or
+ball bump: the lines of its impacts) has a zero derivative at its null, so its screen
+scores 0 and its step is nowhere. Such an effect declares a ladder of values
+(``AbstractEffect.ladder``), and when its screen is not significant D is evaluated at
+each rung instead (:func:`ladder_profile`): the field at the rung, the others at their
+values. On the CWRU outer-race record 135 the outer-race bump screened 0 and reached
+its largest D at 2 µm.
+
 Cost: one residual per stage the effect acts on and per point, no Jacobian (a running
 candidate ≈ 2 s a point).
 """
@@ -44,6 +52,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from motorjax.diagnose.screen import candidate_residuals
+from motorjax.effects import EFFECTS
 
 PROFILE_LEVEL = 0.05      # a screen whose p-value is under this is profiled
 PROFILE_FACTOR = 3.0      # ratio between successive scales t
@@ -89,6 +98,19 @@ def largest_on_scale(decrease, t_max: float, factor: float = PROFILE_FACTOR,
     return seen
 
 
+def decrease_from(acting: list, theta0):
+    """θ ↦ D at θ (module docstring) over the ``acting`` [(stage, r_of)], against θ₀."""
+    r0 = [np.asarray(r_of(jnp.asarray(theta0))) for _, r_of in acting]
+
+    def decrease(theta):
+        total = 0.0
+        for (b, r_of), r_null in zip(acting, r0):
+            r = np.asarray(r_of(jnp.asarray(theta)))
+            total += (r_null @ r_null - r @ r) / max(1.0, float(r @ r) / b.dof)
+        return float(total) if np.isfinite(total) else -np.inf
+    return decrease
+
+
 def profile(cfg, data, values: dict, base: list, screened, averages: int,
             damping: dict | None = None) -> Profile:
     """D(t) along ``screened``'s step (a :class:`~motorjax.diagnose.screen.Screen`) at
@@ -100,18 +122,13 @@ def profile(cfg, data, values: dict, base: list, screened, averages: int,
     lo = np.asarray([min(p.lo, t0) for p, t0 in zip(specs, theta0)])
     hi = np.asarray([p.hi for p in specs])
     direction = step - theta0
-    r0 = [np.asarray(r_of(jnp.asarray(theta0))) for _, r_of in acting]
+    decrease_at = decrease_from(acting, theta0)
 
     def theta_at(t):
         return np.clip(theta0 + t * direction, lo, hi)
 
     def decrease(t):
-        theta = jnp.asarray(theta_at(t))
-        total = 0.0
-        for (b, r_of), r_null in zip(acting, r0):
-            r = np.asarray(r_of(theta))
-            total += (r_null @ r_null - r @ r) / max(1.0, float(r @ r) / b.dof)
-        return float(total) if np.isfinite(total) else -np.inf
+        return decrease_at(theta_at(t))
 
     moving = np.abs(direction) > 0
     room = np.where(direction > 0, hi - theta0, theta0 - lo)
@@ -122,3 +139,19 @@ def profile(cfg, data, values: dict, base: list, screened, averages: int,
     best = theta_at(t_best) if seen[t_best] > 0 else step
     return Profile(screened.effect, tuple(scales), tuple(seen[t] for t in scales),
                    max(0.0, seen[t_best]), {n: float(v) for n, v in zip(names, best)})
+
+
+def ladder_profile(cfg, data, values: dict, base: list, effect: str, averages: int,
+                   damping: dict | None = None) -> Profile:
+    """D at each rung of ``effect``'s ladder (module docstring) at the fitted ``values``;
+    its ``scales`` are the rungs [SI]."""
+    names, _, theta0, acting = candidate_residuals(cfg, data, values, base, [effect],
+                                                   averages, damping)
+    if len(names) != 1:
+        raise ValueError(f"{effect}: a ladder needs one null field, got {names}")
+    decrease = decrease_from([(b, r_of) for b, r_of, _ in acting], theta0)
+    rungs = tuple(EFFECTS[effect].ladder)
+    found = {v: decrease(np.asarray([v])) for v in rungs}
+    best = max(rungs, key=lambda v: found[v])
+    return Profile(effect, rungs, tuple(found[v] for v in rungs), max(0.0, found[best]),
+                   {names[0]: float(best if found[best] > 0 else theta0[0])})

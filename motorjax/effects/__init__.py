@@ -88,11 +88,32 @@ def effects_from_table(table, file: str) -> dict:
             for name, sub in table.items()}
 
 
+def candidates_from_table(table, file: str) -> dict:
+    """[candidates.NAME] tables → {name: effect at its null}: the fields a candidate of
+    the diagnosis is screened and refitted at, other than the ones it fits (its
+    ``null_fields``, which a candidate table may not set)."""
+    if not isinstance(table, dict):
+        raise ConfigError(f"{file}: key 'candidates' must be a table of [candidates.NAME] "
+                          "tables")
+    out = {}
+    for name, sub in table.items():
+        cls = effect_class(name, file)
+        kept = [k for k in sub if k in (*cls.null_fields, "bearing", "node")] \
+            if isinstance(sub, dict) else []
+        if kept:
+            raise ConfigError(f"{file}: key 'candidates.{name}.{kept[0]}': the diagnosis "
+                              f"fits {list(cls.null_fields)} from the null, at the config's "
+                              "monitored bearing and first sensor; set the other fields only")
+        out[name] = build(cls, sub, f"candidates.{name}", file)
+    return out
+
+
 def with_effect(cfg, name: str, **params):
     """A copy of config ``cfg`` with effect ``name`` switched on (null values where not
     given; an effect already on keeps its other values). A new effect that sits at one
     bearing or node takes the config's own where not given: its ``measurement.monitored_bearing``
-    (the Atlas' KT) and its first ``[[sensors]]`` node."""
+    (the Atlas' KT) and its first ``[[sensors]]`` node; its other fields are its
+    ``[candidates.NAME]`` table's where the config has one, else the class defaults."""
     where = cfg.source or "<with_effect>"
     if name in cfg.effects:
         base = cfg.effects[name]
@@ -103,7 +124,7 @@ def with_effect(cfg, name: str, **params):
             params.setdefault("bearing", cfg.measurement.monitored_bearing)
         if "node" in fields:
             params.setdefault("node", cfg.sensors[0].name)
-        base = cls()
+        base = getattr(cfg, "candidates", {}).get(name) or cls()
     new = dataclasses.replace(base, **params)
     validate(new, f"effects.{name}", where)
     return dataclasses.replace(cfg, effects={**cfg.effects, name: new})

@@ -35,7 +35,10 @@ class AbstractEffect(eqx.Module):
     Subclasses set the class variables ``name`` (the fixed contract name, e.g.
     ``"outer_race_defect"``), ``null_fields`` (the fields that are all zero exactly
     when the effect is off) and ``structural`` (True when it changes the housing's
-    structure, so the parts' hammer FRFs too), and implement :meth:`apply`. An effect
+    structure, so the parts' hammer FRFs too), and implement :meth:`apply`; ``ladder``
+    (optional): values of its one null field [SI] at which the diagnosis evaluates the
+    cost when the first-order screen is blind to it (a signature whose power grows as
+    the field squared: :func:`motorjax.diagnose.profile.ladder_profile`). An effect
     with a ``bearing`` field names one of the config's ``[[bearings]]`` there, or
     :data:`BOTH` unless ``single_bearing``.
     """
@@ -44,6 +47,7 @@ class AbstractEffect(eqx.Module):
     null_fields: eqx.AbstractClassVar[tuple[str, ...]]
     structural: eqx.AbstractClassVar[bool]
     single_bearing: ClassVar[bool] = False
+    ladder: ClassVar[tuple[float, ...]] = ()
 
     @abc.abstractmethod
     def apply(self, model, ctx: EffectContext):

@@ -6,7 +6,10 @@ to the measurement set (``--data``, default ``fit.data_dir``) in three stages
 stdout and a checkpoint after every iteration (``--resume`` continues an interrupted
 job to the same result). Writes, atomically and only when the job completes:
 ``OUT/fit.json`` (parameters {value, unit, initial, std}, metrics {before, after},
-converged, iterations, seconds), ``OUT/report.md`` and the overlay plots. Exit status:
+converged, iterations, seconds), ``OUT/report.md``, the overlay plots and, on time
+records (``measurement.running_records = "time"``), ``OUT/background.json``: what the
+fitted class lacks on those records, for ``measurement.background_file``
+(:mod:`motorjax.fit.running_records`). Exit status:
 0 converged, 1 finished without converging (or at a bound; said in fit.json and on
 stderr), 2 bad input.
 """
@@ -20,7 +23,7 @@ from pathlib import Path
 from motorjax.cli import (atomic_write_bytes, data_dir_of, elapsed_logger, job_parser,
                           output_folder, run)
 
-OUTPUTS = ("fit.json", "report.md", "frf_overlay.png", "spectrum_overlay.png")
+OUTPUTS = ("fit.json", "report.md", "frf_overlay.png", "spectrum_overlay.png", "background.json")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -69,7 +72,8 @@ def write_outputs(out: Path, result, cfg, data, log) -> None:
     import numpy as np
 
     from motorjax.fit import report
-    from motorjax.fit.job import RunningTarget, frf_pairs, model_features, spectrum_record
+    from motorjax.fit.job import RunningTarget, frf_pairs, model_features, running_targets
+    from motorjax.fit.running_records import motor_records
     from motorjax.flexbody.housing import hammer_parts
     from motorjax.io import FIT
     from motorjax.fit.model import FitModel
@@ -86,13 +90,27 @@ def write_outputs(out: Path, result, cfg, data, log) -> None:
         curves.append((rec.id, rec.x, rec.data, *hs))
     if curves:
         atomic_write_bytes(out / "frf_overlay.png", report.frf_overlay_png(curves))
-    s1 = spectrum_record(data, cfg.measurement.rpm, FIT, cfg.sensors[0].name)
+    s1 = next((r for r, _ in motor_records(start, data, FIT) if r.rpm == cfg.measurement.rpm
+               and r.response[0] == cfg.sensors[0].name), None)
     if s1 is not None:
         target = RunningTarget.from_record(s1, features=start.features)
         spectra = [np.asarray(model_features(fm, v, target)[2][1])
                    for fm, v in ((start, before), (fitted, after))]
         atomic_write_bytes(out / "spectrum_overlay.png",
                            report.spectrum_overlay_png(s1.x, s1.data, *spectra, s1.rpm))
+    if cfg.measurement.running_records == "time":
+        from motorjax.fit.running_records import background, write_background
+
+        fitted_v = {k: jnp.asarray(v) for k, v in
+                    {**fitted.initial_values(), **{k: p["value"] for k, p in
+                                                   result.parameters.items()}}.items()}
+        from motorjax.fit.features import defect_lines_hz
+
+        bearing = fitted.motor.bearings[cfg.monitored_index]
+        targets = running_targets(fitted, data, lambda r: defect_lines_hz(bearing, r.rpm / 60))
+        feats = [model_features(fitted, fitted_v, t)[0] for t in targets]
+        atomic_write_bytes(out / "background.json", write_background(
+            background(targets, feats), [t.record_id for t in targets]))
     atomic_write_bytes(out / "report.md",
                        report.markdown(result, data.name, cfg.source, curves, coherence,
                                        data.exponential_window_s, start.features.frf_band_hz,

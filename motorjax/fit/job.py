@@ -72,6 +72,8 @@ from motorjax.fit.mode_damping import (ModeDamping, housing_damping, measured_da
 from motorjax.fit.modal import distinct_damping, mean_damping_error, median_damping, \
     record_modes
 from motorjax.fit.model import FitModel
+from motorjax.fit.running_records import EnvelopeTarget, envelope_levels, level_sigma_db, \
+    motor_records, raw_records, read_background
 from motorjax.fit.search import multi_starts
 from motorjax.least_squares import LMState, NonFiniteError, compiled, levenberg_marquardt
 from motorjax.fit.settings import FitSettings
@@ -79,6 +81,7 @@ from motorjax.flexbody.housing import hammer_parts, housing_modes_from
 from motorjax.io import COHERENCE, FIT, FRF, MOTOR, ROLES, SPECTRUM
 from motorjax.parameters import DENSITY_SCALES, MODULI, PARAMETERS, effect_of, internal_values, \
     is_em_amplitude, moduli_names, parameter_table
+from motorjax.envelope import envelope_power_spectrum
 from motorjax.simulate import record_lengths, static_equilibrium, steady_state
 
 
@@ -147,6 +150,8 @@ NOISE_RATIO_LIMIT = 2.0       # a stage whose cost exceeds this × the noise lev
 STARTS = 3                    # local fits per FRF stage, from the best distinct grid points
 RUNNING_RPM = 10000.0         # S1, the thesis' steady state: the fit's spectrum overlay
 LEVEL_SIGMA_DB = 1.0          # weight of a spectral level residual
+GRID_RTOL = 1e-5              # model and measured grid steps: a UFF record's abscissa increment is
+                              #   stored in E13.5, six digits (5e-6 relative): 48 kHz reads 48000.08
 SPACING_SIGMA_HZ = 0.01       # the 2X sideband-spacing estimator's RMS error on the rig's
                               # 1 Hz Hann grid: 0.008 Hz over random line positions
                               # (tests/test_fit.py); with white noise 0.010 Hz at sidebands
@@ -224,17 +229,11 @@ def stage_free(stage: Stage, free) -> list:
     return [n for n in free if stage.fits(n)]
 
 
-def fit_spectra(data) -> list:
-    """The motor's spectrum records with role fit, slowest first: the running stage
-    fits them all (one residual block per speed, :func:`running_stage_residual`)."""
-    return sorted((r for r in data.records if r.kind == SPECTRUM and r.part == MOTOR
-                   and r.role == FIT), key=lambda r: r.rpm)
-
-
-def has_stage_data(stage: Stage, data) -> bool:
-    """Whether the set holds the fit records a stage needs."""
+def has_stage_data(stage: Stage, data, cfg) -> bool:
+    """Whether the set holds the fit records a stage needs (the running stage: the
+    motor records of :func:`motorjax.fit.running_records.raw_records`)."""
     if stage.is_running:
-        return bool(fit_spectra(data))
+        return bool(raw_records(data, cfg, FIT))
     return bool(frf_pairs(data, stage.parts, FIT))
 
 
@@ -246,7 +245,7 @@ def stages_to_run(cfg, settings: FitSettings, data) -> list[tuple[int, Stage, li
     out, covered, plan = [], set(), stages(cfg)
     for i, stage in enumerate(plan):
         free = stage_free(stage, settings.free)
-        if free and has_stage_data(stage, data):
+        if free and has_stage_data(stage, data, cfg):
             out.append((i, stage, free))
             covered.update(free)
     for stage in plan:
@@ -425,14 +424,22 @@ class RunningTarget:
     lines_hz: dict = field(default_factory=dict)   # extra named lines (their levels too)
     sensor: str = ""              # the sensor (housing node) that measured it
     feature_set: FeatureSet = ATLAS_FEATURES   # the orders and bands compared
+    envelope: EnvelopeTarget | None = None     # a time record's envelope lines
+    background: dict = field(default_factory=dict)  # {feature: power} added to the model's
+    level_sigma_db: float = LEVEL_SIGMA_DB     # the levels' weight (a time record's: k averages)
 
     @classmethod
     def from_record(cls, rec, lines_hz: dict | None = None,
-                    features: FeatureSet = ATLAS_FEATURES) -> "RunningTarget":
+                    features: FeatureSet = ATLAS_FEATURES,
+                    envelope: EnvelopeTarget | None = None,
+                    background: dict | None = None) -> "RunningTarget":
         """Measured features; the sideband spacing and levels only where the pair stands
-        at least 10 dB above the noise floor (else the estimator would pick noise);
-        ``lines_hz``: extra lines {name: centre [Hz]} whose levels join the features
-        (the diagnosis' bearing defect lines, :func:`defect_lines_hz`)."""
+        at least 10 dB above the noise floor (else the estimator would pick noise) and
+        the record has no ``envelope`` (:mod:`motorjax.fit.running_records`: the
+        envelope levels join the features instead); ``lines_hz``: extra lines {name:
+        centre [Hz]} whose levels join the features (the diagnosis' bearing defect
+        lines, :func:`defect_lines_hz`); ``background``: {feature: power} the model's
+        features add (:mod:`motorjax.fit.running_records`)."""
         step = float(rec.x[1] - rec.x[0])
         if abs(rec.x[0]) > 1e-9 * step or not np.allclose(np.diff(rec.x), step, rtol=1e-9,
                                                              atol=0.0):
@@ -449,13 +456,17 @@ class RunningTarget:
                                                            floor, features).items()}
         floor_db = 10 * np.log10(floor)
         sidebands = [k for k in feats if k.startswith("sideband")]
-        if min(feats[k] for k in sidebands) < floor_db + 10.0:
+        if envelope is not None or min(feats[k] for k in sidebands) < floor_db + 10.0:
             spacing = None
             feats = {k: v for k, v in feats.items() if k not in sidebands}
         lines = dict(lines_hz or {})
         feats.update({k: float(v) for k, v in line_levels(rec.x, rec.data, lines, floor).items()})
+        feats.update(envelope.levels if envelope is not None else {})
+        sigma = LEVEL_SIGMA_DB if envelope is None else \
+            level_sigma_db(envelope.segments, LEVEL_SIGMA_DB)
         return cls(rec.rpm, feats, spacing, floor, rec.x.size, step, rec.id, lines,
-                   rec.response[0], features)
+                   rec.response[0], features, envelope,
+                   {k: v for k, v in (background or {}).items() if k in feats}, sigma)
 
     def residual_labels(self) -> list[str]:
         """What each entry of :func:`running_residual` is: the features by name, then
@@ -467,7 +478,7 @@ class RunningTarget:
         """The model's FFT grid must be the measured one over the measured band: the
         features sum the same bins on both sides (no resampling, no silent cut)."""
         f = np.asarray(freq_hz)
-        if f.size < self.n_freq or abs((f[1] - f[0]) / self.step_hz - 1.0) > 1e-9:
+        if f.size < self.n_freq or abs((f[1] - f[0]) / self.step_hz - 1.0) > GRID_RTOL:
             raise FitError(
                 f"record {self.record_id!r}: measured on a {self.step_hz:g} Hz grid up to "
                 f"{(self.n_freq - 1) * self.step_hz:g} Hz, but the model's spectrum has a "
@@ -507,15 +518,24 @@ def model_features_at(fm: FitModel, values: dict, targets: list) -> list:
                res.amplitude[motor.sensor_names.index(t.sensor)])[:t.n_freq]
         feats = spectrum_features(f, amp, shaft, t.spacing_hz, t.floor_power, t.feature_set)
         feats.update(line_levels(f, amp, t.lines_hz, t.floor_power))
+        if t.envelope is not None:
+            x = res.acceleration if len(sensors) == 1 else \
+                res.acceleration[motor.sensor_names.index(t.sensor)]
+            fe, pe = envelope_power_spectrum(x, motor.settings.sample_hz,
+                                             t.envelope.band.edges_hz)
+            feats.update(envelope_levels(fe, pe, t.envelope.lines_hz, t.envelope.floor_power))
+        feats.update({k: 10.0 * jnp.log10(10.0 ** (feats[k] / 10.0) + b)
+                      for k, b in t.background.items()})
         out.append(({k: v for k, v in feats.items() if k in t.features}, spacing, (f, amp)))
     return out
 
 
 def target_residual(target: RunningTarget, feats: dict, spacing):
-    """[(L_model − L_measured)/1 dB per feature, (spacing error)/0.01 Hz] of one target,
-    in the order of :meth:`RunningTarget.residual_labels`."""
+    """[(L_model − L_measured)/σ per feature (1 dB; a time record's:
+    :func:`motorjax.fit.running_records.level_sigma_db`), (spacing error)/0.01 Hz] of
+    one target, in the order of :meth:`RunningTarget.residual_labels`."""
     levels = jnp.stack([feats[k] - target.features[k] for k in sorted(target.features)]) \
-        / LEVEL_SIGMA_DB
+        / target.level_sigma_db
     if target.spacing_hz is None:
         return levels
     return jnp.concatenate([levels, jnp.atleast_1d((spacing - target.spacing_hz)
@@ -537,12 +557,16 @@ def running_residual(fm: FitModel, target, names, fixed: dict):
     return residual
 
 
-def running_targets(fm: FitModel, data, lines_of=None) -> list[RunningTarget]:
-    """The targets of the spectra the running stage fits (:func:`fit_spectra`), on the
-    motor's features; ``lines_of(rec)``: a record's extra named lines {name: Hz} (the
-    diagnosis' bearing defect lines), none by default."""
-    return [RunningTarget.from_record(r, lines_of(r) if lines_of else None, fm.features)
-            for r in fit_spectra(data)]
+def running_targets(fm: FitModel, data, lines_of=None, role: str = FIT) -> list[RunningTarget]:
+    """The targets of the motor's running records of ``role``
+    (:func:`motorjax.fit.running_records.motor_records`; those with role fit are the
+    running stage's, one residual block per speed, :func:`running_stage_residual`), on
+    the motor's features; ``lines_of(rec)``: a record's extra named lines {name: Hz}
+    (the diagnosis' bearing defect lines), none by default."""
+    bg = read_background(fm.cfg)
+    return [RunningTarget.from_record(r, lines_of(r) if lines_of else None, fm.features, env,
+                                      bg.get(r.response[0]))
+            for r, env in motor_records(fm, data, role)]
 
 
 def stage_residual(fm: FitModel, spec: Stage, data, names, fixed: dict, averages: int,
@@ -562,7 +586,7 @@ def running_stage_residual(fm: FitModel, targets: list, names, fixed: dict):
     speeds = list(dict.fromkeys(t.rpm for t in targets))
     groups = [[t for t in targets if t.rpm == r] for r in speeds]
     if [t for g in groups for t in g] != list(targets):
-        raise FitError("the running targets must come ordered by speed (fit_spectra)")
+        raise FitError("the running targets must come ordered by speed (running_targets)")
     parts = [running_residual(fm, g if len(g) > 1 else g[0], names, fixed) for g in groups]
     if len(parts) == 1:
         return parts[0]
@@ -599,10 +623,8 @@ def metrics(fm: FitModel, values: dict, data, averages: int) -> dict:
             out[f"{role} FRF rms dB: {rec.id}"] = frf_rms_db(np.asarray(h), rec.data, coh.data,
                                                             rec.x, averages, FRF_SIGMA_LN,
                                                             fm.features.frf_band_hz)
-    for rec in data.records:
-        if rec.kind != SPECTRUM or rec.part != MOTOR:
-            continue
-        target = RunningTarget.from_record(rec, features=fm.features)
+    for target in (t for role in ROLES for t in running_targets(fm, data, role=role)):
+        rec = data.get(target.record_id)
         feats, spacing, _ = model_features(fm, values, target)
         errors = {k: float(feats[k]) - v for k, v in target.features.items()}
         above = [k for k, v in target.features.items() if k.startswith("order")
