@@ -80,7 +80,7 @@ def test_the_monitored_bearing_gives_the_defect_lines_and_the_effects_bearing(tm
     model takes the cage ratio from its contact circles (groove radii, 4 µm clearance),
     not the nominal pitch circle: within 0.1 %, a tenth of the few tenths of a per cent
     that the measured CWRU lines sit off these nominal values."""
-    from motorjax.diagnose.gap import defect_lines
+    from motorjax.fit.job import defect_lines
     from motorjax.effects import with_effect
     from motorjax.fit.model import FitModel
 

@@ -27,8 +27,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from motorjax.fit.features import defect_lines_hz, informative_lines
-from motorjax.fit.job import SPACING_SIGMA_HZ, frf_pairs, frf_stage_residual, \
+from motorjax.fit.features import informative_lines
+from motorjax.fit.job import SPACING_SIGMA_HZ, defect_lines, frf_pairs, frf_stage_residual, \
     running_residual, running_targets, stage_named
 from motorjax.fit.job import stage_residual as fit_stage_residual
 from motorjax.flexbody.housing import hammer_parts
@@ -53,12 +53,6 @@ class Block:
     @property
     def cost(self) -> float:
         return 0.5 * float(self.residual @ self.residual)
-
-
-def defect_lines(rec, fm) -> dict:
-    """The defect lines {name: Hz} of the config's ``measurement.monitored_bearing`` (the
-    Atlas' KT, the CWRU motor's DE) at a spectrum record's speed."""
-    return defect_lines_hz(fm.motor.bearings[fm.cfg.monitored_index], rec.rpm / 60.0)
 
 
 def blocks(fm, data, values: dict, role: str, averages: int) -> list[Block]:

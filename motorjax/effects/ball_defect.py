@@ -23,7 +23,7 @@ from typing import ClassVar
 import equinox as eqx
 
 from motorjax.effects.base import AbstractEffect
-from motorjax.effects.races import with_races
+from motorjax.effects.races import BUMP_LADDER, with_races
 from motorjax.schema import spec
 
 
@@ -33,9 +33,7 @@ class BallDefect(AbstractEffect):
     name: ClassVar[str] = "ball_defect"
     null_fields: ClassVar[tuple[str, ...]] = ("depth_m",)
     structural: ClassVar[bool] = False
-    # the thesis' bumps of 1 and 2 um (Section 5.3) and beyond either end: the lines of
-    # a bump's impacts grow as its depth squared, so the screen at 0 is blind to them
-    ladder: ClassVar[tuple[float, ...]] = (0.25e-6, 1e-6, 2e-6, 5e-6)
+    ladder: ClassVar[tuple[float, ...]] = BUMP_LADDER
     depth_m: float = eqx.field(default=0.0, metadata=spec(0.0, 2e-5))
     width_rad: float = eqx.field(default=0.1, metadata=spec(1e-3, 1.0))
     bearing: str = eqx.field(default="KT", static=True,

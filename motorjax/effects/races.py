@@ -30,6 +30,12 @@ def with_races(model, which: str, update, ctx, effect: str, **waves):
     return eqx.tree_at(lambda m: m.bearings, model, tuple(bearings))
 
 
+# a bump's depths the diagnosis tries (AbstractEffect.ladder): the thesis' bumps of 1 and
+# 2 um (Section 5.3) and beyond either end. The lines of a bump's impacts grow as its
+# depth squared, so the screen at depth 0 is blind to them
+BUMP_LADDER = (0.25e-6, 1e-6, 2e-6, 5e-6)
+
+
 def add_bump(profile, fields: tuple[str, str, str], depth, angle, width):
     """``profile`` with ``depth`` added to its bump's depth field and the bump's angle and
     width set: ``fields`` names the (depth, angle, width) fields of one bump (the outer

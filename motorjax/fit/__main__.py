@@ -72,7 +72,8 @@ def write_outputs(out: Path, result, cfg, data, log) -> None:
     import numpy as np
 
     from motorjax.fit import report
-    from motorjax.fit.job import RunningTarget, frf_pairs, model_features, running_targets
+    from motorjax.fit.job import RunningTarget, defect_lines, frf_pairs, model_features, \
+        running_targets
     from motorjax.fit.running_records import motor_records
     from motorjax.flexbody.housing import hammer_parts
     from motorjax.io import FIT
@@ -101,14 +102,8 @@ def write_outputs(out: Path, result, cfg, data, log) -> None:
     if cfg.measurement.running_records == "time":
         from motorjax.fit.running_records import background, write_background
 
-        fitted_v = {k: jnp.asarray(v) for k, v in
-                    {**fitted.initial_values(), **{k: p["value"] for k, p in
-                                                   result.parameters.items()}}.items()}
-        from motorjax.fit.features import defect_lines_hz
-
-        bearing = fitted.motor.bearings[cfg.monitored_index]
-        targets = running_targets(fitted, data, lambda r: defect_lines_hz(bearing, r.rpm / 60))
-        feats = [model_features(fitted, fitted_v, t)[0] for t in targets]
+        targets = running_targets(fitted, data, lambda r: defect_lines(r, fitted))
+        feats = [model_features(fitted, after, t)[0] for t in targets]
         atomic_write_bytes(out / "background.json", write_background(
             background(targets, feats), [t.record_id for t in targets]))
     atomic_write_bytes(out / "report.md",

@@ -63,7 +63,8 @@ import numpy as np
 from motorjax.cli import atomic_write_bytes
 from motorjax.effects import NAMES, STRUCTURAL
 from motorjax.errors import InputError
-from motorjax.fit.features import (ATLAS_FEATURES, FeatureSet, feature_set, frf_noise_cost, frf_noise_rms_db, frf_rms_db,
+from motorjax.fit.features import (ATLAS_FEATURES, FeatureSet, defect_lines_hz, feature_set,
+                                   frf_noise_cost, frf_noise_rms_db, frf_rms_db,
                                    frf_standardised_residuals, informative_lines,
                                    line_levels, measured_spacing_hz, model_spacing_hz,
                                    noise_floor_power, spectrum_features)
@@ -555,6 +556,13 @@ def running_residual(fm: FitModel, target, names, fixed: dict):
                  zip(targets, model_features_at(fm, values, targets))]
         return parts[0] if len(parts) == 1 else jnp.concatenate(parts)
     return residual
+
+
+def defect_lines(rec, fm: FitModel) -> dict:
+    """The defect lines {name: Hz} of the config's ``measurement.monitored_bearing`` (the
+    Atlas' KT, the CWRU motor's DE) at a running record's speed: the diagnosis' extra
+    running features, and those of a healthy record's background."""
+    return defect_lines_hz(fm.motor.bearings[fm.cfg.monitored_index], rec.rpm / 60.0)
 
 
 def running_targets(fm: FitModel, data, lines_of=None, role: str = FIT) -> list[RunningTarget]:
