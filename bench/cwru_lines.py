@@ -32,10 +32,12 @@ BANDS_HZ = ((10, 900), (900, 2000), (2000, 3200), (3200, 6000), (6000, 10000),
             (10000, 14000), (14000, 18000), (18000, 24000))
 
 
-def line_db(freq_hz, amplitude, centre_hz: float, half_width_hz: float = 2.5) -> float:
-    """10 log10(Σ A² over centre ± half_width) [dB re 1 (m/s²)²]."""
-    m = np.abs(freq_hz - centre_hz) <= half_width_hz + 1e-9
-    return float(10 * np.log10(np.sum(amplitude[m] ** 2) + 1e-30))
+def line_db(freq_hz, amplitude, centre_hz: float) -> float:
+    """10 log10(Σ A² over centre ± 2.5 Hz) [dB re 1 (m/s²)²]: the fit's line power
+    (:func:`motorjax.fit.features.line_power`)."""
+    from motorjax.fit.features import line_power
+
+    return float(10 * np.log10(float(line_power(freq_hz, amplitude, centre_hz)) + 1e-30))
 
 
 def main(argv=None) -> int:

@@ -72,7 +72,7 @@ import numpy as np
 
 from motorjax.envelope import Band, best_band, mean_envelope_power
 from motorjax.errors import InputError
-from motorjax.fit.features import LINE_HALF_WIDTH_HZ, line_power
+from motorjax.fit.features import LINE_HALF_WIDTH_HZ, line_power, noise_floor_power
 from motorjax.io import MOTOR, SPECTRUM, TIME
 from motorjax.signal import amplitude_spectrum
 
@@ -163,8 +163,7 @@ def envelope_target(rec, cfg, bearing) -> EnvelopeTarget:
     f, p = mean_envelope_power(rec.data, fs, band.edges_hz, n)
     lo, hi = band.edges_hz
     inside = (f >= ENVELOPE_FLOOR_FROM_HZ) & (f <= hi - lo)
-    n_bins = 2 * int(round(LINE_HALF_WIDTH_HZ / float(f[1] - f[0]))) + 1
-    floor = float(np.median(p[inside]) * n_bins)
+    floor = noise_floor_power(f[inside], np.sqrt(p[inside]))
     lines = envelope_lines_hz(bearing, rec.rpm / 60.0)
     levels = {k: float(v) for k, v in envelope_levels(f, p, lines, floor).items()}
     return EnvelopeTarget(band, n / fs, rec.data.size // n, lines, levels, floor)
