@@ -14,8 +14,11 @@ configs/atlas.toml's values:
   1e12–1e13 N/m³, Mayer & Gaul 2007), the lamination loss factor U(0.01, 0.1)
   (Wang & Lai 1999);
 on top of the higher-fidelity truth configs/atlas_truth.toml (150 modes, seat
-compliance, scattered damping and EM amplitudes, nuisance parameters moved). The rig
-measures it with noise seed k (no run-up: the job does not use it). Then:
+compliance), with every nuisance quantity drawn per case from its law
+(:data:`NUISANCE`, docs/rig.md): the EM phases (the case's own seed; the model keeps
+its own), the EM amplitude scatter, the damping seed and scatter, the part densities,
+the lamination shear modulus and the suspension. The rig measures it with noise seed k
+(no run-up: the job does not use it). Then:
 1. the main job, configs/atlas_fit.toml as shipped: the same default start for every case;
 2. the floor: the same job started at the case's truth, without the start search. What
    it misses is model-form error, not a wrong minimum; it is reported beside each case
@@ -23,7 +26,8 @@ measures it with noise seed k (no run-up: the job does not use it). Then:
 A case succeeds when every identifiable parameter meets its tolerance (:data:`TOLERANCE`:
 moduli 3 %, damping 20 %, unbalance 5 %, EM amplitudes 10 %, joint compliances 25 %)
 and the assembly's cross FRF ends within 1 dB rms (:data:`CROSS_FRF_DB`). Reported per
-case: each parameter's error and its floor, converged, the cost over the noise level,
+case, beside it: the order lines' rms error on the fit and held-out spectra (target
+1.5 dB, :data:`ORDER_RMS_DB`), each parameter's error and its floor, converged, the cost over the noise level,
 time, and whether the truth lies within ±2σ. The fitted damping is judged against what
 it stands for with damping per mode: the truth's mean ζ over the modes visible in the
 fit records that no measured mode pairs with (:func:`unpaired_damping_truth`); its
@@ -60,18 +64,42 @@ from motorjax.rig import RigSettings, mean_damping, measure
 ORDERS = mj.atlas_config().excitation.orders
 AMPLITUDES = tuple(f"{o.name}_n" for o in ORDERS)      # the EM amplitude parameters
 JOINTS = ("joint_compliance.kt_compliance_m3_per_n", "joint_compliance.kta_compliance_m3_per_n")
+DENSITIES = ("kt_density_scale", "kta_density_scale", "stator_density_scale")
+NUISANCE = {   # drawn per case (draw_nuisance); the laws and their sources are in docs/rig.md
+    "excitation.phase_seed": "its own draw: uniform phases per armature and order",
+    "excitation.amplitude_scatter": "U(0.01, 0.05)",
+    "flexbody.damping_seed": "the case number", "flexbody.damping_scatter": "U(0.1, 0.3)",
+    **{f"flexbody.{d}": "N(1, 0.01)" for d in DENSITIES},
+    "flexbody.lamination_shear_modulus_pa": "nominal x N(1, 0.05)",
+    "housing.suspension_hz": "nominal x U(0.8, 1.2)",
+}
 LOSS = "lamination_damping.loss_factor"
 # issue 5's tolerances (docs/updating.md) and issue 39's for the joints
 TOLERANCE = {**{m: 0.03 for m in MODULI}, "damping_ratio": 0.20, "unbalance_kg_m": 0.05,
              **{k: 0.10 for k in AMPLITUDES}, **{j: 0.25 for j in JOINTS}}
 CROSS_FRF = "fit FRF rms dB: frf/assembly/accelerometer:y/KT hammer:z"
 CROSS_FRF_DB = 1.0            # issue 39: the assembly's cross FRF after the fit
+ORDER_RMS_DB = 1.5            # issue 43: the order lines on the fit and held-out spectra
+
+
+def draw_nuisance(rng, k: int, base_cfg) -> dict:
+    """Case k's nuisance quantities, each from its declared law (:data:`NUISANCE`):
+    {"flexbody": {...}, "excitation": {...}, "suspension_hz": float}."""
+    fb = {"damping_seed": k, "damping_scatter": float(rng.uniform(0.1, 0.3)),
+          "lamination_shear_modulus_pa": float(base_cfg.flexbody.lamination_shear_modulus_pa
+                                               * rng.normal(1.0, 0.05))}
+    fb.update({f: float(rng.normal(1.0, 0.01)) for f in DENSITIES})
+    return {"flexbody": fb,
+            "excitation": {"phase_seed": int(rng.integers(1, 2**31 - 1)),
+                           "amplitude_scatter": float(rng.uniform(0.01, 0.05))},
+            "suspension_hz": float(base_cfg.housing.suspension_hz * rng.uniform(0.8, 1.2))}
 
 
 def draw_truth(k: int, base_cfg, truth_cfg):
     """Case k's truth config and its parameter values (module docstring)."""
     rng = np.random.default_rng([2026, k])
-    fb = {"damping_ratio": float(rng.uniform(0.01, 0.04)), "damping_seed": k}
+    nuisance = draw_nuisance(np.random.default_rng([2026, 43, k]), k, base_cfg)
+    fb = {"damping_ratio": float(rng.uniform(0.01, 0.04)), **nuisance["flexbody"]}
     values = {}
     for name in MODULI:
         if name in ("lamination_shear_modulus_pa", "screw_modulus_pa"):
@@ -90,9 +118,12 @@ def draw_truth(k: int, base_cfg, truth_cfg):
     effects["joint_compliance"] = dataclasses.replace(effects["joint_compliance"], **joints)
     effects["lamination_damping"] = dataclasses.replace(effects["lamination_damping"],
                                                         loss_factor=loss)
-    cfg = dataclasses.replace(truth_cfg, flexbody=dataclasses.replace(truth_cfg.flexbody, **fb),
-                              excitation=dataclasses.replace(truth_cfg.excitation, orders=orders),
-                              unbalance=unb, effects=effects)
+    cfg = dataclasses.replace(
+        truth_cfg, flexbody=dataclasses.replace(truth_cfg.flexbody, **fb),
+        excitation=dataclasses.replace(truth_cfg.excitation, orders=orders,
+                                       **nuisance["excitation"]),
+        housing=dataclasses.replace(truth_cfg.housing, suspension_hz=nuisance["suspension_hz"]),
+        unbalance=unb, effects=effects)
     values.update({f"{o.name}_n": o.amplitude_n for o in orders})
     values["unbalance_kg_m"] = unb.mass_kg * unb.radius_m
     values.update({f"joint_compliance.{f}": v for f, v in joints.items()})
@@ -126,7 +157,7 @@ def within_2sigma(result, truth: dict, key: str = "std") -> dict:
 
 def is_current(case: dict) -> bool:
     """Whether a case file was written by this version of the benchmark."""
-    return "damping_truth_unpaired" in case["default"]
+    return "order_rms_db" in case["default"]
 
 
 def truth_reads(fm: FitModel, result, truth: dict, data, averages: int) -> float:
@@ -192,6 +223,8 @@ def run_case(k: int, out: Path, scratch: Path, cfg_fit, base_cfg, truth_cfg, log
                        "converged": res.converged, "messages": res.messages,
                        "noise_ratio": {st["stage"]: st["noise_ratio"] for st in res.stages},
                        "heldout": {k: v for k, v in res.metrics.items() if k.startswith("heldout")},
+                       "order_rms_db": {k: v["after"] for k, v in res.metrics.items()
+                                        if k.endswith("order level rms error dB")},
                        "cross_frf_db": res.metrics[CROSS_FRF]["after"],
                        "damping": res.damping,
                        "truth_cross_frf_db": truth_reads(fm, res, truth, data,
@@ -202,7 +235,11 @@ def run_case(k: int, out: Path, scratch: Path, cfg_fit, base_cfg, truth_cfg, log
     shown = identifiable(data)
     if runs["default"]["damping_truth_unpaired"] is None:   # the fitted ζ acts on no visible mode
         shown.remove("damping_ratio")
-    record = {"case": k, "truth": truth, "identifiable": shown, "rig_seconds": t_rig, **runs}
+    record = {"case": k, "truth": truth, "identifiable": shown, "rig_seconds": t_rig,
+              "nuisance": {"excitation": {"phase_seed": cfg.excitation.phase_seed,
+                                          "amplitude_scatter": cfg.excitation.amplitude_scatter},
+                           "damping_scatter": cfg.flexbody.damping_scatter,
+                           "suspension_hz": cfg.housing.suspension_hz}, **runs}
     atomic_write_bytes(path, json.dumps(record, indent=1).encode())
     return record
 
@@ -242,7 +279,15 @@ def summarise(cases: list[dict]) -> dict:
     determined = [c["case"] for c in cases
                   if all(c["default"]["std"][j] and 2 * c["default"]["std"][j]
                          <= TOLERANCE[j] * abs(c["default"]["values"][j]) for j in JOINTS)]
+    tags = sorted({t for c in cases for t in c["default"]["order_rms_db"]})
+    order_rms = {t: {"median": float(np.median([c["default"]["order_rms_db"][t] for c in cases
+                                                if t in c["default"]["order_rms_db"]])),
+                     "within_1.5_dB": float(np.mean([c["default"]["order_rms_db"][t]
+                                                     <= ORDER_RMS_DB for c in cases
+                                                     if t in c["default"]["order_rms_db"]]))}
+                 for t in tags}
     return {"cases": len(cases), "tolerances": {n: TOLERANCE[n] for n in names},
+            "order_level_rms_db": order_rms,
             "cases_where_the_truth_reads_within_the_cross_frf_target": reachable_frf,
             "cases_where_both_joints_2sigma_within_25_percent": determined,
             "worst_floor_errors": floor, "rows": rows, "success_rate": ok / len(cases),

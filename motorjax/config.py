@@ -208,6 +208,8 @@ class ExcitationConfig:
     supply_hz: float = field(default=0.0, metadata=spec(0.0, 1e4))
     # 1σ of the per-armature amplitude factors (manufacturing scatter); 0: uniform
     amplitude_scatter: float = field(default=0.0, metadata=spec(0.0, 0.3))
+    # 1σ [rad] of the per-armature phase errors about the orders' phases; 0: none
+    phase_scatter: float = field(default=0.0, metadata=spec(0.0, 1.0))
 
 
 OLD_EXCITATION_KEYS = ("tangential_6x_n", "tangential_12x_n", "tangential_18x_n",

@@ -120,6 +120,9 @@ def em_forcing_from_config(cfg, armature_angles) -> EMForcing:
         lobes = jnp.asarray([float(orders[i].wave_order) for i in waves])
         phases = phases.at[jnp.asarray(waves)].set(-lobes[:, None] * angles[None, :])
     amps = jnp.asarray([o.amplitude_n for o in orders], dtype=jnp.float64)
+    if cfg.phase_scatter > 0.0:
+        phases = phases + cfg.phase_scatter * jax.random.normal(
+            jax.random.fold_in(key, 2), shape, jnp.float64)
     factors = None
     if cfg.amplitude_scatter > 0.0:
         z = jax.random.normal(jax.random.fold_in(key, 1), shape, jnp.float64)

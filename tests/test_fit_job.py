@@ -8,9 +8,10 @@ the other two free, each paired mode's damping from the test (``damping = "per_m
 and the part masses free about their weighing, so every fitted parameter exists in the
 truth. Tolerances: moduli
 3 % (a natural frequency ∝ √E, so 3 % in E is 1.5 % in f, inside the 2 % a component
-mode may miss, data/atlas_reference.toml); unbalance 5 % and EM amplitudes 10 % (0.4 and
-0.8 dB in the order lines they set, within the 1 dB level weight of the running
-residual, motorjax.fit.job.LEVEL_SIGMA_DB); damping 20 % (the project's requirement for
+mode may miss, data/atlas_reference.toml); unbalance 5 % (0.4 dB in the 1X line it
+sets, within the 1 dB level weight of the running residual,
+motorjax.fit.job.LEVEL_SIGMA_DB); EM amplitudes 10 %, which the data do not determine
+when the truth's phases are its own (the test below); damping 20 % (the project's requirement for
 modal damping, the least repeatable modal parameter; not derived); 1X 0.31 dB (the
 thesis' own model reached 0.31 dB).
 The effect parameters get tolerances derived from those: see the tests."""
@@ -187,11 +188,27 @@ def test_the_part_masses_are_recovered_within_their_weighing(job, name):
     assert job[1]["parameters"][name]["value"] == pytest.approx(DENSITY_TRUTH[name], abs=0.01)
 
 
-@pytest.mark.parametrize("name", sorted(TRUTH))
+EM_AMPLITUDES = sorted(k for k in TRUTH if k.startswith(("tangential", "radial")))
+
+
+@pytest.mark.parametrize("name", sorted(set(TRUTH) - set(EM_AMPLITUDES)))
 def test_parameters_in_the_model_class_are_recovered(job, truth, name):
     p = job[1]["parameters"][name]
     assert abs(p["initial"] / truth[name] - 1) > 0.14            # started 15–30 % away
     assert p["value"] == pytest.approx(truth[name], rel=TOLERANCE[name])
+
+
+@pytest.mark.parametrize("name", EM_AMPLITUDES)
+def test_an_em_amplitude_outside_its_tolerance_is_reported_as_undetermined(job, truth, name):
+    """The truth's EM phases are its own (configs/atlas_truth.toml), and one
+    accelerometer at one fitted speed cannot determine them, so the data do not fix the
+    amplitudes to their 10 % (docs/updating.md, "EM lines without the phases"). What the
+    job must not do is claim otherwise: an amplitude off by more than 10 % has a 2σ of
+    at least 10 % of its value."""
+    p = job[1]["parameters"][name]
+    assert abs(p["initial"] / truth[name] - 1) > 0.14            # started 15–30 % away
+    if abs(p["value"] / truth[name] - 1) > TOLERANCE[name]:
+        assert 2 * p["std"] >= TOLERANCE[name] * p["value"]
 
 
 KTA_COVERAGE = pytest.mark.xfail(strict=True, reason=(

@@ -67,11 +67,11 @@ def blocks(fm, data, values: dict, role: str, averages: int) -> list[Block]:
         err = 20 * np.log10(np.abs(h[band]) / np.abs(np.asarray(rec.data)[band]))
         out.append(Block(rec.id, role, "frf", rec.part, None, tuple(map(float, f[band])), r,
                          err))
-    for target in running_targets(fm, data, lambda rec: defect_lines(rec, fm), role):
+    for target in running_targets(fm, data, lambda rec: defect_lines(rec, fm), role, values):
         r = np.asarray(running_residual(fm, target, [], values)(np.zeros(0)))
         labels = target.residual_labels()
         scale = np.asarray([SPACING_SIGMA_HZ if k.startswith("sideband spacing")
-                            else target.level_sigma_db for k in labels])
+                            else target.sigma_db(k) for k in labels])
         lines = dict(target.lines_hz) | (target.envelope.lines_hz if target.envelope else {})
         out.append(Block(target.record_id, role, "spectrum", MOTOR, target.rpm,
                          tuple(labels), r, r * scale, lines))

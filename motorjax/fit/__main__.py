@@ -73,7 +73,7 @@ def write_outputs(out: Path, result, cfg, data, log) -> None:
 
     from motorjax.fit import report
     from motorjax.fit.job import RunningTarget, defect_lines, frf_pairs, model_features, \
-        running_targets
+        running_targets, with_em_lines
     from motorjax.fit.running_records import motor_records
     from motorjax.flexbody.housing import hammer_parts
     from motorjax.io import FIT
@@ -95,14 +95,21 @@ def write_outputs(out: Path, result, cfg, data, log) -> None:
                and r.response[0] == cfg.sensors[0].name), None)
     if s1 is not None:
         target = RunningTarget.from_record(s1, features=start.features)
-        spectra = [np.asarray(model_features(fm, v, target)[2][1])
-                   for fm, v in ((start, before), (fitted, after))]
-        atomic_write_bytes(out / "spectrum_overlay.png",
-                           report.spectrum_overlay_png(s1.x, s1.data, *spectra, s1.rpm))
+        runs = []
+        for fm, v in ((start, before), (fitted, after)):
+            target = with_em_lines(fm, target, v)
+            runs.append((target, model_features(fm, v, target)))
+        em = [(k * s1.rpm / 60.0, float(feats[f"order {k}X"]), target.sigma_db(f"order {k}X"))
+              for target, (feats, _, _) in runs[1:] if target.em is not None
+              for k in {int(o.shaft_order) for o in cfg.excitation.orders}
+              if f"order {k}X" in feats]
+        atomic_write_bytes(out / "spectrum_overlay.png", report.spectrum_overlay_png(
+            s1.x, s1.data, *[np.asarray(r[2][1]) for _, r in runs], s1.rpm, em))
     if cfg.measurement.running_records == "time":
         from motorjax.fit.running_records import background, write_background
 
-        targets = running_targets(fitted, data, lambda r: defect_lines(r, fitted))
+        targets = running_targets(fitted, data, lambda r: defect_lines(r, fitted),
+                                  values=after)
         feats = [model_features(fitted, after, t)[0] for t in targets]
         atomic_write_bytes(out / "background.json", write_background(
             background(targets, feats), [t.record_id for t in targets]))

@@ -51,6 +51,7 @@ cannot separate.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from dataclasses import dataclass, field
@@ -63,6 +64,7 @@ import numpy as np
 from motorjax.cli import atomic_write_bytes
 from motorjax.effects import NAMES, STRUCTURAL
 from motorjax.errors import InputError
+from motorjax.fit.em_incoherent import EMLines, em_amplitudes, em_lines
 from motorjax.fit.features import (ATLAS_FEATURES, FeatureSet, defect_lines_hz, feature_set,
                                    frf_noise_cost, frf_noise_rms_db, frf_rms_db,
                                    frf_standardised_residuals, informative_lines,
@@ -428,6 +430,7 @@ class RunningTarget:
     envelope: EnvelopeTarget | None = None     # a time record's envelope lines
     background: dict = field(default_factory=dict)  # {feature: power} added to the model's
     level_sigma_db: float = LEVEL_SIGMA_DB     # the levels' weight (a time record's: k averages)
+    em: EMLines | None = None     # the EM lines' incoherent powers (fit.em_phases = "incoherent")
 
     @classmethod
     def from_record(cls, rec, lines_hz: dict | None = None,
@@ -469,6 +472,12 @@ class RunningTarget:
                    rec.response[0], features, envelope,
                    {k: v for k, v in (background or {}).items() if k in feats}, sigma)
 
+    def sigma_db(self, feature: str) -> float:
+        """A level's σ [dB]: the estimate's, with the EM phases' spread in quadrature
+        (:mod:`motorjax.fit.em_incoherent`)."""
+        phase = 0.0 if self.em is None else self.em.sigma_db.get(feature, 0.0)
+        return float(np.hypot(self.level_sigma_db, phase))
+
     def residual_labels(self) -> list[str]:
         """What each entry of :func:`running_residual` is: the features by name, then
         the sideband spacing if it is measured."""
@@ -503,6 +512,12 @@ def model_features_at(fm: FitModel, values: dict, targets: list) -> list:
                            f"none of the config's [[sensors]] {list(motor.sensor_names)}")
     sensors = list(dict.fromkeys(t.sensor for t in targets))
     motor = motor.with_channel(sensors[0] if len(sensors) == 1 else None)
+    incoherent = [t.em is not None for t in targets]
+    if any(incoherent) != all(incoherent):
+        raise FitError("targets at one speed must all have the EM lines' incoherent powers "
+                       "or none")
+    if all(incoherent):
+        amplitudes = em_amplitudes(fm, values)
     freq = np.fft.rfftfreq(record_lengths(motor)[1], 1.0 / motor.settings.sample_hz)
     for t in targets:
         t.check_grid(freq)                                   # static: before simulating
@@ -525,6 +540,9 @@ def model_features_at(fm: FitModel, values: dict, targets: list) -> list:
             fe, pe = envelope_power_spectrum(x, motor.settings.sample_hz,
                                              t.envelope.band.edges_hz)
             feats.update(envelope_levels(fe, pe, t.envelope.lines_hz, t.envelope.floor_power))
+        if t.em is not None:             # the EM lines without the model's phases
+            feats.update({k: 10.0 * jnp.log10(10.0 ** (feats[k] / 10.0) + t.em.line_change(
+                k, f, amp, amplitudes)) + t.em.bias_db[k] for k in t.em.members if k in feats})
         feats.update({k: 10.0 * jnp.log10(10.0 ** (feats[k] / 10.0) + b)
                       for k, b in t.background.items()})
         out.append(({k: v for k, v in feats.items() if k in t.features}, spacing, (f, amp)))
@@ -535,8 +553,8 @@ def target_residual(target: RunningTarget, feats: dict, spacing):
     """[(L_model − L_measured)/σ per feature (1 dB; a time record's:
     :func:`motorjax.fit.running_records.level_sigma_db`), (spacing error)/0.01 Hz] of
     one target, in the order of :meth:`RunningTarget.residual_labels`."""
-    levels = jnp.stack([feats[k] - target.features[k] for k in sorted(target.features)]) \
-        / target.level_sigma_db
+    levels = jnp.stack([(feats[k] - target.features[k]) / target.sigma_db(k)
+                        for k in sorted(target.features)])
     if target.spacing_hz is None:
         return levels
     return jnp.concatenate([levels, jnp.atleast_1d((spacing - target.spacing_hz)
@@ -565,16 +583,34 @@ def defect_lines(rec, fm: FitModel) -> dict:
     return defect_lines_hz(fm.motor.bearings[fm.cfg.monitored_index], rec.rpm / 60.0)
 
 
-def running_targets(fm: FitModel, data, lines_of=None, role: str = FIT) -> list[RunningTarget]:
+def running_targets(fm: FitModel, data, lines_of=None, role: str = FIT,
+                    values: dict | None = None) -> list[RunningTarget]:
     """The targets of the motor's running records of ``role``
     (:func:`motorjax.fit.running_records.motor_records`; those with role fit are the
     running stage's, one residual block per speed, :func:`running_stage_residual`), on
     the motor's features; ``lines_of(rec)``: a record's extra named lines {name: Hz}
-    (the diagnosis' bearing defect lines), none by default."""
+    (the diagnosis' bearing defect lines), none by default. With ``fit.em_phases =
+    "incoherent"`` each target carries the EM lines' incoherent powers of the structure
+    at ``values`` (:func:`motorjax.fit.em_incoherent.em_lines`; required then)."""
     bg = read_background(fm.cfg)
-    return [RunningTarget.from_record(r, lines_of(r) if lines_of else None, fm.features, env,
-                                      bg.get(r.response[0]))
-            for r, env in motor_records(fm, data, role)]
+    targets = [RunningTarget.from_record(r, lines_of(r) if lines_of else None, fm.features,
+                                         env, bg.get(r.response[0]))
+               for r, env in motor_records(fm, data, role)]
+    return [with_em_lines(fm, t, values) for t in targets]
+
+
+def with_em_lines(fm: FitModel, target: RunningTarget, values: dict | None) -> RunningTarget:
+    """The target with the EM lines' incoherent powers of the structure at ``values``
+    where the config's ``fit.em_phases`` is "incoherent" (the running parameters among
+    ``values`` left out: :func:`motorjax.fit.em_incoherent.em_lines`); else as it is."""
+    if fm.cfg.fit.em_phases != "incoherent":
+        return target
+    if values is None:
+        raise FitError("fit.em_phases = \"incoherent\": the running targets need the "
+                       "structure's values for the EM lines' powers")
+    structure = {k: v for k, v in {**fm.initial_values(), **values}.items()
+                 if not RUNNING.fits(k)}
+    return dataclasses.replace(target, em=em_lines(fm, structure, target))
 
 
 def stage_residual(fm: FitModel, spec: Stage, data, names, fixed: dict, averages: int,
@@ -583,7 +619,8 @@ def stage_residual(fm: FitModel, spec: Stage, data, names, fixed: dict, averages
     builder of the stage residuals of the fit and of the diagnosis (which adds its
     defect lines through ``lines_of``, :func:`running_targets`)."""
     if spec.is_running:
-        return running_stage_residual(fm, running_targets(fm, data, lines_of), names, fixed)
+        return running_stage_residual(fm, running_targets(fm, data, lines_of, values=fixed),
+                                      names, fixed)
     return frf_stage_residual(fm, frf_pairs(data, spec.parts, FIT), names, fixed, averages,
                               data.exponential_window_s)
 
@@ -631,7 +668,8 @@ def metrics(fm: FitModel, values: dict, data, averages: int) -> dict:
             out[f"{role} FRF rms dB: {rec.id}"] = frf_rms_db(np.asarray(h), rec.data, coh.data,
                                                             rec.x, averages, FRF_SIGMA_LN,
                                                             fm.features.frf_band_hz)
-    for target in (t for role in ROLES for t in running_targets(fm, data, role=role)):
+    for target in (t for role in ROLES
+                   for t in running_targets(fm, data, role=role, values=values)):
         rec = data.get(target.record_id)
         feats, spacing, _ = model_features(fm, values, target)
         errors = {k: float(feats[k]) - v for k, v in target.features.items()}

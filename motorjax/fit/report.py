@@ -78,12 +78,14 @@ def markdown(result, data_name: str, config_source: str, curves=(), coherence=No
     lines += ["## Parameters", "", "std: the noise (scaled by the reduced χ²) and the model "
               "error the noise does not show (the considered parameters, the damping's scatter "
               "between modes); noise alone in the next column.", "",
-              "| parameter | unit | initial | fitted | std (1σ) | noise alone | change |",
-              "|---|---|---|---|---|---|---|"]
+              "| parameter | unit | initial | fitted | std (1σ) | 1σ / fitted | noise alone "
+              "| change |", "|---|---|---|---|---|---|---|---|"]
     for name, p in r.parameters.items():
         change = 100 * (p["value"] / p["initial"] - 1) if p["initial"] else float("nan")
+        rel = f"{100 * p['std'] / abs(p['value']):.1f} %" if p["std"] and p["value"] else "–"
         lines.append(f"| {name} | {p['unit']} | {_fmt(p['initial'])} | {_fmt(p['value'])} | "
-                     f"{_fmt(p['std'])} | {_fmt(p.get('std_noise'))} | {change:+.1f} % |")
+                     f"{_fmt(p['std'])} | {rel} | {_fmt(p.get('std_noise'))} | "
+                     f"{change:+.1f} % |")
     lines += ["", "## Stages", "", "| stage | free | iterations | evaluations | Jacobians | "
               "cost before | cost after | stop |", "|---|---|---|---|---|---|---|---|"]
     for s in r.stages:
@@ -136,19 +138,28 @@ def frf_overlay_png(curves) -> bytes:
     return png_bytes(fig)
 
 
-def spectrum_overlay_png(f, meas, before, after, rpm) -> bytes:
+def spectrum_overlay_png(f, meas, before, after, rpm, em_lines=()) -> bytes:
+    """The measured spectrum and the model's before and after the fit; ``em_lines``:
+    (Hz, level dB, σ dB) of the EM lines a running class without phases predicts
+    (:mod:`motorjax.fit.em_incoherent`), drawn as markers with ±σ; the legend sits below
+    the axes, clear of the lines."""
     from motorjax.plots import png_bytes, subplots
 
     fig, ax = subplots(figsize=(10, 4.5))
     db = lambda a: 20 * np.log10(np.maximum(np.abs(a), 1e-12))  # noqa: E731
     ax.plot(f, db(meas), "k", lw=0.8, label="measured")
     ax.plot(f, db(before), "C1", lw=0.6, alpha=0.8, label="model before")
-    ax.plot(f, db(after), "C0", lw=0.8, label="model after")
+    ax.plot(f, db(after), "C0", lw=0.8,
+            label="model after" + (" (EM lines: its own phase draw)" if len(em_lines) else ""))
+    if len(em_lines):
+        hz, level, sigma = np.asarray(em_lines, dtype=float).T
+        ax.errorbar(hz, level, yerr=sigma, fmt="o", color="C3", ms=4, capsize=3,
+                    label="model after: EM line power in ±2.5 Hz, expected ± σ over phases")
     for k in range(1, 20):
         ax.axvline(k * rpm / 60, color="0.85", lw=0.5, zorder=0)
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel("acceleration [dB re 1 m/s², peak]")
     ax.set_title(f"Accelerometer spectrum at {rpm:.0f} RPM (grey: shaft orders)")
     ax.set_ylim(bottom=max(-140, float(np.min(db(meas))) - 10))
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2)
     return png_bytes(fig)

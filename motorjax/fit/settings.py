@@ -8,6 +8,9 @@
     damping = "per_mode"                    # each paired mode's ζ from the test (EMA), the
                                             # others the fitted damping_ratio; "single": one
                                             # fitted ζ for every mode (motorjax.fit.mode_damping)
+    em_phases = "incoherent"                # the EM lines' expected power over unknown phases
+                                            # (motorjax.fit.em_incoherent); "model": the
+                                            # config's own phase draw
     [fit.initial]                           # start values in the parameter's unit
     armature_modulus_pa = 8.3e9             # (default: the config's own value)
     [fit.prior]                             # optional Gaussian priors: [mean, std]
@@ -27,6 +30,7 @@ from motorjax.parameters import PARAMETERS
 from motorjax.schema import ConfigError
 
 DAMPING_MODELS = ("per_mode", "single")
+EM_PHASE_MODELS = ("model", "incoherent")
 DEFAULT_FREE = ("armature_modulus_pa", "steel_modulus_pa", "damping_ratio", "unbalance_kg_m",
                 "tangential_6x_n", "tangential_12x_n", "tangential_18x_n", "radial_8x_n",
                 "radial_16x_n", "clearance_m")
@@ -43,13 +47,14 @@ class FitSettings:
     prior: dict = field(default_factory=dict)   # name → (mean, std), free parameters only
     consider: dict = field(default_factory=dict)  # name → std, fixed parameters only
     damping: str = "per_mode"        # "per_mode" | "single" (module docstring)
+    em_phases: str = "model"         # "model" | "incoherent" (module docstring)
 
 
 def fit_settings_from_table(table, file: str) -> FitSettings:
     if not isinstance(table, dict):
         raise ConfigError(f"{file}: key 'fit' must be a table")
     known = {"data_dir", "free", "initial", "max_iterations", "tolerance", "frf_averages",
-             "prior", "consider", "damping"}
+             "prior", "consider", "damping", "em_phases"}
     for key in table:
         if key not in known:
             raise ConfigError(f"{file}: unknown key 'fit.{key}'; expected one of {sorted(known)}")
@@ -87,6 +92,10 @@ def fit_settings_from_table(table, file: str) -> FitSettings:
     if damping not in DAMPING_MODELS:
         raise ConfigError(f"{file}: key 'fit.damping': expected one of {list(DAMPING_MODELS)}, "
                           f"got {damping!r}")
+    em_phases = table.get("em_phases", "model")
+    if em_phases not in EM_PHASE_MODELS:
+        raise ConfigError(f"{file}: key 'fit.em_phases': expected one of "
+                          f"{list(EM_PHASE_MODELS)}, got {em_phases!r}")
     prior = _parameter_table(table, "prior", file, free,
                              "a prior needs a free parameter; this one is not in fit.free")
     for name, ms in prior.items():
@@ -107,7 +116,7 @@ def fit_settings_from_table(table, file: str) -> FitSettings:
     return FitSettings(data_dir, tuple(free),
                        {k: float(v) for k, v in initial.items()}, n_it, float(tol), n_avg,
                        {k: (float(v[0]), float(v[1])) for k, v in prior.items()},
-                       {k: float(v) for k, v in consider.items()}, damping)
+                       {k: float(v) for k, v in consider.items()}, damping, em_phases)
 
 
 def _parameter_table(table: dict, key: str, file: str, known, unknown: str) -> dict:
