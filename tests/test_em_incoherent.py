@@ -10,9 +10,9 @@ import pytest
 from motorjax.fit.em_incoherent import (EMLines, level_spread_db, order_frequencies_hz,
                                         simulate_spectrum)
 from motorjax.fit.features import line_power
-from motorjax.fit.job import running_targets
+from motorjax.fit.job import RUNNING_RPM, RunningTarget, spectrum_record
 from motorjax.fit.model import FitModel
-from motorjax.io import read_set
+from motorjax.io import FIT, read_set
 from motorjax.load import load_config
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -77,7 +77,8 @@ def atlas_fit_model():
 
 @pytest.fixture(scope="module")
 def atlas_running_target(atlas_fit_model):
-    return running_targets(atlas_fit_model, read_set(ROOT / "data" / "atlas_rig"))[0]
+    rec = spectrum_record(read_set(ROOT / "data" / "atlas_rig"), RUNNING_RPM, FIT)
+    return RunningTarget.from_record(rec, features=atlas_fit_model.features)
 
 
 def test_a_line_window_takes_the_phase_free_power_and_keeps_the_rest():

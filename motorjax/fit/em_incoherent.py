@@ -126,12 +126,13 @@ def simulate_spectrum(motor, target):
 
 
 _LEAVES = {"armature_factors": lambda m: m.excitation.armature_factors,
-           "phases": lambda m: m.excitation.phases}
+           "excitation": lambda m: m.excitation}
 
 
 def simulate_spectra(motor, target, leaf: str, batch):
     """(f, A (n, n_freq)): :func:`simulate_spectrum` of the motor with its excitation's
-    ``leaf`` ("armature_factors" or "phases") set to each of ``batch`` (n, …), in one
+    ``leaf`` ("armature_factors", or the whole "excitation") set to each of ``batch``
+    (n, …: a pytree of stacked leaves for the excitation), in one
     vmapped integration from the motor's static equilibrium (the EM forces, all that a
     batch changes, do not enter it)."""
     motor = motor.with_channel(target.sensor)
@@ -147,12 +148,6 @@ def _batched_amplitudes(motor, rpm, y0, batch, leaf: str):
         m = eqx.tree_at(_LEAVES[leaf], motor, value, is_leaf=lambda x: x is None)
         return steady_state(m, rpm, y0=y0).amplitude
     return jax.vmap(one)(batch)
-
-
-def without_em(motor):
-    """The motor with every EM amplitude at zero (the lines' P⁰)."""
-    return eqx.tree_at(lambda m: m.excitation.amplitudes, motor,
-                       jnp.zeros_like(motor.excitation.amplitudes))
 
 
 def armature_line_powers(fm, values: dict, target) -> dict:
@@ -197,30 +192,32 @@ def _em_lines(fm, values: dict, target) -> EMLines:
                for f, (lo, hi) in windows.items()}
     members = {f: m for f, m in members.items() if m}
     motor = fm.motor_at(values)
-    f, amp = simulate_spectrum(motor, target)
-    _, amp_unforced = simulate_spectrum(without_em(motor), target)
-    unforced = {n: float(line_power(f, amp_unforced, c)) for n, c in freq_hz.items()}
+    ex = motor.excitation
+    draws = [eqx.tree_at(lambda e: e.phases, ex, jax.random.uniform(
+        jax.random.PRNGKey(PHASE_SEED + i), ex.phases.shape, jnp.float64, 0.0, 2 * jnp.pi))
+        for i in range(SPREAD_DRAWS)]
+    unforced_ex = eqx.tree_at(lambda e: e.amplitudes, ex, jnp.zeros_like(ex.amplitudes))
+    f, amps = simulate_spectra(motor, target, "excitation",
+                               jax.tree.map(lambda *x: jnp.stack(x), ex, unforced_ex, *draws))
+    amp = amps[0]
+    unforced = {n: float(line_power(f, amps[1], c)) for n, c in freq_hz.items()}
     lines = EMLines(powers, members, {}, {}, freq_hz, unforced)
-    sigma = draw_spread_db(motor, target)
+    sigma = draw_spread_db(f, amps[2:], target)
     spread = phase_spread_db(lines, f, amp, em_amplitudes(fm, values), target)
     sigma.update({k: s for k, (s, _) in spread.items()})
     return EMLines(powers, members, sigma, {k: b for k, (_, b) in spread.items()}, freq_hz,
                    unforced)
 
 
-def draw_spread_db(motor, target, draws: int = SPREAD_DRAWS) -> dict:
-    """{feature: σ [dB]} of every spectrum feature of the motor over ``draws``
-    simulations with phases drawn anew (uniform per armature and order): what the
-    model's own draw is worth on the features that are not EM lines (the EM orders'
-    intermodulation lines with the shaft's; the unbalance's lines do not move). The
-    standard deviation of ``draws`` samples, itself uncertain by ≈ σ/√(2·draws)."""
-    shape = motor.excitation.phases.shape
+def draw_spread_db(f, spectra, target) -> dict:
+    """{feature: σ [dB]} of every spectrum feature over ``spectra`` simulated with
+    phases drawn anew (uniform per armature and order, :data:`SPREAD_DRAWS` of them):
+    what the model's own draw is worth on the features that are not EM lines (the EM
+    orders' intermodulation lines with the shaft's; the unbalance's lines do not move).
+    The standard deviation of the draws, itself uncertain by ≈ σ/√(2·draws)."""
     shaft = target.rpm / 60.0
-    phases = jnp.stack([jax.random.uniform(jax.random.PRNGKey(PHASE_SEED + i), shape,
-                                           jnp.float64, 0.0, 2 * jnp.pi) for i in range(draws)])
-    f, amps = simulate_spectra(motor, target, "phases", phases)
     levels = []
-    for amp in amps:
+    for amp in spectra:
         feats = spectrum_features(f, amp, shaft, target.spacing_hz, target.floor_power,
                                   target.feature_set)
         feats.update(line_levels(f, amp, target.lines_hz, target.floor_power))
