@@ -7,8 +7,13 @@ the Jacobian J = ∂r/∂u comes from JAX (forward mode, one JVP per parameter);
 step solves (JᵀJ + λ diag(JᵀJ)) δ = −Jᵀr (Marquardt's scaling; Nocedal & Wright,
 Numerical Optimization, 2006, Sec. 10.3). A step that lowers the cost is accepted
 and λ is divided by 3; otherwise λ is multiplied by 4 and the step retried.
-Convergence: an accepted step lowering the cost by less than ``tol`` (relative), or a
-vanishing gradient; no step lowering the cost even at large λ ends the run too. A
+Convergence: an accepted step lowering the cost by less than ``tol`` (relative), a
+vanishing gradient, or, where ``edm_tol`` is given (standardised residuals, the cost
+½χ²), an estimated distance to the minimum EDM = rᵀJ(JᵀJ)⁺Jᵀr [χ²] below it: twice
+the cost the Gauss–Newton step would still remove, Minuit's measure, which MIGRAD
+stops on at EDM < 0.002·tolerance·UP = 2·10⁻⁴ for χ² at its default tolerance 0.1
+(:data:`MINUIT_EDM`; F. James, MINUIT Reference Manual, CERN D506, 1994; Minuit2's
+VariableMetricBuilder). No step lowering the cost even at large λ ends the run too. A
 residual or Jacobian holding NaN or inf stops the run with :class:`NonFiniteError`
 (never a NaN step, nor a "local minimum" that is none). The state after every iteration
 is handed to ``checkpoint(state)``; passing that state back as ``resume`` continues
@@ -22,6 +27,9 @@ from dataclasses import dataclass, field
 import jax
 import jax.numpy as jnp
 import numpy as np
+
+
+MINUIT_EDM = 2e-4     # χ² units: Minuit's EDM at MIGRAD's default tolerance (docstring)
 
 
 @dataclass
@@ -61,6 +69,12 @@ def _finite_jacobian(j: np.ndarray, iteration: int) -> np.ndarray:
     return j
 
 
+def estimated_distance(a: np.ndarray, g: np.ndarray) -> float:
+    """EDM = gᵀ A⁺ g [χ²] for A = JᵀJ, g = Jᵀr (the pseudo-inverse: a parameter the
+    residual does not see adds nothing)."""
+    return float(g @ np.linalg.lstsq(a, g, rcond=None)[0])
+
+
 def compiled(residual) -> tuple:
     """(jit(r), jit(∂r/∂u)): build them once for a problem fitted from several starts
     and pass them to :func:`levenberg_marquardt` each time; every new ``jax.jacfwd``
@@ -70,10 +84,13 @@ def compiled(residual) -> tuple:
 
 
 def levenberg_marquardt(residual, u0, *, max_iterations: int = 25, tol: float = 1e-6,
-                        resume: LMState | None = None, checkpoint=None, progress=None,
-                        max_retries: int = 8, functions=None) -> tuple[LMState, np.ndarray]:
+                        edm_tol: float | None = None, resume: LMState | None = None,
+                        checkpoint=None, progress=None, max_retries: int = 8,
+                        functions=None) -> tuple[LMState, np.ndarray]:
     """Run LM on ``residual(u) -> r``; returns (final state, Jacobian at the solution).
-    ``functions``: :func:`compiled` of ``residual``, if already built."""
+    ``edm_tol``: stop once the EDM falls below it (χ² units; only for residuals divided
+    by their standard errors). ``functions``: :func:`compiled` of ``residual``, if
+    already built."""
     res_fn, jac_fn = functions if functions is not None else compiled(residual)
     st = resume if resume is not None else LMState(u=[float(x) for x in np.asarray(u0)])
     u = np.asarray(st.u, dtype=float)
@@ -91,6 +108,9 @@ def levenberg_marquardt(residual, u0, *, max_iterations: int = 25, tol: float = 
         a = j.T @ j
         if np.linalg.norm(g, np.inf) < 1e-12 * max(1.0, st.cost):
             st.converged, st.reason = True, "gradient vanished"
+            break
+        if edm_tol is not None and estimated_distance(a, g) < edm_tol:
+            st.converged, st.reason = True, "estimated distance to the minimum below tolerance"
             break
         accepted = False
         for _ in range(max_retries):
@@ -118,6 +138,7 @@ def levenberg_marquardt(residual, u0, *, max_iterations: int = 25, tol: float = 
         st.history.append({"iteration": st.iteration, "cost": st.cost, "u": list(st.u)})
         if decrease < tol:
             st.converged, st.reason = True, "relative cost decrease below tolerance"
+            j = None
         else:
             j = _finite_jacobian(np.asarray(jac_fn(jnp.asarray(u))), st.iteration)
             st.jacobians += 1
@@ -127,5 +148,6 @@ def levenberg_marquardt(residual, u0, *, max_iterations: int = 25, tol: float = 
             checkpoint(st)
     if not st.converged:
         st.reason = f"iteration cap ({max_iterations}) reached"
-    j = _finite_jacobian(np.asarray(jac_fn(jnp.asarray(u))), st.iteration)
+    if j is None:
+        j = _finite_jacobian(np.asarray(jac_fn(jnp.asarray(u))), st.iteration)
     return st, j

@@ -24,7 +24,6 @@ from pathlib import Path
 import pytest
 
 from motorjax.cli import run
-from motorjax.effects.joint_compliance import joint_modulus, layer_thickness
 from motorjax.fit.__main__ import main as fit_main
 
 pytestmark = pytest.mark.slow

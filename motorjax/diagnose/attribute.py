@@ -50,10 +50,10 @@ import numpy as np
 from motorjax.diagnose.gap import blocks, noise_ratio, stage_residual
 from motorjax.diagnose.screen import BaseStage, Screen
 from motorjax.effects import EFFECTS, with_effect
-from motorjax.fit.job import NOISE_RATIO_LIMIT, RUNNING, FitError, fit, jvals, stages, \
+from motorjax.fit.job import NOISE_RATIO_LIMIT, FitError, fit, jvals, stages, \
     start_values
 from motorjax.fit.model import FitModel
-from motorjax.least_squares import compiled, levenberg_marquardt
+from motorjax.least_squares import MINUIT_EDM, compiled, levenberg_marquardt
 from motorjax.fit.settings import FitSettings
 from motorjax.io import HELDOUT
 from motorjax.parameters import PARAMETERS, internal_values
@@ -121,7 +121,7 @@ def rebased(fm, data, values: dict, stage: dict, averages: int, job: FitSettings
     functions = compiled(stage_residual(fm, stage["stage"], data, list(free), fixed, averages))
     st, jac = levenberg_marquardt(None, internal_values(free, values),
                                   max_iterations=max_iterations, tol=job.tolerance,
-                                  functions=functions, progress=lambda s: progress(
+                                  edm_tol=MINUIT_EDM, functions=functions, progress=lambda s: progress(
                                       f"base point, {stage['stage']}, on the diagnosis' "
                                       f"features: iteration {s.iteration}, cost {s.cost:.6g}"))
     u = np.asarray(st.u, dtype=float)
@@ -179,7 +179,7 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
                               (JOB_START, job_start(fm, job, vals, free, screened.names))):
         st, _ = levenberg_marquardt(None, internal_values(free, start_vals),
                                     max_iterations=max_iterations, tol=job.tolerance,
-                                    functions=functions, progress=lambda s, label=label:
+                                    edm_tol=MINUIT_EDM, functions=functions, progress=lambda s, label=label:
                                     progress(f"refit {screened.effect}, running, from "
                                              f"{label}: iteration {s.iteration}, cost "
                                              f"{s.cost:.6g}"))
