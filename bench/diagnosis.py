@@ -5,7 +5,7 @@ Run:  python bench/diagnosis.py [--quick] [--brute-force] [--shard I/N] [--only 
       taskset -c I python bench/diagnosis.py --shard I/N     (N shards on N cores, each
                                                     started on its own core: unpinned,
                                                     each ran 6–16× slower than alone,
-                                                    pinned 1.35×; bench/side_by_side.py)
+                                                    pinned 1.35×; bench/side_by_side.py of commit 37e43df)
       python bench/diagnosis.py --workers 2      (one case per task over a Dask
                                                     LocalCluster; --scheduler ADDRESS: a
                                                     running cluster; docs/scale-out.md)
@@ -102,7 +102,7 @@ NULL_SEEDS = tuple(range(100, 108))
 # Set 2 judges rule R2 (motorjax.diagnose.attribute.heldout_agrees), made after set 1;
 # set 3 judges rule R3 (the top three refitted, running refits from two starts), made
 # after set 2; set 4 judges R3 again, and the sequential refit rule of
-# bench/refit_rules.py replayed on its case files, read off sets 2 and 3.
+# bench/refit_rules.py of commit 37e43df replayed on its case files, read off sets 2 and 3.
 VALIDATION_SETS = {1: ((2,), tuple(range(108, 112))), 2: ((3,), tuple(range(112, 116))),
                    3: ((4,), tuple(range(116, 120))), 4: ((5,), tuple(range(120, 124)))}
 
@@ -258,7 +258,7 @@ def method_cost(run: dict, screened: bool, with_base_fit: bool = True,
     ``record["brute_force"]``: its ``seconds_by_step`` and ranking ``rows``): the screens,
     profiles and the chosen refits (``screened``), or every candidate's refit (the brute
     force, which needs no screen); ``refits``: those candidates' refits instead of the
-    run's (bench/refit_rules.py); ``with_base_fit``: also the base fit and the base
+    run's (bench/refit_rules.py of commit 37e43df); ``with_base_fit``: also the base fit and the base
     point (its stage Jacobians and gap), which both methods start from. Without them it
     is the attribution's cost alone, the base point counted to the screen (its
     Jacobians serve the screen only; the brute force needs the gap alone, a few
@@ -410,7 +410,7 @@ def _number(x: float) -> str:
 
 def case_table(records: list[dict]) -> str:
     """cases.md: one row per case, its verdict (✗: wrong; the verdict as run where
-    bench/rejudge.py judged it again under a later rule), the two best screens (and
+    bench/rejudge.py of commit 37e43df judged it again under a later rule), the two best screens (and
     their profiles' decrease), the refits, and the named (or withheld) effect's ΔQBIC,
     gaps before → after and fitted values."""
     head = ("| case | verdict | best two screens: score (profile) | refitted | ΔQBIC | fit gap "
@@ -435,7 +435,7 @@ def case_table(records: list[dict]) -> str:
         fitted = ", ".join(f"{k.split('.')[-1]} {v:.3g}" for k, v in
                            ((row or {}).get("parameters") or {}).items())
         wrong = "" if s["verdict"] == (effect or "none") else " ✗"
-        if "verdict_as_run" in s:                          # bench/rejudge.py
+        if "verdict_as_run" in s:                          # bench/rejudge.py of commit 37e43df
             wrong += f" (re-judged; as run: {s['verdict_as_run']})"
         dq = _number(row["delta_qbic"]) if after and row["delta_qbic"] is not None else ""
         rows.append(f"| {r['id']} | {s['verdict']}{wrong} | {screens} | {refitted or '–'} "

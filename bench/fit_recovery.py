@@ -1,7 +1,7 @@
 """Benchmark: does the main job recover truths it was not developed on?
 
 Run:  python bench/fit_recovery.py [--cases 12] [--shard I/N] [--summary-only]
-      (N shards side by side: start each on its own core, taskset -c I; bench/side_by_side.py)
+      (N shards side by side: start each on its own core, taskset -c I; bench/side_by_side.py of commit 37e43df)
       python bench/fit_recovery.py --workers N | --scheduler ADDRESS   (one case per Dask
       task; docs/scale-out.md)
 

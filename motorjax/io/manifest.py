@@ -1,4 +1,5 @@
-"""Measurement sets: a folder with ``manifest.toml`` and UFF files (DESIGN.md contract).
+"""Measurement sets: a folder with ``manifest.toml`` and UFF files (the format of
+docs/measurement-sets.md).
 
 ``manifest.toml``::
 
