@@ -69,6 +69,12 @@ def _finite_jacobian(j: np.ndarray, iteration: int) -> np.ndarray:
     return j
 
 
+def reduced_chi2(cost: float, n_residuals: int, n_free: int) -> float:
+    """χ²/(m − n) of a fit whose cost is ½χ² = ½‖r‖² over m residuals and n free
+    parameters (the degrees of freedom at least 1)."""
+    return 2.0 * cost / max(n_residuals - n_free, 1)
+
+
 def estimated_distance(a: np.ndarray, g: np.ndarray) -> float:
     """EDM = gᵀ A⁺ g [χ²] for A = JᵀJ, g = Jᵀr (the pseudo-inverse: a parameter the
     residual does not see adds nothing)."""

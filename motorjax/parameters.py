@@ -82,6 +82,11 @@ class Parameter:
             return jnp.clip(p, self.lo, self.hi)        # exp(log hi) may round above hi
         return self.lo + (self.hi - self.lo) * s
 
+    def dp_du(self, u) -> float:
+        """dp/du of :meth:`to_physical` at u, exact (``jax.grad``): the factor that takes
+        a std or a covariance from the internal variable to the physical value."""
+        return float(jax.grad(self.to_physical)(jnp.asarray(u, dtype=jnp.float64)))
+
     def to_internal(self, p: float, closed: bool = False) -> float:
         """u with to_physical(u) = p; ``closed``: p may sit on a bound (a fitted value,
         which to_physical clips there), else it must lie strictly inside (a start)."""
@@ -272,6 +277,17 @@ PARAMETERS: ParameterTable = ParameterTable({p.name: p for p in (
     *MODEL_PARAMETERS, *(p for effect in EFFECTS for p in _effect_parameters(effect)))})
 """Every parameter of the model and of the effect library by name, and the EM orders'
 amplitudes ``<order>_n``."""
+
+
+def physical(names, u) -> dict:
+    """{name: p}: the physical values of the parameters ``names`` at their internal
+    variables ``u`` (:meth:`Parameter.to_physical`; traceable, JAX scalars)."""
+    return {n: PARAMETERS[n].to_physical(u[i]) for i, n in enumerate(names)}
+
+
+def physical_floats(names, u) -> dict:
+    """:func:`physical` as Python floats, for records and reports."""
+    return {n: float(v) for n, v in physical(names, u).items()}
 
 
 def internal_values(names, values: dict) -> np.ndarray:

@@ -54,6 +54,22 @@ def frf_data(data):
                                             if r.kind in ("frf", "coherence")), data.nodes)
 
 
+def test_the_transforms_derivative_is_the_closed_form_and_finite_when_saturated():
+    """dp/du of p = lo + (hi − lo) σ(u) is (hi − lo) σ(1 − σ); of the log transform
+    p = exp(ln lo + (ln hi − ln lo) σ(u)) it is p (ln hi − ln lo) σ(1 − σ), to rounding
+    (1e-12); at |u| = 40 it is finite and ≥ 0."""
+    for p in PARAMETERS.values():
+        for u in (-3.0, 0.0, 1.7):
+            s = 1.0 / (1.0 + math.exp(-u))
+            if p.transform == "log":
+                expected = float(p.to_physical(u)) * math.log(p.hi / p.lo) * s * (1 - s)
+            else:
+                expected = (p.hi - p.lo) * s * (1 - s)
+            assert p.dp_du(u) == pytest.approx(expected, rel=1e-12), p.name
+        for u in (-40.0, 40.0):
+            assert math.isfinite(p.dp_du(u)) and p.dp_du(u) >= 0.0
+
+
 def test_transforms_round_trip_and_keep_inside_bounds():
     for p in PARAMETERS.values():
         mid = math.sqrt(p.lo * p.hi) if p.transform == "log" and p.lo > 0 else 0.5 * (p.lo + p.hi)

@@ -53,10 +53,10 @@ from motorjax.effects import EFFECTS, with_effect
 from motorjax.fit.job import NOISE_RATIO_LIMIT, FitError, fit, jvals, stages, \
     start_values
 from motorjax.fit.model import FitModel
-from motorjax.least_squares import MINUIT_EDM, compiled, levenberg_marquardt
+from motorjax.least_squares import MINUIT_EDM, compiled, levenberg_marquardt, reduced_chi2
 from motorjax.fit.settings import FitSettings
 from motorjax.io import HELDOUT
-from motorjax.parameters import PARAMETERS, internal_values
+from motorjax.parameters import PARAMETERS, internal_values, physical_floats
 
 BASE_START = "the base fit"          # the running refit's two starts (module docstring)
 JOB_START = "the job's start"
@@ -127,7 +127,7 @@ def rebased(fm, data, values: dict, stage: dict, averages: int, job: FitSettings
     u = np.asarray(st.u, dtype=float)
     record = {"stage": stage["stage"], "cost_at_fit": st.history[0]["cost"], "cost": st.cost,
               "iterations": st.iteration,
-              "values": {n: float(PARAMETERS[n].to_physical(u[i])) for i, n in enumerate(free)}}
+              "values": physical_floats(free, u)}
     return BaseStage(stage["stage"], free, u, np.asarray(functions[0](jnp.asarray(u))),
                      np.asarray(jac)), record
 
@@ -186,7 +186,7 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
         if best is None or st.cost < best[1].cost:
             best = (label, st)
     label, st = best
-    vals.update({n: float(PARAMETERS[n].to_physical(st.u[i])) for i, n in enumerate(free)})
+    vals.update(physical_floats(free, st.u))
     progress(f"refit {screened.effect}: kept the start from {label} (cost {st.cost:.6g})")
     return vals, fm, label
 
@@ -220,8 +220,8 @@ def start_inside(name: str, value: float, effect: bool = False) -> float:
 def common_overdispersion(base: list[BaseStage], gaps: list[Gap]) -> dict:
     """ĉ_s = max(1, min over ``gaps`` (the base fit's and the refits') of ‖r_s‖²/(m_s −
     n_s)), with the base fit's residual count m_s and free parameters n_s per stage."""
-    return {b.name: max(1.0, min(2.0 * g.stage_costs[b.name] for g in gaps)
-                        / max(b.r.size - len(b.free), 1)) for b in base}
+    return {b.name: max(1.0, min(reduced_chi2(g.stage_costs[b.name], b.r.size, len(b.free))
+                                 for g in gaps)) for b in base}
 
 
 def delta_qbic(before: Gap, after: Gap, c_hat: dict, k: int) -> float:

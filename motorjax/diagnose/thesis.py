@@ -62,7 +62,8 @@ from motorjax.fit.thesis import THESIS_ERRORS, calibrated_components, load_refer
 from motorjax.flexbody.calibration import COST_TOL, pair_first_modes
 from motorjax.least_squares import levenberg_marquardt
 from motorjax.flexbody.nodes import ACCELEROMETER
-from motorjax.parameters import MODULI, PARAMETERS, config_values, internal_values
+from motorjax.parameters import MODULI, PARAMETERS, config_values, internal_values, \
+    physical, physical_floats
 from motorjax.simulate import EquilibriumError, record_lengths, static_equilibrium, \
     steady_state
 
@@ -110,10 +111,6 @@ def _internal(names, values) -> jnp.ndarray:
     return jnp.asarray(internal_values(names, values))
 
 
-def _physical(names, u) -> dict:
-    return {n: PARAMETERS[n].to_physical(u[i]) for i, n in enumerate(names)}
-
-
 @dataclasses.dataclass(frozen=True)
 class Table:
     """A part's measured modes and the function r(u, θ) of the module docstring: u the
@@ -131,7 +128,7 @@ class Table:
 
         def r(u, theta):
             vals = jvals(values)
-            vals.update(_physical(self.free, u))
+            vals.update(physical(self.free, u))
             vals.update(dict(zip(theta_names, theta)))
             return (part_hz(fm, self.part, vals)[pair] / meas - 1.0) / self.sigma
         return r
@@ -171,7 +168,7 @@ def _refit_assembly(fm, table: Table, values: dict, names, start: dict):
         r = fitted.residual(fm, fixed, (), pairing, FIT_MODES)
         st, _ = levenberg_marquardt(lambda u: r(u, ()), np.asarray(_internal(names, vals)),
                                     max_iterations=60, tol=COST_TOL)
-        vals.update({n: float(v) for n, v in _physical(names, jnp.asarray(st.u)).items()})
+        vals.update(physical_floats(names, st.u))
         new = table.pairing(fm, vals)
         if new == pairing:
             break
@@ -267,7 +264,7 @@ def _sideband_residual(fm, values: dict, names, spacing_hz: float):
 
     def r(u):
         vals = jvals(values)
-        vals.update(_physical(names, u))
+        vals.update(physical(names, u))
         motor = fm.motor_at(vals)
         freq = np.fft.rfftfreq(record_lengths(motor)[1], 1.0 / motor.settings.sample_hz)
         y0 = jax.lax.stop_gradient(static_equilibrium(motor))

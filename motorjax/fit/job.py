@@ -79,12 +79,12 @@ from motorjax.fit.running_records import EnvelopeTarget, envelope_levels, level_
     motor_records, raw_records, read_background
 from motorjax.fit.search import multi_starts
 from motorjax.least_squares import MINUIT_EDM, LMState, NonFiniteError, compiled, \
-    levenberg_marquardt
+    levenberg_marquardt, reduced_chi2
 from motorjax.fit.settings import FitSettings
 from motorjax.flexbody.housing import hammer_parts, housing_modes_from
 from motorjax.io import COHERENCE, FIT, FRF, MOTOR, ROLES, SPECTRUM
 from motorjax.parameters import DENSITY_SCALES, MODULI, PARAMETERS, effect_of, internal_values, \
-    is_em_amplitude, moduli_names, parameter_table
+    is_em_amplitude, moduli_names, parameter_table, physical, physical_floats
 from motorjax.envelope import envelope_power_spectrum
 from motorjax.simulate import record_lengths, static_equilibrium, steady_state
 
@@ -357,7 +357,7 @@ def null_evidence(stage: "StageProblem", free: list, u_best, cost_best: float, n
     else:
         r = np.asarray(held(jnp.zeros(0)))
         cost_held = 0.5 * float(r @ r)
-    s2 = max(2.0 * cost_best / max(stage.n_data - len(free), 1), 1.0)
+    s2 = max(reduced_chi2(cost_best, stage.n_data, len(free)), 1.0)
     lr = 2.0 * (cost_held - cost_best) / s2
     return {"held_at": start_value, "cost_held": cost_held, "cost_best": cost_best,
             "likelihood_ratio": lr, "prefer_absent": bool(lr > NULL_LR_LEVEL)}
@@ -400,11 +400,10 @@ def frf_stage_residual(fm: FitModel, pairs, names, fixed: dict, averages: int,
     and the H1 random error of ``averages`` averages, :mod:`motorjax.fit.features`);
     the model seen through the hammer tests' exponential window of time constant
     ``window_s`` (:meth:`FitModel.hammer_frf`)."""
-    specs = [PARAMETERS[n] for n in names]
 
     def residual(u):
         values = dict(fixed)
-        values.update({p.name: p.to_physical(u[i]) for i, p in enumerate(specs)})
+        values.update(physical(names, u))
         out = []
         for rec, coh in pairs:
             h = fm.hammer_frf(rec, values, window_s)
@@ -565,12 +564,11 @@ def target_residual(target: RunningTarget, feats: dict, spacing):
 def running_residual(fm: FitModel, target, names, fixed: dict):
     """u ↦ the :func:`target_residual` of a target, or of targets measured at one speed
     (a list: one integration for all, their residuals end to end)."""
-    specs = [PARAMETERS[n] for n in names]
     targets = target if isinstance(target, list) else [target]
 
     def residual(u):
         values = dict(fixed)
-        values.update({p.name: p.to_physical(u[i]) for i, p in enumerate(specs)})
+        values.update(physical(names, u))
         parts = [target_residual(t, feats, spacing) for t, (feats, spacing, _) in
                  zip(targets, model_features_at(fm, values, targets))]
         return parts[0] if len(parts) == 1 else jnp.concatenate(parts)
@@ -700,12 +698,10 @@ def frf_noise_floor(cfg, data, averages: int) -> dict:
             for role in ROLES for rec, coh in frf_pairs(data, hammer_parts(cfg), role)}
 
 
-def _du_dp(names, u) -> np.ndarray:
-    """dp/du of each parameter's transform at u (central difference)."""
-    h = 1e-6
-    return np.asarray([float((PARAMETERS[n].to_physical(u[i] + h)
-                              - PARAMETERS[n].to_physical(u[i] - h)) / (2 * h))
-                       for i, n in enumerate(names)])
+def _dp_du(names, u) -> np.ndarray:
+    """dp/du of each parameter's transform at u
+    (:meth:`motorjax.parameters.Parameter.dp_du`)."""
+    return np.asarray([PARAMETERS[n].dp_du(u[i]) for i, n in enumerate(names)])
 
 
 def _covariance(j, r_cost, n_res, names, u, model_cov_u=None, calibrated: bool = False):
@@ -717,15 +713,13 @@ def _covariance(j, r_cost, n_res, names, u, model_cov_u=None, calibrated: bool =
     covariance, s² = max(1, ‖r‖²/(m − n)): a fit below its error budget does not make
     the parameters better known than the budget says (as the Particle Data Group's scale
     factor S = max(1, √χ²_red), Review of Particle Physics, Introduction: averages)."""
-    n = len(names)
-    dof = max(n_res - n, 1)
-    s2 = 2.0 * r_cost / dof
+    s2 = reduced_chi2(r_cost, n_res, len(names))
     if calibrated:
         s2 = max(s2, 1.0)
     cov_noise = s2 * np.linalg.pinv(j.T @ j)  # pseudo-inverse: a saturated (at-bound)
                                                # parameter has a zero column
     cov_u = cov_noise if model_cov_u is None else cov_noise + model_cov_u
-    d = _du_dp(names, u)
+    d = _dp_du(names, u)
     with np.errstate(invalid="ignore", divide="ignore"):
         cov_p = cov_u * np.outer(d, d)
         # both stds as √diag·|dp/du|, so that std ≥ std_noise holds in floating point
@@ -859,7 +853,7 @@ def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSe
         problem.consider_u = internal_values(problem.consider, values)
         problem.consider_std_u = np.asarray(
             [settings.consider[n] for n in problem.consider]) / np.abs(
-            _du_dp(problem.consider, problem.consider_u))
+            _dp_du(problem.consider, problem.consider_u))
     return problem
 
 
@@ -873,9 +867,9 @@ def _stage_record(fm: FitModel, stage: StageProblem, free, state, spec: Stage) -
     jac = stage.jacobians.get(k_best)
     if jac is None:
         jac = np.asarray(stage.functions[1](jnp.asarray(u)))
-    fitted = {n: float(PARAMETERS[n].to_physical(u[i])) for i, n in enumerate(free)}
+    fitted = physical_floats(free, u)
     model_cov, model_error = np.zeros((len(free), len(free))), {}
-    d = _du_dp(free, u)
+    d = _dp_du(free, u)
     if stage.consider:
         j_full = np.asarray(jax.jit(jax.jacfwd(stage.consider_residual))(
             jnp.concatenate([jnp.asarray(u), jnp.asarray(stage.consider_u)])))
@@ -1044,8 +1038,7 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
             record.setdefault("null_evidence", {})[name] = null_evidence(
                 stage, free, best.u, best.cost, name, initial[name], settings)
         state["stages"].append(record)
-        state["values"].update({n: float(PARAMETERS[n].to_physical(best.u[i]))
-                                for i, n in enumerate(free)})
+        state["values"].update(physical_floats(free, best.u))
         state["stage"], state["lm"], state["start"], state["finals"] = i_stage + 1, None, 0, []
         if ckpt_path is not None:
             atomic_write_bytes(ckpt_path, json.dumps(state).encode())

@@ -30,7 +30,7 @@ from motorjax.flexbody.housing import load_part
 from motorjax.fit.features import line_power, model_spacing_hz
 from motorjax.fit.model import FitModel
 from motorjax.least_squares import levenberg_marquardt
-from motorjax.parameters import PARAMETERS, config_moduli
+from motorjax.parameters import PARAMETERS, config_moduli, physical, physical_floats
 from motorjax.simulate import static_equilibrium, steady_state
 
 THESIS_ERRORS = {"KT": 0.84, "KTA": 0.95, "stator": 1.51, "assembly": 4.71}  # max |%|, Tables 4.2-4.5
@@ -96,7 +96,7 @@ def _fit_running(cfg, ss, progress) -> dict:
     values0 = fm.initial_values()
 
     def features(u):
-        values = {p.name: p.to_physical(u[i]) for i, p in enumerate(specs)}
+        values = physical(names, u)
         motor = fm.motor_at(values)
         y0 = jax.lax.stop_gradient(static_equilibrium(motor))
         res = steady_state(motor, rpm, y0=y0)
@@ -116,7 +116,7 @@ def _fit_running(cfg, ss, progress) -> dict:
                                 progress=lambda s: progress(f"running: iteration {s.iteration}, "
                                                             f"cost {s.cost:.4g}"))
     after = [float(x) for x in features(jnp.asarray(st.u))]
-    values = {p.name: float(p.to_physical(st.u[i])) for i, p in enumerate(specs)}
+    values = physical_floats(names, st.u)
     return {"parameters": values, "at_bound": [n for n in names if PARAMETERS[n].at_bound(values[n])],
             "one_x_db": {"measured": ss["one_x_measured_db"], "thesis_model": ss["one_x_thesis_model_db"],
                          "before": before[0], "after": after[0]},
