@@ -627,9 +627,10 @@ def test_the_base_point_is_the_minimum_of_the_diagnosis_features(monkeypatch):
     values["damping_ratio"] = 0.02                                  # fixed: not moved
     stage = {"stage": "running", "free": list(names)}
     moved, record = attribute.rebased(None, None, values, stage, 10,
-                                      FitSettings(tolerance=1e-12), 12)
-    # LM stops when the cost falls by less than tol = 1e-12 relative: the cost is then
-    # within ~tol of its minimum and u within ~√tol
+                                      FitSettings(tolerance=1e-12, edm_tolerance=1e-14), 12)
+    # LM stops when the cost falls by less than tol = 1e-12 relative or its estimated
+    # distance to the minimum is under 1e-14: the cost is then within ~1e-12 of its
+    # minimum and u within ~1e-6
     assert record["cost"] == pytest.approx(0.5 * float((a @ u_all - b) @ (a @ u_all - b)),
                                            rel=1e-11)
     np.testing.assert_allclose(moved.u, u_all, rtol=1e-6)

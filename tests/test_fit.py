@@ -440,3 +440,18 @@ def test_the_sideband_spacing_weight_is_the_estimators_own_error_on_the_rigs_gri
         errors.append(measured_spacing_hz(freq, amp, rpm / 60) - ratio * rpm / 60)
     rms = float(np.sqrt(np.mean(np.square(errors))))
     assert SPACING_SIGMA_HZ / 2 <= rms <= SPACING_SIGMA_HZ, rms
+
+
+def test_the_stopping_rules_are_read_from_the_fit_table(tmp_path):
+    """fit.edm_tolerance: Minuit's 2e-4 [χ²] by default (decision 0007), a positive
+    number when given; anything else is a one-line error naming the key."""
+    from motorjax.least_squares import MINUIT_EDM
+
+    assert load_config(CONFIG).fit.edm_tolerance == MINUIT_EDM == 2e-4
+    given = tmp_path / "edm.toml"
+    given.write_text(f'base = "{CONFIG}"\n[fit]\nedm_tolerance = 1e-6\n')
+    assert load_config(given).fit.edm_tolerance == 1e-6
+    for bad in ("0.0", "-1e-4", '"small"', "true"):
+        given.write_text(f'base = "{CONFIG}"\n[fit]\nedm_tolerance = {bad}\n')
+        with pytest.raises(ConfigError, match=r"fit.edm_tolerance': expected a positive number"):
+            load_config(given)

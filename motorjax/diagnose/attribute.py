@@ -8,11 +8,8 @@ running candidate is refitted from two starts of the class's running parameters,
 lower cost kept: the base fit's values, next to the minimum where the class is right,
 and the updating job's own start (``[fit.initial]`` over the config), where the base
 fit began. The second is needed because a class that lacks the effect compensates for
-it: on contact_angle-large-3 (bench/RESULTS.md) the base fit put the unbalance at
-3.7× the twin's and 1X 11 dB too high to mimic the larger contact angle's harmonics, and
-the contact angle's refit from there stayed in that basin (ΔQBIC +5.6 on seed 1),
-while from the job's start it reached Δα = 0.204 rad for 0.2, the unbalance within 1 %,
-running cost 324 → 25 (ΔQBIC −267).
+it, and its base fit sits in a basin of its own that the effect's refit cannot leave
+(a large contact angle mimicked by 3.7× the unbalance; decision 0010).
 
 **Criterion.** A quasi-likelihood BIC (Schwarz 1978; the quasi form divides the χ² by
 an overdispersion ĉ, Lebreton et al., Ecol. Monogr. 62, 1992):
@@ -26,8 +23,8 @@ Model Selection and Multimodel Inference, 2002, Sec. 6.2). That model, the class
 every candidate, is not fitted, so ĉ_s = max(1, the smallest reduced χ² of stage s
 among the base fit and the refits), the closest to it (:func:`common_overdispersion`).
 Taking the base fit's own ĉ instead counts the very model-form error a candidate removes
-as noise: on the shipped data the welded class's assembly stage sat at ĉ = 168, and
-the joint compliance, which brings it from 522 069 to 29 863, scored ΔQBIC = +19.
+as noise: on the shipped data the welded class's assembly stage sits at ĉ = 168, and
+the joint compliance, which brings it from 522 069 to 29 863, would score ΔQBIC = +19.
 
 **Held-out gap.** G = ½‖r‖²/(m/2) over the held-out records (1 at the noise level); the
 shrink is the share of its excess over the noise that the candidate removes,
@@ -53,7 +50,7 @@ from motorjax.effects import EFFECTS, with_effect
 from motorjax.fit.job import NOISE_RATIO_LIMIT, FitError, fit, jvals, stages, \
     start_values
 from motorjax.fit.model import FitModel
-from motorjax.least_squares import MINUIT_EDM, compiled, levenberg_marquardt, reduced_chi2
+from motorjax.least_squares import compiled, levenberg_marquardt, reduced_chi2
 from motorjax.fit.settings import FitSettings
 from motorjax.io import HELDOUT
 from motorjax.parameters import PARAMETERS, internal_values, physical_floats
@@ -121,7 +118,8 @@ def rebased(fm, data, values: dict, stage: dict, averages: int, job: FitSettings
     functions = compiled(stage_residual(fm, stage["stage"], data, list(free), fixed, averages))
     st, jac = levenberg_marquardt(None, internal_values(free, values),
                                   max_iterations=max_iterations, tol=job.tolerance,
-                                  edm_tol=MINUIT_EDM, functions=functions, progress=lambda s: progress(
+                                  edm_tol=job.edm_tolerance, functions=functions,
+                                  progress=lambda s: progress(
                                       f"base point, {stage['stage']}, on the diagnosis' "
                                       f"features: iteration {s.iteration}, cost {s.cost:.6g}"))
     u = np.asarray(st.u, dtype=float)
@@ -179,7 +177,8 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
                               (JOB_START, job_start(fm, job, vals, free, screened.names))):
         st, _ = levenberg_marquardt(None, internal_values(free, start_vals),
                                     max_iterations=max_iterations, tol=job.tolerance,
-                                    edm_tol=MINUIT_EDM, functions=functions, progress=lambda s, label=label:
+                                    edm_tol=job.edm_tolerance, functions=functions,
+                                    progress=lambda s, label=label:
                                     progress(f"refit {screened.effect}, running, from "
                                              f"{label}: iteration {s.iteration}, cost "
                                              f"{s.cost:.6g}"))

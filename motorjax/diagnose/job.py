@@ -13,36 +13,23 @@
    after, and the verdict (:mod:`motorjax.diagnose.attribute`). Which candidates are
    refitted is the ``rule`` (:data:`RULES`): ``"every"``, all of them (the brute force
    the screen is measured against); ``"top"``, the TOP best-screened whatever their
-   score and any other the gate below passes (:func:`chosen_for_refit`, the default);
-   ``"sequential"``, one at a time in the order of the gate's evidence, stopping after
-   the first refit that explains the held-out records as well as the fit records
-   (:func:`motorjax.diagnose.attribute.explains_heldout`), at most TOP
-   (:func:`refit_order`); it refits about a third as often as ``"top"`` for the same
-   verdicts on the benchmark's validation sets (docs/diagnosis.md). The
-   TOP are refitted unconditionally under ``"top"`` because a class that
-   lacks an effect compensates for it at the base fit, and the score there can be
-   blind to it: on the benchmark's large contact angle (bench/RESULTS.md) the contact
-   angle screened 6.0, second of five and under the 29.3 its gate needs, and its refit
-   from the job's start named it (ΔQBIC −267, held-out shrink 85 %); the large EM
-   forces screened 14.3 (p = 0.0025, over the 0.002 below) and their refit reached
-   ΔQBIC −693. Beyond the ``top``,
-   a candidate is refitted if its screen score reaches the χ² decrease the verdict
-   needs, k ln n − EVIDENCE (:func:`needed_decrease`): the score is that decrease to
-   first order, and a refit that cannot be named costs minutes (a running one 5–10).
-   The best-screened candidate is refitted too if its score is significant at
-   SCREEN_LEVEL over the candidates (Bonferroni): the first-order prediction falls
-   short for a large effect on a nonlinear feature. On the benchmark's large
-   misalignment (2X force 10 N) the 2X level in dB is far from linear in the force:
-   the screen ranked it first at p = 4e-5 but predicted 23 noise units, under the 39
-   its three parameters need, and the case ended "unexplained" without a refit.
-   For the same reason a screen significant at PROFILE_LEVEL is followed along its step
-   by the nonlinear cost (:mod:`motorjax.diagnose.profile`): the gate takes the larger
-   of the score and the decrease found there, and the refit starts at the profile's
-   best point if that is the larger (else at the screen's step: on the benchmark's
-   large contact-angle case the rotor's EM forces, refitted from a profile point that
-   found 5.3 noise units against the score's 18.8, ended in another minimum, ΔQBIC
-   −9.8 against −50). A candidate screened on a chord for any of its fields passes
-   that gate by its profile alone (:func:`evidence`); the best screen's refit stays.
+   score and any other the gate passes (:func:`chosen_for_refit`, the default, decision
+   0010): a class that lacks an effect compensates for it at the base fit, where the
+   score can be blind to it; ``"sequential"``, one at a time in the order of the gate's
+   evidence, stopping after the first refit that explains the held-out records as well
+   as the fit records (:func:`motorjax.diagnose.attribute.explains_heldout`), at most
+   TOP (:func:`refit_order`, decision 0011). The gate: a candidate is refitted if its
+   screen score reaches the χ² decrease the verdict needs, k ln n − EVIDENCE
+   (:func:`needed_decrease`), the score being that decrease to first order; the
+   best-screened one also if its score is significant at SCREEN_LEVEL over the
+   candidates (Bonferroni), since the first-order prediction falls short for a large
+   effect on a nonlinear feature (a 2X level in dB against a 2X force). A screen
+   significant at PROFILE_LEVEL is followed along its step by the nonlinear cost
+   (:mod:`motorjax.diagnose.profile`): the gate takes the larger of the score and the
+   decrease found there, and the refit starts at the profile's best point if that is
+   the larger, else at the screen's step. A candidate screened on a chord for any of
+   its fields passes the gate by its profile alone (:func:`evidence`, decision 0008);
+   the best screen's refit stays.
 
 5. **Forward selection** (``steps`` > 1). Several effects may be missing at once, and a
    large one masks the others: the shipped data lack the joints' compliance, the

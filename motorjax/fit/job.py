@@ -78,7 +78,7 @@ from motorjax.fit.model import FitModel
 from motorjax.fit.running_records import EnvelopeTarget, envelope_levels, level_sigma_db, \
     motor_records, raw_records, read_background
 from motorjax.fit.search import multi_starts
-from motorjax.least_squares import MINUIT_EDM, LMState, NonFiniteError, compiled, \
+from motorjax.least_squares import LMState, NonFiniteError, compiled, \
     levenberg_marquardt, reduced_chi2
 from motorjax.fit.settings import FitSettings
 from motorjax.flexbody.housing import hammer_parts, housing_modes_from
@@ -353,7 +353,8 @@ def null_evidence(stage: "StageProblem", free: list, u_best, cost_best: float, n
     w0 = np.delete(np.asarray(u_best, dtype=float), i)
     if w0.size:
         cost_held = levenberg_marquardt(held, w0, max_iterations=settings.max_iterations,
-                                        tol=settings.tolerance, edm_tol=MINUIT_EDM)[0].cost
+                                        tol=settings.tolerance,
+                                        edm_tol=settings.edm_tolerance)[0].cost
     else:
         r = np.asarray(held(jnp.zeros(0)))
         cost_held = 0.5 * float(r @ r)
@@ -1016,8 +1017,8 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
             try:
                 st, jac = levenberg_marquardt(stage.residual, stage.starts[state["start"]],
                                               max_iterations=settings.max_iterations,
-                                              tol=settings.tolerance, edm_tol=MINUIT_EDM,
-                                              resume=lm,
+                                              tol=settings.tolerance,
+                                              edm_tol=settings.edm_tolerance, resume=lm,
                                               checkpoint=save, progress=report,
                                               functions=stage.functions)
             except NonFiniteError as exc:

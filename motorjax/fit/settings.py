@@ -4,6 +4,9 @@
     data_dir = "../data/atlas_rig"          # measurement set (relative to this file)
     free = ["armature_modulus_pa", "damping_ratio", "unbalance_kg_m", ...]
     max_iterations = 25                     # per stage
+    tolerance = 1e-6                        # a stage stops when its cost falls by less than
+    edm_tolerance = 2e-4                    # this (relative) or its estimated distance to the
+                                            # minimum is below this [χ²] (decision 0007)
     frf_averages = 10                       # averages behind each measured FRF (weights)
     damping = "per_mode"                    # each paired mode's ζ from the test (EMA), the
                                             # others the fitted damping_ratio; "single": one
@@ -26,6 +29,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from motorjax.least_squares import MINUIT_EDM
 from motorjax.parameters import PARAMETERS
 from motorjax.schema import ConfigError
 
@@ -43,6 +47,7 @@ class FitSettings:
     initial: dict = field(default_factory=dict)
     max_iterations: int = 25
     tolerance: float = 1e-6          # stop when the relative cost decrease is below this
+    edm_tolerance: float = MINUIT_EDM  # or when the estimated distance to the minimum is [χ²]
     frf_averages: int = 10           # hammer averages behind the FRFs: their H1 random error
     prior: dict = field(default_factory=dict)   # name → (mean, std), free parameters only
     consider: dict = field(default_factory=dict)  # name → std, fixed parameters only
@@ -53,8 +58,8 @@ class FitSettings:
 def fit_settings_from_table(table, file: str) -> FitSettings:
     if not isinstance(table, dict):
         raise ConfigError(f"{file}: key 'fit' must be a table")
-    known = {"data_dir", "free", "initial", "max_iterations", "tolerance", "frf_averages",
-             "prior", "consider", "damping", "em_phases"}
+    known = {"data_dir", "free", "initial", "max_iterations", "tolerance", "edm_tolerance",
+             "frf_averages", "prior", "consider", "damping", "em_phases"}
     for key in table:
         if key not in known:
             raise ConfigError(f"{file}: unknown key 'fit.{key}'; expected one of {sorted(known)}")
@@ -84,6 +89,10 @@ def fit_settings_from_table(table, file: str) -> FitSettings:
     tol = table.get("tolerance", 1e-6)
     if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not 0 < tol < 1:
         raise ConfigError(f"{file}: key 'fit.tolerance': expected a number in (0, 1)")
+    edm = table.get("edm_tolerance", MINUIT_EDM)
+    if isinstance(edm, bool) or not isinstance(edm, (int, float)) or not edm > 0:
+        raise ConfigError(f"{file}: key 'fit.edm_tolerance': expected a positive number (the "
+                          f"estimated distance to the minimum, χ² units), got {edm!r}")
     n_avg = table.get("frf_averages", 10)
     if isinstance(n_avg, bool) or not isinstance(n_avg, int) or n_avg < 1:
         raise ConfigError(f"{file}: key 'fit.frf_averages': expected an integer >= 1 (the "
@@ -113,10 +122,12 @@ def fit_settings_from_table(table, file: str) -> FitSettings:
         if isinstance(std, bool) or not isinstance(std, (int, float)) or not std > 0:
             raise ConfigError(f"{file}: key 'fit.consider.{name}': expected its std > 0 in "
                               f"{PARAMETERS[name].unit}, got {std!r}")
-    return FitSettings(data_dir, tuple(free),
-                       {k: float(v) for k, v in initial.items()}, n_it, float(tol), n_avg,
-                       {k: (float(v[0]), float(v[1])) for k, v in prior.items()},
-                       {k: float(v) for k, v in consider.items()}, damping, em_phases)
+    return FitSettings(data_dir, tuple(free), {k: float(v) for k, v in initial.items()},
+                       max_iterations=n_it, tolerance=float(tol), edm_tolerance=float(edm),
+                       frf_averages=n_avg,
+                       prior={k: (float(v[0]), float(v[1])) for k, v in prior.items()},
+                       consider={k: float(v) for k, v in consider.items()}, damping=damping,
+                       em_phases=em_phases)
 
 
 def _parameter_table(table: dict, key: str, file: str, known, unknown: str) -> dict:
