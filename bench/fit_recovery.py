@@ -5,8 +5,8 @@ Run:  python bench/fit_recovery.py [--cases 12] [--shard I/N] [--summary-only]
       python bench/fit_recovery.py --workers N | --scheduler ADDRESS   (one case per Dask
       task; docs/scale-out.md)
 
-For each case k (seeded), a truth is drawn within the declared prior ranges about
-configs/atlas.toml's values:
+For each case k, a truth is drawn (seed stream :data:`TRUTH_STREAM`) within the declared
+prior ranges about configs/atlas.toml's values:
 - each free modulus ×U(0.75, 1.25) (inside the parameter's bounds);
 - the modal damping U(0.01, 0.04) (the rig scatters it per mode, σ = 20 %, seed k);
 - the unbalance and the five EM amplitudes ×10^U(log 0.5, log 2);
@@ -36,8 +36,8 @@ data allow: the cross FRF metric the model reads at the truth's values (a target
 it is out of any fit's reach), and each joint's 2σ (relative), since a split the data
 do not determine cannot be recovered to 25 %. One JSON file per case in
 bench/results/fit_recovery/ (committed: the benchmark resumes where it stopped, in a
-later checkout too; a case file of another job version, without ``truth_cross_frf_db``, runs
-again); the rig data in bench/out/fit_recovery/ (not committed).
+later checkout too; a case file of another version, :func:`is_current`, runs again);
+the rig data in bench/out/fit_recovery/ (not committed).
 """
 
 from __future__ import annotations
@@ -74,6 +74,9 @@ NUISANCE = {   # drawn per case (draw_nuisance); the laws and their sources are 
     "housing.suspension_hz": "nominal x U(0.8, 1.2)",
 }
 LOSS = "lamination_damping.loss_factor"
+# the truths' seed stream, [*TRUTH_STREAM, k] for case k: one that no earlier version of
+# this benchmark drew from ([2026, k]), so that the job was not developed on its truths
+TRUTH_STREAM = (2026, 43, 1)
 # issue 5's tolerances (docs/updating.md) and issue 39's for the joints
 TOLERANCE = {**{m: 0.03 for m in MODULI}, "damping_ratio": 0.20, "unbalance_kg_m": 0.05,
              **{k: 0.10 for k in AMPLITUDES}, **{j: 0.25 for j in JOINTS}}
@@ -97,7 +100,7 @@ def draw_nuisance(rng, k: int, base_cfg) -> dict:
 
 def draw_truth(k: int, base_cfg, truth_cfg):
     """Case k's truth config and its parameter values (module docstring)."""
-    rng = np.random.default_rng([2026, k])
+    rng = np.random.default_rng([*TRUTH_STREAM, k])
     nuisance = draw_nuisance(np.random.default_rng([2026, 43, k]), k, base_cfg)
     fb = {"damping_ratio": float(rng.uniform(0.01, 0.04)), **nuisance["flexbody"]}
     values = {}
@@ -157,7 +160,7 @@ def within_2sigma(result, truth: dict, key: str = "std") -> dict:
 
 def is_current(case: dict) -> bool:
     """Whether a case file was written by this version of the benchmark."""
-    return "order_rms_db" in case["default"]
+    return case.get("truth_stream") == list(TRUTH_STREAM) and "order_rms_db" in case["default"]
 
 
 def truth_reads(fm: FitModel, result, truth: dict, data, averages: int) -> float:
@@ -235,7 +238,8 @@ def run_case(k: int, out: Path, scratch: Path, cfg_fit, base_cfg, truth_cfg, log
     shown = identifiable(data)
     if runs["default"]["damping_truth_unpaired"] is None:   # the fitted ζ acts on no visible mode
         shown.remove("damping_ratio")
-    record = {"case": k, "truth": truth, "identifiable": shown, "rig_seconds": t_rig,
+    record = {"case": k, "truth_stream": list(TRUTH_STREAM), "truth": truth,
+              "identifiable": shown, "rig_seconds": t_rig,
               "nuisance": {"excitation": {"phase_seed": cfg.excitation.phase_seed,
                                           "amplitude_scatter": cfg.excitation.amplitude_scatter},
                            "damping_scatter": cfg.flexbody.damping_scatter,
