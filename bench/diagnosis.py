@@ -98,7 +98,7 @@ LEVELS = ("barely", "typical", "large")
 SEEDS = (0, 1)
 NULL_SEEDS = tuple(range(100, 108))
 # the validation sets (--validation N): (noise seed, null seeds) no change to the method
-# was made after seeing, each run as the method stood at its run (bench/RESULTS.md).
+# was made after seeing, each run as the method stood at its run (bench/RESULTS.md at 6bb3e22).
 # Set 2 judges rule R2 (motorjax.diagnose.attribute.heldout_agrees), made after set 1;
 # set 3 judges rule R3 (the top three refitted, running refits from two starts), made
 # after set 2; set 4 judges R3 again, and the sequential refit rule of

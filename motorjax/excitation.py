@@ -87,7 +87,7 @@ class EMForcing(eqx.Module):
         forces (n_armatures·3,) times the armatures' shape rows, one matrix–vector
         product. (Contracting the magnitudes with pre-projected shapes (orders,
         armatures, modes) instead cost 1.35× the forward time and 1.6× the reverse pass
-        per evaluation on the XLA CPU backend, bench/RESULTS.md.)"""
+        per evaluation on the XLA CPU backend, bench/RESULTS.md at 6bb3e22.)"""
         f = self.forces(t, omega)
         return f.reshape(-1) @ armature_shapes.reshape(-1, armature_shapes.shape[-1])
 
@@ -96,7 +96,7 @@ def _along(magnitudes, directions):
     """Σ_n m_{n,k} e_{n,k}: forces (n_armatures, 3) from signed magnitudes (orders,
     armatures) along directions (orders, armatures, 3). Elementwise and summed: as an
     einsum it is a dot batched over the armatures, several times slower on the XLA
-    CPU backend inside the step (bench/RESULTS.md)."""
+    CPU backend inside the step (bench/RESULTS.md at 6bb3e22)."""
     return jnp.sum(magnitudes[:, :, None] * directions, axis=0)
 
 

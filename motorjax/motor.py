@@ -126,7 +126,7 @@ class MotorModel(eqx.Module):
 
         One matrix for both bodies: a step's few tiny products are separate kernels on
         the XLA CPU backend, where its cost is the count of its kernels, forward and
-        reverse (bench/RESULTS.md)."""
+        reverse (bench/RESULTS.md at 6bb3e22)."""
         stations = self.rotor.station_matrix(self.bearing_z).reshape(4, N_ROTOR)
         seats = self.housing.shapes[jnp.asarray(self.seat_nodes), :2].reshape(4, self.n_modes)
         return jnp.concatenate([stations, -seats], axis=1)

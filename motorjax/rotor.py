@@ -42,7 +42,7 @@ class RigidRotor(eqx.Module):
 
         Written as matrices rather than stacked scalars: each stacked scalar's reverse
         derivative is a separate kernel on the XLA CPU backend, and the step's cost is
-        the count of its kernels (bench/RESULTS.md)."""
+        the count of its kernels (bench/RESULTS.md at 6bb3e22)."""
         arm = jnp.asarray(z) - self.cg_z
         one, zero = jnp.ones_like(arm), jnp.zeros_like(arm)
         return jnp.stack([jnp.stack([one, zero, zero, arm], -1),

@@ -12,7 +12,7 @@ Where it runs (:func:`dask_client`): an existing cluster at ``scheduler`` (an ad
 such as ``tcp://10.0.0.5:8786``, default ``$MOTORJAX_SCHEDULER``), else a
 ``LocalCluster`` sized to the machine: one worker process per core, each single-threaded
 (``WORKER_ENV``). Two JAX processes each sizing their thread pools to every core ran
-6–16× slower side by side than alone (bench/RESULTS.md, "Processes side by side");
+6–16× slower side by side than alone (bench/RESULTS.md at 6bb3e22, "Processes side by side");
 with one thread each they share the machine without contending.
 
 :func:`sweep_parameter_sets` is the tolerance study: steady-state spectra at every speed

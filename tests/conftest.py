@@ -40,7 +40,8 @@ def pytest_configure_node(node):
     before it imports anything, so that every thread pool it creates (numpy's BLAS,
     XLA's) is sized to that core. Unpinned, two workers' pools on 2 cores ran a grid
     search 6–16× slower each than one process alone; started on a core each, 1.35×
-    (python bench/side_by_side.py of commit 37e43df; bench/RESULTS.md, "Processes side by side")."""
+    (python bench/side_by_side.py of commit 37e43df; bench/RESULTS.md at 6bb3e22,
+    "Processes side by side")."""
     cores = sorted(os.sched_getaffinity(0))
     if len(cores) < 2:
         return

@@ -58,7 +58,7 @@ def _softplus_and_sigmoid(z):
     """(softplus z, sigmoid z) from one exponential e = exp(−|z|):
     softplus z = max(z, 0) + ln(1 + e), sigmoid z = (1 if z ≥ 0 else e) / (1 + e).
     The per-ball transcendental functions are most of a batched step's cost
-    (bench/RESULTS.md). Derivatives by their closed forms, softplus' = sigmoid and
+    (bench/RESULTS.md at 6bb3e22). Derivatives by their closed forms, softplus' = sigmoid and
     sigmoid' = sigmoid (1 − sigmoid): through |z| the sigmoid's would be 0 at z = 0."""
     e = jnp.exp(-jnp.abs(z))
     return jnp.maximum(z, 0.0) + jnp.log1p(e), jnp.where(z >= 0.0, 1.0, e) / (1.0 + e)
@@ -230,7 +230,7 @@ class HertzBearing(AbstractBearing):
 
         cos θ_j and sin θ_j by angle addition from θ_cage and the static β_j: two
         transcendental functions per bearing instead of 2N (as the Numba baseline,
-        bench/numba_motor.py; bench/RESULTS.md for what it saves).
+        bench/numba_motor.py; bench/RESULTS.md at 6bb3e22 for what it saves).
         """
         alpha, clearance = self.effective_angle_and_clearance()
         beta = self.pitch_angles()

@@ -267,7 +267,7 @@ def explains_heldout(fit_ratio: float | None, heldout_ratio: float | None,
     it). An effect that is really there explains data the fit never saw about as well
     as the data it was fitted on; a wrong one that soaks up part of the fit records' gap
     leaves the held-out gap larger. On the benchmark's validation sets 2 and 3 (56
-    cases, bench/RESULTS.md) the refits of the withheld effect gave G_held-out/G_fit
+    cases, bench/RESULTS.md at 6bb3e22) the refits of the withheld effect gave G_held-out/G_fit
     0.98–1.06, wrong ones with ΔQBIC < 0 1.07–3.14 (the large contact angle's
     EM forces 1.50); c = 1.1–1.4 told them apart alike. False without
     held-out records or without a gap (a failed refit): nothing to check."""

@@ -3,7 +3,7 @@
 The score test (:mod:`motorjax.diagnose.screen`) predicts the χ² decrease of a candidate
 to first order at its null. For a large effect on a nonlinear feature it falls short,
 and the refit gate (:func:`motorjax.diagnose.job.needed_decrease`) then drops the very
-effect that is there. On the withheld-effect benchmark (bench/RESULTS.md), a 1 µm,
+effect that is there. On the withheld-effect benchmark (bench/RESULTS.md at 6bb3e22), a 1 µm,
 8-wave outer-race waviness: from 0.3 to 1 µm (+10.5 dB) the 3×BPFO line grew by 34 dB,
 a harmonic pattern the tangent at the null does not have. The waviness screened 9.4
 (45.7 at 0.3 µm), under the 19.7 its one parameter needs, against the outer-race

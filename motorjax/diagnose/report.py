@@ -89,7 +89,7 @@ def rejected_by_heldout(d: dict) -> str:
     records it never saw worse: the fit records alone cannot tell the effect's
     parameters from the model class's (in the benchmark's rotor_em_forces-typical-1 the
     contact angle's refit reached ΔQBIC −333.6 and raised the held-out gap, shrink
-    −96 %, bench/RESULTS.md)."""
+    −96 %, bench/RESULTS.md at 6bb3e22)."""
     rows = [r for r in d["ranking"] if r.get("delta_qbic") is not None
             and r["delta_qbic"] < EVIDENCE and not heldout_agrees(r)]
     return "".join(

@@ -49,7 +49,7 @@ the last bit, on the benchmark), so each candidate's columns, the others at thei
 are those of the model with it alone, and its statistic uses its own columns only. What
 is shared is the compiled residual: one forward pass and one forward-mode Jacobian
 compiled per stage, instead of one per candidate. On the withheld-effect benchmark
-(bench/RESULTS.md) a candidate's running residual and its Jacobian took about 30 s to
+(bench/RESULTS.md at 6bb3e22) a candidate's running residual and its Jacobian took about 30 s to
 compile, against 1–3 s and 3–6 s to evaluate; the five running candidates' screens
 went from 240 s to 112 s in a fresh process, their statistics equal to 1e-9.
 

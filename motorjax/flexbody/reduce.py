@@ -181,7 +181,7 @@ def spd_factor(a):
     COLAMD fills 7x more on these meshes) and diagonal pivots (SymmetricMode, pivot
     threshold 0): an SPD matrix needs no off-diagonal pivoting, and keeping the diagonal
     keeps the ordering's fill. On the housing's K − σM (97 788 DOFs) that is 11x faster
-    and 3.5x less fill than threshold pivoting (bench/flexbody.py, bench/RESULTS.md).
+    and 3.5x less fill than threshold pivoting (bench/flexbody.py, bench/RESULTS.md at 6bb3e22).
     Eigenvalues do not depend on that rounding; the reduction's basis can (craig_bampton).
     """
     return sla.splu(a.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
