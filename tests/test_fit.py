@@ -270,6 +270,7 @@ def test_a_gaussian_prior_pulls_a_parameter_by_its_weight(cfg, frf_data, tmp_pat
         load_config(bad)
 
 
+@pytest.mark.slow
 def test_a_parameter_the_data_cannot_see_gets_null_std_and_correlations(cfg, frf_data):
     """The screws exist only in the assemblies: the components' FRFs have zero
     sensitivity to their modulus. Its std and correlations are null (undefined), not 0,
