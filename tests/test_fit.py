@@ -54,6 +54,22 @@ def frf_data(data):
                                             if r.kind in ("frf", "coherence")), data.nodes)
 
 
+def test_the_transforms_derivative_is_the_closed_form_and_finite_when_saturated():
+    """dp/du of p = lo + (hi − lo) σ(u) is (hi − lo) σ(1 − σ); of the log transform
+    p = exp(ln lo + (ln hi − ln lo) σ(u)) it is p (ln hi − ln lo) σ(1 − σ), to rounding
+    (1e-12); at |u| = 40 it is finite and ≥ 0."""
+    for p in PARAMETERS.values():
+        for u in (-3.0, 0.0, 1.7):
+            s = 1.0 / (1.0 + math.exp(-u))
+            if p.transform == "log":
+                expected = float(p.to_physical(u)) * math.log(p.hi / p.lo) * s * (1 - s)
+            else:
+                expected = (p.hi - p.lo) * s * (1 - s)
+            assert p.dp_du(u) == pytest.approx(expected, rel=1e-12), p.name
+        for u in (-40.0, 40.0):
+            assert math.isfinite(p.dp_du(u)) and p.dp_du(u) >= 0.0
+
+
 def test_transforms_round_trip_and_keep_inside_bounds():
     for p in PARAMETERS.values():
         mid = math.sqrt(p.lo * p.hi) if p.transform == "log" and p.lo > 0 else 0.5 * (p.lo + p.hi)
@@ -254,6 +270,7 @@ def test_a_gaussian_prior_pulls_a_parameter_by_its_weight(cfg, frf_data, tmp_pat
         load_config(bad)
 
 
+@pytest.mark.slow
 def test_a_parameter_the_data_cannot_see_gets_null_std_and_correlations(cfg, frf_data):
     """The screws exist only in the assemblies: the components' FRFs have zero
     sensitivity to their modulus. Its std and correlations are null (undefined), not 0,
@@ -424,3 +441,18 @@ def test_the_sideband_spacing_weight_is_the_estimators_own_error_on_the_rigs_gri
         errors.append(measured_spacing_hz(freq, amp, rpm / 60) - ratio * rpm / 60)
     rms = float(np.sqrt(np.mean(np.square(errors))))
     assert SPACING_SIGMA_HZ / 2 <= rms <= SPACING_SIGMA_HZ, rms
+
+
+def test_the_stopping_rules_are_read_from_the_fit_table(tmp_path):
+    """fit.edm_tolerance: Minuit's 2e-4 [χ²] by default (decision 0007), a positive
+    number when given; anything else is a one-line error naming the key."""
+    from motorjax.least_squares import MINUIT_EDM
+
+    assert load_config(CONFIG).fit.edm_tolerance == MINUIT_EDM == 2e-4
+    given = tmp_path / "edm.toml"
+    given.write_text(f'base = "{CONFIG}"\n[fit]\nedm_tolerance = 1e-6\n')
+    assert load_config(given).fit.edm_tolerance == 1e-6
+    for bad in ("0.0", "-1e-4", '"small"', "true"):
+        given.write_text(f'base = "{CONFIG}"\n[fit]\nedm_tolerance = {bad}\n')
+        with pytest.raises(ConfigError, match=r"fit.edm_tolerance': expected a positive number"):
+            load_config(given)

@@ -51,6 +51,7 @@ cannot separate.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from dataclasses import dataclass, field
@@ -63,6 +64,7 @@ import numpy as np
 from motorjax.cli import atomic_write_bytes
 from motorjax.effects import NAMES, STRUCTURAL
 from motorjax.errors import InputError
+from motorjax.fit.em_incoherent import EMLines, em_amplitudes, em_lines
 from motorjax.fit.features import (ATLAS_FEATURES, FeatureSet, defect_lines_hz, feature_set,
                                    frf_noise_cost, frf_noise_rms_db, frf_rms_db,
                                    frf_standardised_residuals, informative_lines,
@@ -76,12 +78,13 @@ from motorjax.fit.model import FitModel
 from motorjax.fit.running_records import EnvelopeTarget, envelope_levels, level_sigma_db, \
     motor_records, raw_records, read_background
 from motorjax.fit.search import multi_starts
-from motorjax.least_squares import LMState, NonFiniteError, compiled, levenberg_marquardt
+from motorjax.least_squares import LMState, NonFiniteError, compiled, \
+    levenberg_marquardt, reduced_chi2
 from motorjax.fit.settings import FitSettings
 from motorjax.flexbody.housing import hammer_parts, housing_modes_from
 from motorjax.io import COHERENCE, FIT, FRF, MOTOR, ROLES, SPECTRUM
 from motorjax.parameters import DENSITY_SCALES, MODULI, PARAMETERS, effect_of, internal_values, \
-    is_em_amplitude, moduli_names, parameter_table
+    is_em_amplitude, moduli_names, parameter_table, physical, physical_floats
 from motorjax.envelope import envelope_power_spectrum
 from motorjax.simulate import record_lengths, static_equilibrium, steady_state
 
@@ -350,11 +353,12 @@ def null_evidence(stage: "StageProblem", free: list, u_best, cost_best: float, n
     w0 = np.delete(np.asarray(u_best, dtype=float), i)
     if w0.size:
         cost_held = levenberg_marquardt(held, w0, max_iterations=settings.max_iterations,
-                                        tol=settings.tolerance)[0].cost
+                                        tol=settings.tolerance,
+                                        edm_tol=settings.edm_tolerance)[0].cost
     else:
         r = np.asarray(held(jnp.zeros(0)))
         cost_held = 0.5 * float(r @ r)
-    s2 = max(2.0 * cost_best / max(stage.n_data - len(free), 1), 1.0)
+    s2 = max(reduced_chi2(cost_best, stage.n_data, len(free)), 1.0)
     lr = 2.0 * (cost_held - cost_best) / s2
     return {"held_at": start_value, "cost_held": cost_held, "cost_best": cost_best,
             "likelihood_ratio": lr, "prefer_absent": bool(lr > NULL_LR_LEVEL)}
@@ -397,11 +401,10 @@ def frf_stage_residual(fm: FitModel, pairs, names, fixed: dict, averages: int,
     and the H1 random error of ``averages`` averages, :mod:`motorjax.fit.features`);
     the model seen through the hammer tests' exponential window of time constant
     ``window_s`` (:meth:`FitModel.hammer_frf`)."""
-    specs = [PARAMETERS[n] for n in names]
 
     def residual(u):
         values = dict(fixed)
-        values.update({p.name: p.to_physical(u[i]) for i, p in enumerate(specs)})
+        values.update(physical(names, u))
         out = []
         for rec, coh in pairs:
             h = fm.hammer_frf(rec, values, window_s)
@@ -428,6 +431,7 @@ class RunningTarget:
     envelope: EnvelopeTarget | None = None     # a time record's envelope lines
     background: dict = field(default_factory=dict)  # {feature: power} added to the model's
     level_sigma_db: float = LEVEL_SIGMA_DB     # the levels' weight (a time record's: k averages)
+    em: EMLines | None = None     # the EM lines' incoherent powers (fit.em_phases = "incoherent")
 
     @classmethod
     def from_record(cls, rec, lines_hz: dict | None = None,
@@ -469,6 +473,12 @@ class RunningTarget:
                    rec.response[0], features, envelope,
                    {k: v for k, v in (background or {}).items() if k in feats}, sigma)
 
+    def sigma_db(self, feature: str) -> float:
+        """A level's σ [dB]: the estimate's, with the EM phases' spread in quadrature
+        (:mod:`motorjax.fit.em_incoherent`)."""
+        phase = 0.0 if self.em is None else self.em.sigma_db.get(feature, 0.0)
+        return float(np.hypot(self.level_sigma_db, phase))
+
     def residual_labels(self) -> list[str]:
         """What each entry of :func:`running_residual` is: the features by name, then
         the sideband spacing if it is measured."""
@@ -503,6 +513,12 @@ def model_features_at(fm: FitModel, values: dict, targets: list) -> list:
                            f"none of the config's [[sensors]] {list(motor.sensor_names)}")
     sensors = list(dict.fromkeys(t.sensor for t in targets))
     motor = motor.with_channel(sensors[0] if len(sensors) == 1 else None)
+    incoherent = [t.em is not None for t in targets]
+    if any(incoherent) != all(incoherent):
+        raise FitError("targets at one speed must all have the EM lines' incoherent powers "
+                       "or none")
+    if all(incoherent):
+        amplitudes = em_amplitudes(fm, values)
     freq = np.fft.rfftfreq(record_lengths(motor)[1], 1.0 / motor.settings.sample_hz)
     for t in targets:
         t.check_grid(freq)                                   # static: before simulating
@@ -525,6 +541,9 @@ def model_features_at(fm: FitModel, values: dict, targets: list) -> list:
             fe, pe = envelope_power_spectrum(x, motor.settings.sample_hz,
                                              t.envelope.band.edges_hz)
             feats.update(envelope_levels(fe, pe, t.envelope.lines_hz, t.envelope.floor_power))
+        if t.em is not None:             # the EM lines without the model's phases
+            feats.update({k: 10.0 * jnp.log10(10.0 ** (feats[k] / 10.0) + t.em.line_change(
+                k, f, amp, amplitudes)) + t.em.bias_db[k] for k in t.em.members if k in feats})
         feats.update({k: 10.0 * jnp.log10(10.0 ** (feats[k] / 10.0) + b)
                       for k, b in t.background.items()})
         out.append(({k: v for k, v in feats.items() if k in t.features}, spacing, (f, amp)))
@@ -535,8 +554,8 @@ def target_residual(target: RunningTarget, feats: dict, spacing):
     """[(L_model − L_measured)/σ per feature (1 dB; a time record's:
     :func:`motorjax.fit.running_records.level_sigma_db`), (spacing error)/0.01 Hz] of
     one target, in the order of :meth:`RunningTarget.residual_labels`."""
-    levels = jnp.stack([feats[k] - target.features[k] for k in sorted(target.features)]) \
-        / target.level_sigma_db
+    levels = jnp.stack([(feats[k] - target.features[k]) / target.sigma_db(k)
+                        for k in sorted(target.features)])
     if target.spacing_hz is None:
         return levels
     return jnp.concatenate([levels, jnp.atleast_1d((spacing - target.spacing_hz)
@@ -546,12 +565,11 @@ def target_residual(target: RunningTarget, feats: dict, spacing):
 def running_residual(fm: FitModel, target, names, fixed: dict):
     """u ↦ the :func:`target_residual` of a target, or of targets measured at one speed
     (a list: one integration for all, their residuals end to end)."""
-    specs = [PARAMETERS[n] for n in names]
     targets = target if isinstance(target, list) else [target]
 
     def residual(u):
         values = dict(fixed)
-        values.update({p.name: p.to_physical(u[i]) for i, p in enumerate(specs)})
+        values.update(physical(names, u))
         parts = [target_residual(t, feats, spacing) for t, (feats, spacing, _) in
                  zip(targets, model_features_at(fm, values, targets))]
         return parts[0] if len(parts) == 1 else jnp.concatenate(parts)
@@ -565,16 +583,34 @@ def defect_lines(rec, fm: FitModel) -> dict:
     return defect_lines_hz(fm.motor.bearings[fm.cfg.monitored_index], rec.rpm / 60.0)
 
 
-def running_targets(fm: FitModel, data, lines_of=None, role: str = FIT) -> list[RunningTarget]:
+def running_targets(fm: FitModel, data, lines_of=None, role: str = FIT,
+                    values: dict | None = None) -> list[RunningTarget]:
     """The targets of the motor's running records of ``role``
     (:func:`motorjax.fit.running_records.motor_records`; those with role fit are the
     running stage's, one residual block per speed, :func:`running_stage_residual`), on
     the motor's features; ``lines_of(rec)``: a record's extra named lines {name: Hz}
-    (the diagnosis' bearing defect lines), none by default."""
+    (the diagnosis' bearing defect lines), none by default. With ``fit.em_phases =
+    "incoherent"`` each target carries the EM lines' incoherent powers of the structure
+    at ``values`` (:func:`motorjax.fit.em_incoherent.em_lines`; required then)."""
     bg = read_background(fm.cfg)
-    return [RunningTarget.from_record(r, lines_of(r) if lines_of else None, fm.features, env,
-                                      bg.get(r.response[0]))
-            for r, env in motor_records(fm, data, role)]
+    targets = [RunningTarget.from_record(r, lines_of(r) if lines_of else None, fm.features,
+                                         env, bg.get(r.response[0]))
+               for r, env in motor_records(fm, data, role)]
+    return [with_em_lines(fm, t, values) for t in targets]
+
+
+def with_em_lines(fm: FitModel, target: RunningTarget, values: dict | None) -> RunningTarget:
+    """The target with the EM lines' incoherent powers of the structure at ``values``
+    where the config's ``fit.em_phases`` is "incoherent" (the running parameters among
+    ``values`` left out: :func:`motorjax.fit.em_incoherent.em_lines`); else as it is."""
+    if fm.cfg.fit.em_phases != "incoherent":
+        return target
+    if values is None:
+        raise FitError("fit.em_phases = \"incoherent\": the running targets need the "
+                       "structure's values for the EM lines' powers")
+    structure = {k: v for k, v in {**fm.initial_values(), **values}.items()
+                 if not RUNNING.fits(k)}
+    return dataclasses.replace(target, em=em_lines(fm, structure, target))
 
 
 def stage_residual(fm: FitModel, spec: Stage, data, names, fixed: dict, averages: int,
@@ -583,7 +619,8 @@ def stage_residual(fm: FitModel, spec: Stage, data, names, fixed: dict, averages
     builder of the stage residuals of the fit and of the diagnosis (which adds its
     defect lines through ``lines_of``, :func:`running_targets`)."""
     if spec.is_running:
-        return running_stage_residual(fm, running_targets(fm, data, lines_of), names, fixed)
+        return running_stage_residual(fm, running_targets(fm, data, lines_of, values=fixed),
+                                      names, fixed)
     return frf_stage_residual(fm, frf_pairs(data, spec.parts, FIT), names, fixed, averages,
                               data.exponential_window_s)
 
@@ -631,7 +668,8 @@ def metrics(fm: FitModel, values: dict, data, averages: int) -> dict:
             out[f"{role} FRF rms dB: {rec.id}"] = frf_rms_db(np.asarray(h), rec.data, coh.data,
                                                             rec.x, averages, FRF_SIGMA_LN,
                                                             fm.features.frf_band_hz)
-    for target in (t for role in ROLES for t in running_targets(fm, data, role=role)):
+    for target in (t for role in ROLES
+                   for t in running_targets(fm, data, role=role, values=values)):
         rec = data.get(target.record_id)
         feats, spacing, _ = model_features(fm, values, target)
         errors = {k: float(feats[k]) - v for k, v in target.features.items()}
@@ -661,12 +699,10 @@ def frf_noise_floor(cfg, data, averages: int) -> dict:
             for role in ROLES for rec, coh in frf_pairs(data, hammer_parts(cfg), role)}
 
 
-def _du_dp(names, u) -> np.ndarray:
-    """dp/du of each parameter's transform at u (central difference)."""
-    h = 1e-6
-    return np.asarray([float((PARAMETERS[n].to_physical(u[i] + h)
-                              - PARAMETERS[n].to_physical(u[i] - h)) / (2 * h))
-                       for i, n in enumerate(names)])
+def _dp_du(names, u) -> np.ndarray:
+    """dp/du of each parameter's transform at u
+    (:meth:`motorjax.parameters.Parameter.dp_du`)."""
+    return np.asarray([PARAMETERS[n].dp_du(u[i]) for i, n in enumerate(names)])
 
 
 def _covariance(j, r_cost, n_res, names, u, model_cov_u=None, calibrated: bool = False):
@@ -678,15 +714,13 @@ def _covariance(j, r_cost, n_res, names, u, model_cov_u=None, calibrated: bool =
     covariance, s² = max(1, ‖r‖²/(m − n)): a fit below its error budget does not make
     the parameters better known than the budget says (as the Particle Data Group's scale
     factor S = max(1, √χ²_red), Review of Particle Physics, Introduction: averages)."""
-    n = len(names)
-    dof = max(n_res - n, 1)
-    s2 = 2.0 * r_cost / dof
+    s2 = reduced_chi2(r_cost, n_res, len(names))
     if calibrated:
         s2 = max(s2, 1.0)
     cov_noise = s2 * np.linalg.pinv(j.T @ j)  # pseudo-inverse: a saturated (at-bound)
                                                # parameter has a zero column
     cov_u = cov_noise if model_cov_u is None else cov_noise + model_cov_u
-    d = _du_dp(names, u)
+    d = _dp_du(names, u)
     with np.errstate(invalid="ignore", divide="ignore"):
         cov_p = cov_u * np.outer(d, d)
         # both stds as √diag·|dp/du|, so that std ≥ std_noise holds in floating point
@@ -820,7 +854,7 @@ def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSe
         problem.consider_u = internal_values(problem.consider, values)
         problem.consider_std_u = np.asarray(
             [settings.consider[n] for n in problem.consider]) / np.abs(
-            _du_dp(problem.consider, problem.consider_u))
+            _dp_du(problem.consider, problem.consider_u))
     return problem
 
 
@@ -834,9 +868,9 @@ def _stage_record(fm: FitModel, stage: StageProblem, free, state, spec: Stage) -
     jac = stage.jacobians.get(k_best)
     if jac is None:
         jac = np.asarray(stage.functions[1](jnp.asarray(u)))
-    fitted = {n: float(PARAMETERS[n].to_physical(u[i])) for i, n in enumerate(free)}
+    fitted = physical_floats(free, u)
     model_cov, model_error = np.zeros((len(free), len(free))), {}
-    d = _du_dp(free, u)
+    d = _dp_du(free, u)
     if stage.consider:
         j_full = np.asarray(jax.jit(jax.jacfwd(stage.consider_residual))(
             jnp.concatenate([jnp.asarray(u), jnp.asarray(stage.consider_u)])))
@@ -983,7 +1017,8 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
             try:
                 st, jac = levenberg_marquardt(stage.residual, stage.starts[state["start"]],
                                               max_iterations=settings.max_iterations,
-                                              tol=settings.tolerance, resume=lm,
+                                              tol=settings.tolerance,
+                                              edm_tol=settings.edm_tolerance, resume=lm,
                                               checkpoint=save, progress=report,
                                               functions=stage.functions)
             except NonFiniteError as exc:
@@ -1004,8 +1039,7 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
             record.setdefault("null_evidence", {})[name] = null_evidence(
                 stage, free, best.u, best.cost, name, initial[name], settings)
         state["stages"].append(record)
-        state["values"].update({n: float(PARAMETERS[n].to_physical(best.u[i]))
-                                for i, n in enumerate(free)})
+        state["values"].update(physical_floats(free, best.u))
         state["stage"], state["lm"], state["start"], state["finals"] = i_stage + 1, None, 0, []
         if ckpt_path is not None:
             atomic_write_bytes(ckpt_path, json.dumps(state).encode())
