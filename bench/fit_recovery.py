@@ -56,6 +56,7 @@ from motorjax.fit.job import (RUNNING_RPM, RunningTarget, damping_from_json, fit
                               jvals, metrics, spectrum_record)
 from motorjax.fit.mode_damping import record_dofs, unpaired_visible
 from motorjax.fit.model import FitModel
+from motorjax.assemble import RK4_STABILITY_LIMIT
 from motorjax.flexbody.housing import modal_damping
 from motorjax.io import FIT, HAMMER_PARTS, read_set, write_set
 from motorjax.parameters import MODULI, PARAMETERS
@@ -96,6 +97,24 @@ def draw_nuisance(rng, k: int, base_cfg) -> dict:
             "excitation": {"phase_seed": int(rng.integers(1, 2**31 - 1)),
                            "amplitude_scatter": float(rng.uniform(0.01, 0.05))},
             "suspension_hz": float(base_cfg.housing.suspension_hz * rng.uniform(0.8, 1.2))}
+
+
+def with_stable_step(cfg):
+    """``cfg`` with its RK4 step doubled from the config's until it resolves the truth's
+    stiffest kept housing mode, ω_max Δt ≤ 2√2 (:data:`motorjax.assemble.RK4_STABILITY_LIMIT`),
+    and the output decimation doubled with it, so that the accelerometer keeps its rate:
+    drawn parts up to 25 % stiffer lift the truth's 150th mode over the shipped step's
+    58 kHz. ω_max is the assembled motor's (its effects applied), read off a model built
+    at a step 16 times finer, where the stability check cannot stop the build."""
+    sim, factor = cfg.simulation, 1
+    fine = dataclasses.replace(cfg, simulation=dataclasses.replace(sim, step_hz=16 * sim.step_hz))
+    w_max = float(np.max(np.asarray(mj.motor_from_config(fine).housing.omega)))
+    while w_max / (sim.step_hz * factor) > RK4_STABILITY_LIMIT:
+        factor *= 2
+    if factor == 1:
+        return cfg
+    return dataclasses.replace(cfg, simulation=dataclasses.replace(
+        sim, step_hz=sim.step_hz * factor, output_decimation=sim.output_decimation * factor))
 
 
 def draw_truth(k: int, base_cfg, truth_cfg):
@@ -195,6 +214,7 @@ def run_case(k: int, out: Path, scratch: Path, cfg_fit, base_cfg, truth_cfg, log
         if is_current(done):
             return done
     cfg, truth = draw_truth(k, base_cfg, truth_cfg)
+    cfg = with_stable_step(cfg)
     for f in ("kt_density_scale", "kta_density_scale", "stator_density_scale",
               "lamination_shear_modulus_pa"):
         truth[f] = getattr(cfg.flexbody, f)
@@ -240,6 +260,7 @@ def run_case(k: int, out: Path, scratch: Path, cfg_fit, base_cfg, truth_cfg, log
         shown.remove("damping_ratio")
     record = {"case": k, "truth_stream": list(TRUTH_STREAM), "truth": truth,
               "identifiable": shown, "rig_seconds": t_rig,
+              "truth_step_hz": cfg.simulation.step_hz,
               "nuisance": {"excitation": {"phase_seed": cfg.excitation.phase_seed,
                                           "amplitude_scatter": cfg.excitation.amplitude_scatter},
                            "damping_scatter": cfg.flexbody.damping_scatter,
