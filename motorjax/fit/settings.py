@@ -47,7 +47,7 @@ class FitSettings:
     initial: dict = field(default_factory=dict)
     max_iterations: int = 25
     tolerance: float = 1e-6          # stop when the relative cost decrease is below this
-    edm_tolerance: float = MINUIT_EDM  # or when the estimated distance to the minimum is [χ²]
+    edm_tolerance: float = MINUIT_EDM  # or its distance to the minimum [χ²] (EDM) is
     frf_averages: int = 10           # hammer averages behind the FRFs: their H1 random error
     prior: dict = field(default_factory=dict)   # name → (mean, std), free parameters only
     consider: dict = field(default_factory=dict)  # name → std, fixed parameters only
