@@ -70,6 +70,13 @@ class Parameter:
             raise ValueError(f"parameter {self.name}: unknown transform {self.transform!r}")
 
     @property
+    def null_is_lower_bound(self) -> bool:
+        """True for an effect's field on a log range: the range starts at the effect's
+        null (a welded joint, no defect, no sensor), and its lower bound stands for the
+        effect absent."""
+        return self.effect is not None and self.transform == "log"
+
+    @property
     def rebuilds_housing(self) -> bool:
         """True when a new value re-solves the housing's modes (moduli, damping,
         structural effects) rather than replacing one model leaf."""

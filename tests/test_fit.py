@@ -70,6 +70,17 @@ def test_the_transforms_derivative_is_the_closed_form_and_finite_when_saturated(
             assert math.isfinite(p.dp_du(u)) and p.dp_du(u) >= 0.0
 
 
+def test_an_effect_magnitude_has_its_null_at_its_lower_bound_and_an_angle_has_not():
+    """The effect fields on a log range (compliances, masses, depths, forces) start at
+    their null; the linear ones (angles, a contact-angle change) and the model's own
+    parameters do not."""
+    assert PARAMETERS["joint_compliance.kt_compliance_m3_per_n"].null_is_lower_bound
+    assert PARAMETERS["outer_race_defect.depth_m"].null_is_lower_bound
+    assert not PARAMETERS["outer_race_defect.angle_rad"].null_is_lower_bound
+    assert not PARAMETERS["contact_angle.delta_angle_rad"].null_is_lower_bound
+    assert not PARAMETERS["armature_modulus_pa"].null_is_lower_bound      # log, not an effect
+
+
 def test_transforms_round_trip_and_keep_inside_bounds():
     for p in PARAMETERS.values():
         mid = math.sqrt(p.lo * p.hi) if p.transform == "log" and p.lo > 0 else 0.5 * (p.lo + p.hi)

@@ -211,7 +211,7 @@ def start_inside(name: str, value: float, effect: bool = False) -> float:
     at 1 that took up a withheld joint's compliance); ``effect``: an effect's field
     started off its null, at least START_FLOOR × the top of a log-scaled range."""
     p = PARAMETERS[name]
-    lo = START_FLOOR * p.hi if effect and p.transform == "log" else p.lo
+    lo = START_FLOOR * p.hi if effect and p.null_is_lower_bound else p.lo
     margin = 1e-6 * (p.hi - lo)
     return float(np.clip(value, lo + margin, p.hi - margin))
 

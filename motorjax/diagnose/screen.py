@@ -232,10 +232,10 @@ def screen_all(cfg, data, values: dict, base: list, effects, averages: int,
                                                                  effects, averages, damping)
     delta = SECANT_STEP * np.asarray([p.hi for p in specs])
     # within the field's admissible range: θ₀ + θ ∈ [lo, hi]; a field whose range starts
-    # at its null (log transform, motorjax.parameters) or that enters quadratically (the
+    # at its null (Parameter.null_is_lower_bound) or that enters quadratically (the
     # secant's variable is θ²/δ) moves the residuals one way only
     is_sec = np.asarray([n in secant for n in names])
-    lo = np.asarray([0.0 if p.transform == "log" else p.lo for p in specs]) - theta0
+    lo = np.asarray([0.0 if p.null_is_lower_bound else p.lo for p in specs]) - theta0
     hi = np.asarray([p.hi for p in specs]) - theta0
     lo, hi = np.where(is_sec, 0.0, lo), np.where(is_sec, hi ** 2 / delta, hi)
     out = []

@@ -149,7 +149,7 @@ def _score(fm, table: Table, values: dict, names, modes=None) -> tuple[float, di
     r0 = np.asarray(r(u0, theta0))
     j_u = np.asarray(jax.jacfwd(r, 0)(u0, theta0)).reshape(r0.size, len(table.free))
     j_theta = np.asarray(jax.jacfwd(r, 1)(u0, theta0))
-    lo = np.asarray([0.0 if PARAMETERS[n].transform == "log" else PARAMETERS[n].lo
+    lo = np.asarray([0.0 if PARAMETERS[n].null_is_lower_bound else PARAMETERS[n].lo
                      for n in names]) - np.asarray(theta0)
     hi = np.asarray([PARAMETERS[n].hi for n in names]) - np.asarray(theta0)
     step, stat = score_statistic([(r0, j_u, j_theta, np.inf)], lo, hi)

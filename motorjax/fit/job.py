@@ -897,8 +897,8 @@ def _stage_record(fm: FitModel, stage: StageProblem, free, state, spec: Stage) -
     at_bound = [n for n in free if PARAMETERS[n].at_bound(fitted[n])]
     # an effect's field at the lower end of a range that starts at its null value: the
     # data prefer the effect absent (a welded joint), a constrained minimum, not a failure
-    at_null = [n for n in at_bound if PARAMETERS[n].effect is not None
-               and fitted[n] < PARAMETERS[n].lo * 10 and PARAMETERS[n].transform == "log"]
+    at_null = [n for n in at_bound if PARAMETERS[n].null_is_lower_bound
+               and fitted[n] < PARAMETERS[n].lo * 10]
     at_bound = [n for n in at_bound if n not in at_null]
     unseen = [n for i, n in enumerate(free) if not np.any(jac[:, i]) and n not in at_null]
     std = [None if n in at_bound or n in at_null or n in unseen or not np.isfinite(v)
