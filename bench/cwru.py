@@ -11,7 +11,7 @@
 2. **Each FILE** is imported alone as the set's fit record, and diagnosed
    (:func:`motorjax.diagnose.diagnose`, one step) from the healthy fit's values with its
    background: the base fit starts at the healthy model, and every candidate of the
-   effect library is screened and the best refitted (docs/diagnosis.md).
+   effect library is screened and the best refitted (docs/theory/diagnosis.md).
 
 The drive-end channel is the file's one variable ending in ``_DE_time``, the speed its
 one variable ending in ``RPM``; the sampling rate is ``--fs`` (default 48000 Hz, the
@@ -95,7 +95,7 @@ def gap_lines(located: list, n: int = 5) -> list:
              "unit": f.get("unit")} for f in located if f.get("role") == FIT][:n]
 
 
-def gap_lines_after(cfg, data, state: dict, effect: str) -> list:
+def gap_lines_after(cfg, data, state, effect: str) -> list:
     """:func:`gap_lines` at the named effect's refit (its values from the diagnosis'
     state): the localisation after."""
     from motorjax.diagnose.gap import blocks
@@ -103,7 +103,7 @@ def gap_lines_after(cfg, data, state: dict, effect: str) -> list:
     from motorjax.diagnose.localize import localize
     from motorjax.fit.model import FitModel
 
-    values = state["refits"][effect]["values"]
+    values = state.refits[effect]["values"]
     fm = FitModel.from_config(with_selected(cfg, effect, values))
     return gap_lines(localize(blocks(fm, data, values, FIT, cfg.fit.frf_averages),
                               fm.features))
@@ -140,6 +140,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
 
     from motorjax.diagnose import diagnose
+    from motorjax.diagnose.state import DiagnosisState
     from motorjax.load import load_config
 
     out = Path(args.out)
@@ -158,7 +159,7 @@ def main(argv=None) -> int:
                               progress=lambda m, s=stem: print(f"[{s}] {m}", file=sys.stderr,
                                                                 flush=True))
             atomic_write_bytes(done, json.dumps(result, indent=1, default=float).encode())
-        state = json.loads((out / stem / ".diagnose_state.json").read_text())
+        state = DiagnosisState.read(out / stem)
         best = next((r["effect"] for r in result["ranking"] if r["delta_qbic"] is not None),
                     None)
         after = gap_lines_after(cfg, data, state, best) if best else None

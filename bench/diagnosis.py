@@ -8,7 +8,7 @@ Run:  python bench/diagnosis.py [--quick] [--brute-force] [--shard I/N] [--only 
                                                     pinned 1.35×; bench/side_by_side.py of commit 37e43df)
       python bench/diagnosis.py --workers 2      (one case per task over a Dask
                                                     LocalCluster; --scheduler ADDRESS: a
-                                                    running cluster; docs/scale-out.md)
+                                                    running cluster; docs/guides/scale-out.md)
       python bench/diagnosis.py --summary-only
 
 Cases (all on the higher-fidelity truth configs/atlas_truth.toml, so nuisance mismatch
@@ -61,7 +61,9 @@ import numpy as np
 import motorjax as mj
 from motorjax.cli import atomic_write_bytes
 from motorjax.diagnose import diagnose
-from motorjax.diagnose.job import RULES, STATE
+from motorjax.diagnose.job import RULES
+from motorjax.diagnose.state import STATE
+from motorjax.fit.checkpoint import CHECKPOINT, FitCheckpoint
 from motorjax.diagnose.screen import effect_stages
 from motorjax.effects import NAMES, with_effect
 from motorjax.fit.job import STAGES
@@ -181,7 +183,7 @@ def share_frf_stages(key: str, scratch: Path, state_dir: Path, log):
     kept in ``scratch/frf_stages``; a case with the same key starts its base fit from
     it (fit's own resume), which is the same computation, made once."""
     kept = scratch / "frf_stages" / f"{key}.json"
-    ckpt = state_dir / "base" / ".checkpoint.json"
+    ckpt = state_dir / "base" / CHECKPOINT
     if kept.exists() and not ckpt.exists():
         ckpt.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(kept, ckpt)
@@ -189,9 +191,9 @@ def share_frf_stages(key: str, scratch: Path, state_dir: Path, log):
 
     def hook(message: str):
         if message.startswith("running: fitting") and not kept.exists() and ckpt.exists():
-            state = json.loads(ckpt.read_text())
-            if state["lm"] is None and not state["finals"] and \
-                    [s["stage"] for s in state["stages"]] == FRF_STAGES:
+            state = FitCheckpoint.read(ckpt.parent)
+            if state.lm is None and not state.finals and \
+                    [s["stage"] for s in state.stages] == FRF_STAGES:
                 kept.parent.mkdir(parents=True, exist_ok=True)
                 atomic_write_bytes(kept, ckpt.read_bytes())
     return hook
@@ -225,7 +227,7 @@ def run_case(case: dict, out: Path, scratch: Path, truth_cfg, fit_cfg, brute_for
             # the same base fit, screens and refit starts: only the other refits are new
             state_dir.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(screened_state, state_dir / STATE)
-        resumed = any((state_dir / f).exists() for f in (STATE, "base/.checkpoint.json"))
+        resumed = any((state_dir / f).exists() for f in (STATE, f"base/{CHECKPOINT}"))
         hook = share_frf_stages(key, scratch, state_dir, log)
 
         def progress(m, label=label, hook=hook):
@@ -320,7 +322,7 @@ def summarise(records: list[dict]) -> dict:
         "cases": len(withheld), "null_cases": len(nulls),
         "top1": top1_rate(withheld, "screened"),
         "top2": float(np.mean(top2)) if top2 else None,
-        # seed 0's misses shaped the method (docs/diagnosis.md); seed 1 was run after
+        # seed 0's misses shaped the method (docs/results/diagnosis.md); seed 1 was run after
         "top1_by_seed": {str(seed): float(np.mean([r["screened"]["verdict"] == r["effect"]
                                                    for r in withheld if r["seed"] == seed]))
                          for seed in seeds},

@@ -3,7 +3,7 @@
 Run:  python bench/fit_recovery.py [--cases 12] [--shard I/N] [--summary-only]
       (N shards side by side: start each on its own core, taskset -c I; bench/side_by_side.py of commit 37e43df)
       python bench/fit_recovery.py --workers N | --scheduler ADDRESS   (one case per Dask
-      task; docs/scale-out.md)
+      task; docs/guides/scale-out.md)
 
 For each case k, a truth is drawn (seed stream :data:`TRUTH_STREAM`) within the declared
 prior ranges about configs/atlas.toml's values:
@@ -15,7 +15,7 @@ prior ranges about configs/atlas.toml's values:
   (Wang & Lai 1999);
 on top of the higher-fidelity truth configs/atlas_truth.toml (150 modes, seat
 compliance), with every nuisance quantity drawn per case from its law
-(:data:`NUISANCE`, docs/rig.md): the EM phases (the case's own seed; the model keeps
+(:data:`NUISANCE`, docs/theory/rig.md): the EM phases (the case's own seed; the model keeps
 its own), the EM amplitude scatter, the damping seed and scatter, the part densities,
 the lamination shear modulus and the suspension. The rig measures it with noise seed k
 (no run-up: the job does not use it). Then:
@@ -66,7 +66,7 @@ ORDERS = mj.atlas_config().excitation.orders
 AMPLITUDES = tuple(f"{o.name}_n" for o in ORDERS)      # the EM amplitude parameters
 JOINTS = ("joint_compliance.kt_compliance_m3_per_n", "joint_compliance.kta_compliance_m3_per_n")
 DENSITIES = ("kt_density_scale", "kta_density_scale", "stator_density_scale")
-NUISANCE = {   # drawn per case (draw_nuisance); the laws and their sources are in docs/rig.md
+NUISANCE = {   # drawn per case (draw_nuisance); the laws and their sources are in docs/theory/rig.md
     "excitation.phase_seed": "its own draw: uniform phases per armature and order",
     "excitation.amplitude_scatter": "U(0.01, 0.05)",
     "flexbody.damping_seed": "the case number", "flexbody.damping_scatter": "U(0.1, 0.3)",
@@ -78,7 +78,7 @@ LOSS = "lamination_damping.loss_factor"
 # the truths' seed stream, [*TRUTH_STREAM, k] for case k: one that no earlier version of
 # this benchmark drew from ([2026, k]), so that the job was not developed on its truths
 TRUTH_STREAM = (2026, 43, 1)
-# issue 5's tolerances (docs/updating.md) and issue 39's for the joints
+# issue 5's tolerances (docs/results/updating.md) and issue 39's for the joints
 TOLERANCE = {**{m: 0.03 for m in MODULI}, "damping_ratio": 0.20, "unbalance_kg_m": 0.05,
              **{k: 0.10 for k in AMPLITUDES}, **{j: 0.25 for j in JOINTS}}
 CROSS_FRF = "fit FRF rms dB: frf/assembly/accelerometer:y/KT hammer:z"

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import json
 import os
 import sys
 import tempfile
@@ -70,6 +71,29 @@ def atomic_write_npz(path: Path, arrays: dict) -> None:
     buf = io.BytesIO()
     np.savez(buf, **arrays)
     atomic_write_bytes(path, buf.getvalue())
+
+
+def write_state(path: Path, kind: str, version: int, payload: dict) -> None:
+    """Write a job's resumable state as JSON, atomically, tagged with its ``kind`` and
+    ``version`` (:func:`read_state`)."""
+    atomic_write_bytes(path, json.dumps({"kind": kind, "version": version, **payload}).encode())
+
+
+def read_state(path: Path, kind: str, version: int) -> dict:
+    """The payload of a state file :func:`write_state` wrote. A file of another kind or
+    version (another job's, or one an older motorjax wrote, whose fields differ) is an
+    :class:`~motorjax.errors.InputError` naming the file: it is kept, not migrated or
+    overwritten, and the job starts again only when the user removes it."""
+    try:
+        d = json.loads(Path(path).read_text())
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{path}: not a motorjax state file ({exc})") from None
+    found = (d.get("kind"), d.get("version")) if isinstance(d, dict) else (None, None)
+    if found != (kind, version):
+        raise InputError(f"{path}: a state file of kind {found[0]!r}, version {found[1]!r}, "
+                         f"where this motorjax resumes {kind!r} version {version}; remove it "
+                         "to start the job again, or resume with the motorjax that wrote it")
+    return {k: v for k, v in d.items() if k not in ("kind", "version")}
 
 
 def elapsed_logger() -> Callable[[str], None]:

@@ -28,12 +28,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from motorjax.json_record import JSONRecord
+
 
 MINUIT_EDM = 2e-4     # χ² units: Minuit's EDM at MIGRAD's default tolerance (docstring)
 
 
 @dataclass
-class LMState:
+class LMState(JSONRecord):
     u: list
     lam: float = 1e-2
     iteration: int = 0
@@ -43,13 +45,6 @@ class LMState:
     converged: bool = False
     reason: str = ""
     history: list = field(default_factory=list)
-
-    def to_json(self) -> dict:
-        return dict(self.__dict__)
-
-    @classmethod
-    def from_json(cls, d: dict) -> "LMState":
-        return cls(**d)
 
 
 class NonFiniteError(FloatingPointError):

@@ -9,7 +9,7 @@ Progress is printed after each chunk of speeds.
 
 ``--workers N`` runs the chunks over a Dask LocalCluster of N worker processes,
 ``--scheduler ADDRESS`` (or ``$MOTORJAX_SCHEDULER``) on a running Dask cluster
-(:mod:`motorjax.scale_out`, docs/scale-out.md); the chunks are saved in ``OUT/chunks``
+(:mod:`motorjax.scale_out`, docs/guides/scale-out.md); the chunks are saved in ``OUT/chunks``
 as they arrive, so a rerun after an interruption skips the chunks already done.
 """
 

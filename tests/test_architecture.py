@@ -2,7 +2,7 @@
 importing a library module changes nothing outside Python.
 
 The layers, lowest first (a module may import from its own layer and those below):
-schema/CLI plumbing and the least-squares solver → config (with its part tables) → physics (bearing, flexbody, rotor, excitation, em_orders,
+schema/CLI plumbing, the result records' JSON and the least-squares solver → config (with its part tables) → physics (bearing, flexbody, rotor, excitation, em_orders,
 signal, envelope, io, plots, coupling, effects, parameters) → motor → simulate/assemble → fit →
 diagnose → entry points (the loader, the rig, the sweep, the faults, every ``__main__`` and the
 flexbody build and calibrate commands, the package itself).
@@ -17,7 +17,7 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parents[1] / "motorjax"
 
 LAYERS = (
-    ("errors", "schema", "cli", "least_squares"),
+    ("errors", "schema", "cli", "json_record", "least_squares"),
     ("config", "part_config"),
     ("bearing", "flexbody", "rotor", "excitation", "em_orders", "signal", "envelope", "io",
      "plots", "coupling", "effects", "parameters"),

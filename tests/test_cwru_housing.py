@@ -64,7 +64,7 @@ def test_the_mass_is_the_cad_volumes_times_the_densities(frame):
 @pytest.mark.slow
 def test_the_reduced_modes_are_the_full_fe_modes_below_6_khz(frame):
     """The same RBE2 seats on the full FE model (scipy eigsh): within 0.5 % (the
-    reduction's accuracy target, docs/flexbody.md), at the nominal moduli, to 6 kHz (the
+    reduction's accuracy target, docs/theory/flexbody.md), at the nominal moduli, to 6 kHz (the
     CWRU drive-end records' 12 kHz sampling; the housing's first mode is near 3 kHz)."""
     part, reduced, um = frame
     from motorjax.flexbody.fe import Material
@@ -89,7 +89,7 @@ def test_the_reduced_modes_are_the_full_fe_modes_below_6_khz(frame):
 def test_the_build_command_makes_the_shipped_frame(frame, tmp_path):
     """``python -m motorjax.flexbody.build --config configs/cwru/cwru.toml`` on the CAD
     script's mesh gives the shipped data/cwru_housing/frame.npz: the same nodes, and
-    free-free modes within 0.5 % (the reduction's accuracy target, docs/flexbody.md; a
+    free-free modes within 0.5 % (the reduction's accuracy target, docs/theory/flexbody.md; a
     rebuild on another machine differs by up to 4e-5: ARPACK's start vectors and the
     enrichment's SVD)."""
     from motorjax.flexbody.reduce import load_reduced

@@ -17,6 +17,7 @@ import pytest
 
 from motorjax import ConfigError, load_config
 from motorjax.assemble import motor_from_config
+from motorjax.diagnose.state import DiagnosisState
 from motorjax.fit.job import stages
 from motorjax.flexbody.housing import hammer_parts, housing_modes_from
 from motorjax.parameters import parameter_table
@@ -165,7 +166,7 @@ LONG = pytest.mark.skipif(not os.environ.get("MOTORJAX_LONG"), reason=(
 SHORT = "[simulation]\nsettle_s = 0.1\nramp_s = 0.1\nrecord_s = 0.5\n"
 """The chain at test size: 0.5-s records (a 2 Hz grid) after a 0.1-s ramp and 0.1 s of
 settling, the model with 12 elastic modes and the truth with 30; the configs' own sizes
-are the documented run (docs/own-motor.md)."""
+are the documented run (docs/results/cwru-motor.md)."""
 
 
 @pytest.fixture(scope="module")
@@ -233,8 +234,7 @@ def diagnosed(fitted, chain):
     model, _, rig = chain
     out = rig.parent / "diagnose"
     out.mkdir()
-    (out / ".diagnose_state.json").write_text(json.dumps(
-        {"base": fit, "screens": {}, "refits": {}}))
+    DiagnosisState(base=fit).write(out)
     _run("-m", "motorjax.diagnose", model, "--data", rig, "--out", out, "--resume",
          "--candidates", "outer_race_defect", "--steps", "1")
     return json.loads((out / "diagnosis.json").read_text())
@@ -265,6 +265,6 @@ def test_the_diagnosis_places_the_gap_at_the_defect_lines(diagnosed):
     "the running cost along the defect's depth is rugged at the base point (+67 at 20 nm, "
     "-18 at 40 nm, +1008 at 0.2 um, -1950 at the truth's 2 um): its slope at the null "
     "points uphill, so the score test there and a refit started there stay at depth 0 "
-    "(docs/own-motor.md)"))
+    "(docs/results/cwru-motor.md)"))
 def test_the_diagnosis_names_the_withheld_defect(diagnosed):
     assert diagnosed["verdict"] == "outer_race_defect"

@@ -56,7 +56,7 @@ def test_the_outer_race_record_ranks_the_outer_race_first(verdicts):
     pytest.param("135", "outer_race_defect", marks=pytest.mark.xfail(strict=True, reason=(
         "ranked first but not named (2026-12-24): ΔQBIC -8.0 at 2 um, over the -10 the "
         "verdict needs; the record's 25-34 dB of broadband energy the class cannot make "
-        "sets the overdispersion to 16.8 (docs/diagnosis.md, On real data)"))),
+        "sets the overdispersion to 16.8 (docs/results/diagnosis.md, On real data)"))),
     ("109", "inner_race_defect")])
 def test_a_race_fault_is_named_with_its_size_and_its_envelope_line(verdicts, record, effect):
     """The seeded race faults are named; the named effect's fitted depth is inside its

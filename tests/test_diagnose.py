@@ -202,11 +202,11 @@ def test_candidates_screened_in_one_model_score_as_each_alone():
     for effect in three:
         alone = screen_all(cfg, data, values, base, [effect], 1)[0]
         both = together[effect]
-        assert (alone.statistic > 100) == (effect != "sensor_mass")
-        assert both.statistic == pytest.approx(alone.statistic, rel=1e-9, abs=1e-9)
+        assert (alone.screen_score > 100) == (effect != "sensor_mass")
+        assert both.screen_score == pytest.approx(alone.screen_score, rel=1e-9, abs=1e-9)
         assert both.step == pytest.approx(alone.step, rel=1e-9, abs=1e-30)
-        assert (both.names, both.secant, both.chord, both.stages) == \
-            (alone.names, alone.secant, alone.chord, alone.stages)
+        assert (both.parameters, both.secant, both.chord, both.stages) == \
+            (alone.parameters, alone.secant, alone.chord, alone.stages)
 
 
 @pytest.mark.parametrize("argv, match", [

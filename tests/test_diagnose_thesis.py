@@ -10,7 +10,7 @@ others closer: the verdict must be "unexplained".
 
 The run is restricted to the physical suspects, the joint's compliance and the
 clearance without preload (``--candidates``), to keep the suite's time; the full
-candidate set's numbers are in docs/diagnosis.md.
+candidate set's numbers are in docs/results/diagnosis.md.
 """
 
 import json
@@ -65,7 +65,7 @@ def test_the_assembly_gap_is_localised_with_its_fit_and_heldout_modes(thesis):
 
 
 def test_no_softening_effect_closes_modes_it_was_not_fitted_to(thesis):
-    """Modes 1–2 too high and 3–4 too low (the welded covers, docs/flexbody.md): the
+    """Modes 1–2 too high and 3–4 too low (the welded covers, docs/theory/flexbody.md): the
     joint's compliance is the physical suspect and screens positive, yet every refit
     that lowers modes 1–2 lowers 3–4 further (module docstring)."""
     d = thesis[1]
@@ -91,6 +91,6 @@ def test_the_sideband_gap_and_its_candidates(thesis):
     # without the preload the balls unload in turn in the gap and modulate the stiffness
     # at BPFO: of the 30–55 dB between the model and Fig. 5.4 this closes more than
     # 20 dB at every sideband (measured +44 to +61 dB at one draw's best, 3 µm; which clearance
-    # is best varies between draws: the rattling response is chaotic, docs/diagnosis.md)
+    # is best varies between draws: the rattling response is chaotic, docs/results/diagnosis.md)
     assert all(b > a + 20.0 for a, b in zip(run["model"]["levels_db"], c["levels_db"]))
     assert c["cost"] < min(s["cost"] for s in c["scan"] if "cost" in s) + 1e-12

@@ -2,7 +2,7 @@
 
 The rig's truth is the default motor plus compliant joints, lamination damping and a
 5 g sensor, with every housing mode below 55 kHz, scattered modal damping and EM forces,
-nuisance parameters off their nominal values and a finer step (docs/rig.md). The main job's
+nuisance parameters off their nominal values and a finer step (docs/theory/rig.md). The main job's
 model class (configs/atlas_fit.toml) has those effects, with the sensor mass known and
 the other two free, each paired mode's damping from the test (``damping = "per_mode"``)
 and the part masses free about their weighing, so every fitted parameter exists in the
@@ -201,7 +201,7 @@ def test_parameters_in_the_model_class_are_recovered(job, truth, name):
 def test_an_em_amplitude_outside_its_tolerance_is_reported_as_undetermined(job, truth, name):
     """The truth's EM phases are its own (configs/atlas_truth.toml), and one
     accelerometer at one fitted speed cannot determine them, so the data do not fix the
-    amplitudes to their 10 % (docs/updating.md, "EM lines without the phases"). What the
+    amplitudes to their 10 % (docs/theory/updating.md, "EM lines without the phases"). What the
     job must not do is claim otherwise: an amplitude off by more than 10 % has a 2σ of
     at least 10 % of its value."""
     p = job[1]["parameters"][name]

@@ -6,7 +6,7 @@ measured natural frequencies of Tables 4.2–4.5 and to the two 10000 RPM facts 
 (unbalance, clearance) and is held to the thesis' own results: 1X within 0.3 dB (the
 thesis stopped at 0.31 dB) and the spacing within the thesis' ≈3 %. The frequency tables
 are reported here, and asserted against the thesis' tolerances in test_thesis_tables.py
-(KT and the welded assembly as strict expected failures, docs/flexbody.md).
+(KT and the welded assembly as strict expected failures, docs/theory/flexbody.md).
 """
 
 import json

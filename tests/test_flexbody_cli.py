@@ -47,7 +47,7 @@ def test_energy_shares_are_the_stator_modes_modulus_sensitivities(config_path, c
     (Rayleigh quotient; here against the eigen-derivative, an independent route; exact,
     1e-8 allows the eigen-solver's rounding, 1e-11 measured). In-plane motion does not
     strain the stack's transverse shear (ε_xz = ε_yz = 0); the out-of-plane mode is the one
-    that G_t moved from 1956 to 1657 Hz (docs/flexbody.md), ½ s ln(43.2/76.2) = ln(1657/1956) needs
+    that G_t moved from 1956 to 1657 Hz (docs/theory/flexbody.md), ½ s ln(43.2/76.2) = ln(1657/1956) needs
     a share s of about 0.6."""
     from motorjax.flexbody.__main__ import main
 

@@ -1,4 +1,4 @@
-"""Reliability: seeded subsets of every fault class of docs/reliability.md.
+"""Reliability: seeded subsets of every fault class of docs/guides/reliability.md.
 
 The benchmark (``bench/fuzz.py``) runs 1000 cases per reader; here a seeded few
 hundred, so that a change breaking a class fails the suite. Each case must end one
@@ -325,7 +325,7 @@ def test_a_missing_or_truncated_housing_file_is_a_one_line_error(tmp_path, damag
 def test_a_fit_killed_with_sigkill_resumes_to_the_same_result(tmp_path):
     """One seeded kill of bench/kill_resume.py's five (the fit of the KT cover): the
     folder does not look finished after the kill, and the resumed fit.json equals the
-    unbroken one to 1e-10 relative (the bench's figure, docs/reliability.md). The kill
+    unbroken one to 1e-10 relative (the bench's figure, docs/guides/reliability.md). The kill
     moment is drawn over the unbroken run's wall time, so both runs must compile alike:
     the jobs run without the session's compilation cache (conftest;
     motorjax.faults.interrupt.uncached_environment). Even so, a run's wall

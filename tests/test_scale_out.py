@@ -79,7 +79,7 @@ def test_the_sweep_is_the_same_in_process_and_over_dask(tmp_path):
     """Two parameter sets × 2 speeds in chunks of one speed, over a 2-worker LocalCluster
     and in one process with the workers' thread settings (WORKER_ENV): bit for bit.
     (XLA's multi-threaded CPU kernels sum in another order: in a process with its
-    default threads the spectra differ by about 1e-9 relative, docs/scale-out.md.)
+    default threads the spectra differ by about 1e-9 relative, docs/guides/scale-out.md.)
     Short records (0.25 s after 0.1 s): identity does not depend on the length."""
     config = tmp_path / "short.toml"
     config.write_text(f'base = "{ROOT / "configs" / "atlas.toml"}"\n{SHORT}')

@@ -95,7 +95,7 @@ def test_adaptive_diffrax_path_agrees_with_fast_path(model, y0):
     """Dopri8 (rtol 1e-9) against the fixed-step RK4 path: shaft orders within 0.1 dB
     (a tenth of the 1 dB level weight of the running fit, motorjax.fit.job.LEVEL_SIGMA_DB).
     (In the time domain they differ by 2.0e-4 of the signal scale: RK4's error in the forced response of the stiffest kept modes, ω Δt up to 0.89.
-    docs/model.md, Housing.)"""
+    docs/theory/model.md, Housing.)"""
     settle, record = 0.05, 0.05
     a = mj.steady_state(model, RPM, y0=y0, settle_s=settle, record_s=record)
     b = mj.steady_state(model, RPM, y0=y0, settle_s=settle, record_s=record, method="adaptive",

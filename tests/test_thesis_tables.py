@@ -1,7 +1,7 @@
 """Literature tier: the shipped flexbody against the thesis' measured free-free tables.
 
 KT (Table 4.2) and the welded covers + stator assembly (Table 4.5) do not meet the
-thesis' tolerances with the simplified geometry (docs/flexbody.md: KT's first pair is
+thesis' tolerances with the simplified geometry (docs/theory/flexbody.md: KT's first pair is
 split 7 % where the measured one splits 54 %; the welded covers stiffen the stator
 ring's ovalling 3.2 times more than the real ones). These are recorded as strict
 expected failures that assert the tolerance, so that they flip to passing, and fail
@@ -29,10 +29,10 @@ def _errors(config_path, part, measured):
     ("KTA", "kta", "component_tolerance_rel"),                          # Table 4.3
     pytest.param("KT", "kt", "component_tolerance_rel", marks=pytest.mark.xfail(  # Table 4.2
         strict=True, reason="KT's simplified geometry: +8.6/-24.5/+6.8/+4.7/-3.1 % "
-                            "(docs/flexbody.md)")),
+                            "(docs/theory/flexbody.md)")),
     pytest.param("assembly", "assembly", "assembly_tolerance_rel", marks=pytest.mark.xfail(
         strict=True, reason="the welded assembly as tested is predicted +38/+14/-14/-16 % "
-                            "(docs/flexbody.md)")),                     # Table 4.5
+                            "(docs/theory/flexbody.md)")),                     # Table 4.5
 ])
 def test_part_meets_its_thesis_table(config_path, reference, part, table, tolerance):
     modal = reference["modal"]

@@ -86,7 +86,7 @@ def _thesis(cfg, args) -> int:
 
     if args.data or args.resume:
         raise UsageError("--thesis takes no --data or --resume: its data are the thesis' "
-                         "tables (docs/diagnosis.md)")
+                         "tables (docs/theory/diagnosis.md)")
     only = [c.strip() for c in args.candidates.split(",") if c.strip()] \
         if args.candidates else None
     thesis_candidates(cfg, only)             # a bad --candidates fails before any output

@@ -53,6 +53,7 @@ from motorjax.fit.model import FitModel
 from motorjax.least_squares import compiled, levenberg_marquardt, reduced_chi2
 from motorjax.fit.settings import FitSettings
 from motorjax.io import HELDOUT
+from motorjax.json_record import JSONRecord
 from motorjax.parameters import PARAMETERS, internal_values, physical_floats
 
 BASE_START = "the base fit"          # the running refit's two starts (module docstring)
@@ -63,22 +64,14 @@ START_FLOOR = 1e-4            # an effect starts at least this × the top of its
 
 
 @dataclass(frozen=True)
-class Gap:
-    """The gap of a model: fit-record cost per stage, the fit and held-out noise ratios
-    and the held-out records' blocks."""
+class Gap(JSONRecord):
+    """The gap of a model: fit-record cost per stage, its number of fit residuals, and
+    the fit and held-out records' costs over their noise levels."""
 
     stage_costs: dict          # stage → ½‖r‖² of its fit records
     n_fit: int
-    fit_ratio: float | None
-    heldout_ratio: float | None
-
-    def to_json(self) -> dict:
-        return {"stage_costs": self.stage_costs, "n_fit": self.n_fit,
-                "fit_noise_ratio": self.fit_ratio, "heldout_noise_ratio": self.heldout_ratio}
-
-    @classmethod
-    def from_json(cls, d: dict) -> "Gap":
-        return cls(d["stage_costs"], d["n_fit"], d["fit_noise_ratio"], d["heldout_noise_ratio"])
+    fit_noise_ratio: float | None
+    heldout_noise_ratio: float | None
 
 
 def gap_of(fm, data, values: dict, base: list[BaseStage], averages: int,
@@ -152,12 +145,12 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
         raise FitError(f"{screened.effect}: the data have no {effect_stage} records to fit it")
     vals = dict(values)
     start = screened.step if start is None else start
-    for name in screened.names:
+    for name in screened.parameters:
         vals[name] = start_inside(name, start[name], effect=True)
     later = order[order.index(effect_stage):]
     # each name once: a parameter free in several stages (the damping ratio) is one column
     free = list(dict.fromkeys([n for b in base if b.name in later for n in b.free]
-                              + list(screened.names)))
+                              + list(screened.parameters)))
     for name in free:                    # the base fit may have ended on a bound
         vals[name] = start_inside(name, vals[name])
     if EFFECTS[screened.effect].structural:
@@ -174,7 +167,7 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
     functions = compiled(stage_residual(fm, "running", data, free, fixed, averages))
     best = None
     for label, start_vals in ((BASE_START, vals),
-                              (JOB_START, job_start(fm, job, vals, free, screened.names))):
+                              (JOB_START, job_start(fm, job, vals, free, screened.parameters))):
         st, _ = levenberg_marquardt(None, internal_values(free, start_vals),
                                     max_iterations=max_iterations, tol=job.tolerance,
                                     edm_tol=job.edm_tolerance, functions=functions,
@@ -231,14 +224,14 @@ def delta_qbic(before: Gap, after: Gap, c_hat: dict, k: int) -> float:
 
 def heldout_shrink(before: Gap, after: Gap) -> float | None:
     """(G_before − G_after)/(G_before − 1): the share of the held-out excess removed."""
-    if before.heldout_ratio is None or after.heldout_ratio is None or \
-            before.heldout_ratio <= 1.0:
+    if before.heldout_noise_ratio is None or after.heldout_noise_ratio is None or \
+            before.heldout_noise_ratio <= 1.0:
         return None
-    return (before.heldout_ratio - after.heldout_ratio) / (before.heldout_ratio - 1.0)
+    return (before.heldout_noise_ratio - after.heldout_noise_ratio) / (before.heldout_noise_ratio - 1.0)
 
 
 def at_noise_level(gap: Gap) -> bool:
-    return all(r is None or r <= NOISE_RATIO_LIMIT for r in (gap.fit_ratio, gap.heldout_ratio))
+    return all(r is None or r <= NOISE_RATIO_LIMIT for r in (gap.fit_noise_ratio, gap.heldout_noise_ratio))
 
 
 def heldout_agrees(row: dict) -> bool:

@@ -55,13 +55,11 @@ one run that has both.
 from __future__ import annotations
 
 import dataclasses
-import json
 import time
 from pathlib import Path
 
 import numpy as np
 
-from motorjax.cli import atomic_write_bytes
 from motorjax.diagnose.attribute import EVIDENCE, Gap, at_noise_level, \
     common_overdispersion, delta_qbic, explains_heldout, fitting_stage, gap_of, \
     heldout_shrink, rebased, refit, verdict
@@ -69,7 +67,9 @@ from motorjax.diagnose.gap import blocks
 from motorjax.diagnose.localize import localize, mode_features, residual_map
 from motorjax.diagnose.profile import PROFILE_LEVEL, ladder_profile, profile
 from motorjax.diagnose.screen import Screen, base_stages, screen_all
+from motorjax.diagnose.state import STATE, DiagnosisState
 from motorjax.effects import EFFECTS, NAMES, with_effect
+from motorjax.fit.checkpoint import CHECKPOINT
 from motorjax.fit.job import RUNNING, FitError, damping_from_json, fit, frf_pairs, stages
 from motorjax.fit.model import FitModel
 from motorjax.fit.settings import FitSettings
@@ -82,7 +82,6 @@ RULE = "top"                  # in force
 SCREEN_LEVEL = 0.01           # the best screen is refitted if p < this / candidates
 STEPS = 3                     # effects added one at a time at most (forward selection)
 REFIT_ITERATIONS = 12         # per stage, from the base fit: it starts next to its minimum
-STATE = ".diagnose_state.json"
 
 
 def candidates_of(cfg, only=None) -> list[str]:
@@ -106,7 +105,7 @@ def candidates_of(cfg, only=None) -> list[str]:
 
 def diagnose(cfg, data, *, candidates=None, rule: str = RULE, out_dir=None,
              resume: bool = False, progress=print, steps: int = STEPS) -> dict:
-    """diagnosis.json's content (module docstring; contract in docs/diagnosis.md):
+    """diagnosis.json's content (module docstring; contract in docs/guides/diagnosing.md):
     ``rule`` chooses the refits (:data:`RULES`); ``steps`` effects at most are added one
     at a time (1: the first verdict alone)."""
     if rule not in RULES:
@@ -164,26 +163,24 @@ def _step(cfg, data, names: list, rule: str, out: Path | None, resume: bool, pro
     settings = cfg.fit or FitSettings()
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-    state_path = out / STATE if out is not None else None
-    state = json.loads(state_path.read_text()) if resume and state_path and \
-        state_path.exists() else {"base": None, "screens": {}, "refits": {}}
-    state.setdefault("profiles", {})          # a state saved before profiles existed
-    seconds = state.setdefault("seconds", {})
+    state = DiagnosisState.read(out) if resume and out is not None and \
+        (out / STATE).exists() else DiagnosisState()
+    seconds = state.seconds
 
     def save():
-        if state_path is not None:
-            atomic_write_bytes(state_path, json.dumps(state).encode())
+        if out is not None:
+            state.write(out)
 
-    if state["base"] is None:
+    if state.base is None:
         progress("base fit of the model class")
         t0 = time.perf_counter()
         res = fit(cfg, data, settings=settings, out_dir=None if out is None else out / "base",
-                  resume=resume and out is not None and (out / "base" / ".checkpoint.json").exists(),
+                  resume=resume and out is not None and (out / "base" / CHECKPOINT).exists(),
                   search=search, progress=progress)
-        state["base"] = res.to_json()
+        state.base = res.to_json()
         seconds["base"] = time.perf_counter() - t0
         save()
-    base_fit = state["base"]
+    base_fit = state.base
     fm, values = base_point(cfg, base_fit)
     damping = fm.damping
     averages = settings.frf_averages
@@ -198,42 +195,42 @@ def _step(cfg, data, names: list, rule: str, out: Path | None, resume: bool, pro
     rmap = residual_map(by_role[FIT] + by_role[HELDOUT], fm.features)
     modes = mode_features(fm, data, values, frf_pairs(data, hammer_parts(cfg), FIT))
     seconds["base_point"] = time.perf_counter() - t0
-    todo = [n for n in names if n not in state["screens"]]
+    todo = [n for n in names if n not in state.screens]
     if todo:
         progress(f"screening {', '.join(todo)} (one model with them all, at their null)")
         t0 = time.perf_counter()
         for s in screen_all(cfg, data, values, base, todo, averages, damping):
-            state["screens"][s.effect] = s.to_json()
+            state.screens[s.effect] = s.to_json()
         seconds[f"screen:{'+'.join(todo)}"] = time.perf_counter() - t0
         save()
-    screens = sorted(state["screens"].values(), key=lambda s: -s["screen_score"])
+    screens = sorted(state.screens.values(), key=lambda s: -s["screen_score"])
     screens = [s for s in screens if s["effect"] in names]
     for s in screens:
-        if s["p_value"] < PROFILE_LEVEL and s["effect"] not in state["profiles"]:
+        if s["p_value"] < PROFILE_LEVEL and s["effect"] not in state.profiles:
             progress(f"profiling {s['effect']} along its screen step")
             t0 = time.perf_counter()
-            state["profiles"][s["effect"]] = profile(cfg, data, values, base,
+            state.profiles[s["effect"]] = profile(cfg, data, values, base,
                                                      Screen.from_json(s), averages,
                                                      damping).to_json()
             seconds[f"profile:{s['effect']}"] = time.perf_counter() - t0
             save()
     for s in screens:
-        if EFFECTS[s["effect"]].ladder and s["effect"] not in state["profiles"]:
+        if EFFECTS[s["effect"]].ladder and s["effect"] not in state.profiles:
             progress(f"profiling {s['effect']} on its ladder {EFFECTS[s['effect']].ladder}")
             t0 = time.perf_counter()
-            state["profiles"][s["effect"]] = ladder_profile(cfg, data, values, base,
+            state.profiles[s["effect"]] = ladder_profile(cfg, data, values, base,
                                                             s["effect"], averages,
                                                             damping).to_json()
             seconds[f"profile:{s['effect']}"] = time.perf_counter() - t0
             save()
-    profiles = {e: p for e, p in state["profiles"].items() if e in names}
+    profiles = {e: p for e, p in state.profiles.items() if e in names}
 
     def refit_of(s) -> dict:
-        """``s``'s refit, run or taken from the state (one saved before the job's start
-        existed, "from" missing, runs again)."""
+        """``s``'s refit, run or taken from the state (one from another start runs
+        again)."""
         start = larger_estimate(s, profiles)[1]
-        done = state["refits"].get(s["effect"])
-        if done is not None and done.get("start", s["step"]) == start and "from" in done:
+        done = state.refits.get(s["effect"])
+        if done is not None and done["start"] == start:
             return done
         progress(f"refitting {s['effect']} (screen score {s['screen_score']:.4g})")
         sc = Screen.from_json(s)
@@ -243,22 +240,22 @@ def _step(cfg, data, names: list, rule: str, out: Path | None, resume: bool, pro
                                      REFIT_ITERATIONS, progress, start=start,
                                      damping=damping)
         except FitError as exc:             # e.g. no records of the stage that fits it
-            state["refits"][s["effect"]] = {"error": str(exc), "start": start, "from": None}
+            state.refits[s["effect"]] = {"error": str(exc), "start": start, "from": None}
         else:
             gap1 = gap_of(fm_c, data, vals, base, averages)
-            state["refits"][s["effect"]] = {
-                "parameters": {n: vals[n] for n in sc.names}, "gap": gap1.to_json(),
+            state.refits[s["effect"]] = {
+                "parameters": {n: vals[n] for n in sc.parameters}, "gap": gap1.to_json(),
                 "values": {n: float(v) for n, v in vals.items()}, "start": start,
                 "from": kept}
         seconds[f"refit:{s['effect']}"] = time.perf_counter() - t0      # failed ones too
         save()
-        return state["refits"][s["effect"]]
+        return state.refits[s["effect"]]
 
     chosen = refitted_by_rule(rule, screens, gap0.n_fit, profiles, [b.name for b in base],
                               refit_of)
     # the chosen candidates' refits only: a state may hold others (a brute force's, or
     # one chosen under an earlier rule)
-    used = {s["effect"]: state["refits"][s["effect"]] for s in chosen}
+    used = {s["effect"]: state.refits[s["effect"]] for s in chosen}
     done = {e: r for e, r in used.items() if "gap" in r}
     c_hat = common_overdispersion(base, [gap0] + [Gap.from_json(r["gap"]) for r in done.values()])
     qbic = {e: delta_qbic(gap0, Gap.from_json(r["gap"]), c_hat, len(r["parameters"]))
@@ -268,7 +265,7 @@ def _step(cfg, data, names: list, rule: str, out: Path | None, resume: bool, pro
             "candidates": names, "base_fit": {"converged": base_fit["converged"],
                                               "messages": base_fit["messages"],
                                               "parameters": base_fit["parameters"]},
-            "base_point": state["rebased"], "gap": gap0.to_json(), "overdispersion": c_hat,
+            "base_point": state.rebased, "gap": gap0.to_json(), "overdispersion": c_hat,
             "localization": located[FIT] + located[HELDOUT] + modes,
             "ranking": ranking, "verdict": verdict(gap0, ranking), "refit_rule": rule,
             "residual_map": {"frf": {"records": rmap["frf"][0],
@@ -283,19 +280,18 @@ def _step(cfg, data, names: list, rule: str, out: Path | None, resume: bool, pro
 
 
 def base_at_point(fm, data, values: dict, stages: list, averages: int,
-                  settings: FitSettings, state: dict, progress) -> list:
+                  settings: FitSettings, state: DiagnosisState, progress) -> list:
     """The :class:`~motorjax.diagnose.screen.BaseStage` of each of a fit's ``stages`` at
     the diagnosis' base point, ``values`` moved to it: the running stage re-minimised on
     the diagnosis' features first (:func:`motorjax.diagnose.attribute.rebased`; its
-    record kept in ``state["rebased"]``, taken from there on a resume), then the others
+    record kept in ``state.rebased``, taken from there on a resume), then the others
     at the moved values."""
     running = [st for st in stages if st["stage"] == RUNNING.name and st["free"]]
     moved = {}
-    if running and state.get("rebased") is None:
-        moved[RUNNING.name], state["rebased"] = rebased(fm, data, values, running[0], averages,
+    if running and state.rebased is None:
+        moved[RUNNING.name], state.rebased = rebased(fm, data, values, running[0], averages,
                                                         settings, REFIT_ITERATIONS, progress)
-    values.update((state.get("rebased") or {}).get("values", {}))
-    state.setdefault("rebased", None)
+    values.update((state.rebased or {}).get("values", {}))
     rest = base_stages(fm, data, values, [st for st in stages if st["stage"] not in moved],
                        averages)
     by_name = {b.name: b for b in rest} | moved
@@ -413,8 +409,8 @@ def _ranking(screens: list, refits: dict, qbic: dict, gap0, profiles: dict) -> l
             "screen_step": s["step"], "secant": s["secant"], "chord": s.get("chord", []),
             "profile_decrease": profiles[s["effect"]]["decrease"] if s["effect"] in profiles
             else None,
-            "gap_before": gap0.fit_ratio, "gap_after": after and after["fit_noise_ratio"],
-            "heldout_before": gap0.heldout_ratio,
+            "gap_before": gap0.fit_noise_ratio, "gap_after": after and after["fit_noise_ratio"],
+            "heldout_before": gap0.heldout_noise_ratio,
             "heldout_after": after and after["heldout_noise_ratio"],
             "heldout_shrink": None if not r else heldout_shrink(gap0, Gap.from_json(after)),
             "delta_qbic": qbic.get(s["effect"]), "parameters": r and r["parameters"],

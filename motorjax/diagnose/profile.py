@@ -53,6 +53,7 @@ import numpy as np
 
 from motorjax.diagnose.screen import candidate_residuals
 from motorjax.effects import EFFECTS
+from motorjax.json_record import JSONRecord
 
 PROFILE_LEVEL = 0.05      # a screen whose p-value is under this is profiled
 PROFILE_FACTOR = 3.0      # ratio between successive scales t
@@ -60,7 +61,7 @@ PROFILE_POINTS = 10       # residual evaluations at most per candidate
 
 
 @dataclass(frozen=True)
-class Profile:
+class Profile(JSONRecord):
     """The decrease D(t) (noise units) at the scales ``t`` evaluated, the largest and
     the parameters [SI] where it is reached (module docstring)."""
 
@@ -69,11 +70,6 @@ class Profile:
     decreases: tuple
     decrease: float
     best: dict
-
-    def to_json(self) -> dict:
-        return {"effect": self.effect, "scales": list(self.scales),
-                "decreases": list(self.decreases), "decrease": self.decrease,
-                "best": self.best}
 
 
 def largest_on_scale(decrease, t_max: float, factor: float = PROFILE_FACTOR,

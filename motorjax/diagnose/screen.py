@@ -72,6 +72,7 @@ from motorjax.effects import EFFECTS, with_effect
 from motorjax.diagnose.gap import stage_residual
 from motorjax.fit.job import RUNNING, jvals, stages
 from motorjax.fit.model import FitModel
+from motorjax.json_record import JSONRecord
 from motorjax.parameters import PARAMETERS, internal_values
 
 SECANT_STEP = 1e-3        # δ as a fraction of the top of the field's range
@@ -97,26 +98,15 @@ class BaseStage:
 
 
 @dataclass(frozen=True)
-class Screen:
+class Screen(JSONRecord):
     effect: str
-    names: tuple            # the effect's parameters ("EFFECT.FIELD"), its null fields
-    statistic: float        # LM (module docstring)
+    parameters: tuple       # the effect's parameters ("EFFECT.FIELD"), its null fields
+    screen_score: float     # LM (module docstring)
     p_value: float          # χ²_k survival (conservative where one-sided)
     step: dict              # θ* [SI]: where the linearised problem puts the effect
     secant: tuple           # fields screened by the secant (quadratic entry)
     stages: tuple           # the stages the effect acts on
     chord: tuple = ()       # fields screened by the chord (derivative valid at θ₀ only)
-
-    def to_json(self) -> dict:
-        return {"effect": self.effect, "parameters": list(self.names),
-                "screen_score": self.statistic, "p_value": self.p_value,
-                "step": self.step, "secant": list(self.secant), "chord": list(self.chord),
-                "stages": list(self.stages)}
-
-    @classmethod
-    def from_json(cls, d: dict) -> "Screen":
-        return cls(d["effect"], tuple(d["parameters"]), d["screen_score"], d["p_value"],
-                   d["step"], tuple(d["secant"]), tuple(d["stages"]), tuple(d["chord"]))
 
 
 def effect_stages(effect: str, cfg=None) -> tuple[str, ...]:

@@ -36,7 +36,7 @@ outer-race defect depth (:func:`refit_running`: a scan over physical values, ref
 once about the best); the result gives the levels reached and the values.
 
 **What stays unexplained** is stated from the numbers: the KT table after calibration
-(its geometry, :mod:`docs/flexbody.md`) and the 900–1000 Hz resonance region the thesis
+(its geometry, :mod:`docs/theory/flexbody.md`) and the 900–1000 Hz resonance region the thesis
 measured but could not simulate (Section 5.2): the motor model's housing modes in that
 band are listed.
 """
@@ -227,8 +227,8 @@ def diagnose_structure(cfg, modal: dict, sigma: float, candidates, progress=prin
         progress(f"screen {effect}: score {stat:.4g} on assembly modes 1-2; on the "
                  f"calibrated components " + ", ".join(f"{p} {s:.3g}" for p, s in
                                                       components[effect].items()))
-        entry = {"effect": effect, "screen_score": stat, "gap_before": base_gap.fit_ratio,
-                 "heldout_before": base_gap.heldout_ratio, "gap_after": None,
+        entry = {"effect": effect, "screen_score": stat, "gap_before": base_gap.fit_noise_ratio,
+                 "heldout_before": base_gap.heldout_noise_ratio, "gap_after": None,
                  "heldout_after": None, "delta_qbic": None, "parameters": {}}
         if stat > 0:
             vals, ok = _refit_assembly(fm_c, tables["assembly"], values, names, step)
@@ -236,7 +236,7 @@ def diagnose_structure(cfg, modal: dict, sigma: float, candidates, progress=prin
             hz = part_hz(fm_c, "assembly", jvals(vals))
             after = _assembly_gap(_mode_rows(t, hz, t.pairing(fm_c, vals),
                                              ["fit", "fit", "heldout", "heldout"]))
-            entry.update(gap_after=after.fit_ratio, heldout_after=after.heldout_ratio,
+            entry.update(gap_after=after.fit_noise_ratio, heldout_after=after.heldout_noise_ratio,
                          delta_qbic=2 * (after.stage_costs["assembly modes 1-2"]
                                          - base_gap.stage_costs["assembly modes 1-2"])
                          + len(names) * math.log(base_gap.n_fit),
@@ -244,9 +244,9 @@ def diagnose_structure(cfg, modal: dict, sigma: float, candidates, progress=prin
                          at_bound=[n for n in names if PARAMETERS[n].at_bound(vals[n])],
                          modes_after_hz=[float(x) for x in np.asarray(hz)[
                              t.pairing(fm_c, vals)]])
-            progress(f"refit {effect}: modes 1-2 gap {base_gap.fit_ratio:.4g} → "
-                     f"{after.fit_ratio:.4g}, held-out modes 3-4 {base_gap.heldout_ratio:.4g}"
-                     f" → {after.heldout_ratio:.4g}")
+            progress(f"refit {effect}: modes 1-2 gap {base_gap.fit_noise_ratio:.4g} → "
+                     f"{after.fit_noise_ratio:.4g}, held-out modes 3-4 {base_gap.heldout_noise_ratio:.4g}"
+                     f" → {after.heldout_noise_ratio:.4g}")
         ranking.append(entry)
     ranking.sort(key=lambda e: (e["delta_qbic"] is None, e["delta_qbic"] or 0.0,
                                 -e["screen_score"]))

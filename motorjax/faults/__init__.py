@@ -1,4 +1,4 @@
-"""Seeded faults for the reliability benchmark and tests (docs/reliability.md).
+"""Seeded faults for the reliability benchmark and tests (docs/guides/reliability.md).
 
 ===================  =================================================================
 module               role

@@ -44,12 +44,13 @@ def main(argv: list[str] | None = None) -> int:
     settings = cfg.fit or FitSettings()
     data = read_set(data_dir_of(args, cfg))
     log = elapsed_logger()
+    from motorjax.fit.checkpoint import CHECKPOINT
     from motorjax.fit.job import fit
     with output_folder(args.out, OUTPUTS) as out:
         result = fit(cfg, data, settings=settings, out_dir=out, resume=args.resume,
                      progress=log)
         write_outputs(out, result, cfg, data, log)
-    (out / ".checkpoint.json").unlink(missing_ok=True)
+    (out / CHECKPOINT).unlink(missing_ok=True)
     for m in result.messages:
         print(f"warning: {m}", file=sys.stderr)
     log(f"wrote {out / 'fit.json'} and {out / 'report.md'}")

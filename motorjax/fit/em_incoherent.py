@@ -4,7 +4,7 @@ The armature forces of EM order n reach a sensor as the sum of the armatures' ow
 transfer paths, R_n = A_n Σ_k e^{iφ_{n,k}} H_k(ω_n). The phases φ_{n,k} are a real
 motor's own (winding, air gap, magnet placement) and one accelerometer cannot measure
 them: on the Atlas model, three phase draws move the 6X–18X lines at 10000 RPM by up to
-14 dB at fixed amplitudes (docs/updating.md). A model that uses its own draw fits A_n to
+14 dB at fixed amplitudes (docs/theory/updating.md). A model that uses its own draw fits A_n to
 its draw's interference, not to the motor's.
 
 With the phases uniform and independent (the thesis' assumption, Section 4.3.1), the

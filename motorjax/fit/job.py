@@ -52,7 +52,6 @@ cannot separate.
 from __future__ import annotations
 
 import dataclasses
-import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -61,9 +60,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from motorjax.cli import atomic_write_bytes
 from motorjax.effects import NAMES, STRUCTURAL
 from motorjax.errors import InputError
+from motorjax.fit.checkpoint import CHECKPOINT, FitCheckpoint
 from motorjax.fit.em_incoherent import EMLines, em_amplitudes, em_lines
 from motorjax.fit.features import (ATLAS_FEATURES, FeatureSet, defect_lines_hz, feature_set,
                                    frf_noise_cost, frf_noise_rms_db, frf_rms_db,
@@ -78,10 +77,11 @@ from motorjax.fit.model import FitModel
 from motorjax.fit.running_records import EnvelopeTarget, envelope_levels, level_sigma_db, \
     motor_records, raw_records, read_background
 from motorjax.fit.search import multi_starts
-from motorjax.least_squares import LMState, NonFiniteError, compiled, \
+from motorjax.least_squares import NonFiniteError, compiled, \
     levenberg_marquardt, reduced_chi2
 from motorjax.fit.settings import FitSettings
 from motorjax.flexbody.housing import hammer_parts, housing_modes_from
+from motorjax.json_record import JSONRecord
 from motorjax.io import COHERENCE, FIT, FRF, MOTOR, ROLES, SPECTRUM
 from motorjax.parameters import DENSITY_SCALES, MODULI, PARAMETERS, effect_of, internal_values, \
     is_em_amplitude, moduli_names, parameter_table, physical, physical_floats
@@ -171,7 +171,7 @@ class FitError(InputError):
 
 
 @dataclass
-class FitResult:
+class FitResult(JSONRecord):
     parameters: dict
     metrics: dict
     converged: bool
@@ -181,12 +181,6 @@ class FitResult:
     messages: list = field(default_factory=list)
     damping: dict = field(default_factory=dict)      # structure → ModeDamping.to_json()
     noise_floor: dict = field(default_factory=dict)  # FRF metric of the records' noise alone
-
-    def to_json(self) -> dict:
-        return {"parameters": self.parameters, "metrics": self.metrics,
-                "converged": self.converged, "iterations": self.iterations,
-                "seconds": self.seconds, "stages": self.stages, "messages": self.messages,
-                "damping": self.damping, "noise_floor": self.noise_floor}
 
     def mode_damping(self) -> dict:
         """structure → :class:`ModeDamping` of the fit's measured modes (per_mode)."""
@@ -800,7 +794,7 @@ def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSe
     """The residual and the starts of a stage: for an FRF stage the damping start from
     the measured modes (if the damping is first fitted here) and the grid search
     (:mod:`motorjax.fit.search`)."""
-    values = {k: float(v) for k, v in state["values"].items()}
+    values = {k: float(v) for k, v in state.values.items()}
     search: dict = {}
     if spec.is_running:
         base = stage_residual(fm, spec, data, free, jvals(
@@ -808,7 +802,7 @@ def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSe
         grid_parts: dict = {}
     else:
         pairs = frf_pairs(data, spec.parts, FIT)
-        fitted_before = {n for st in state["stages"] for n in st["free"]}
+        fitted_before = {n for st in state.stages for n in st["free"]}
         if "damping_ratio" in free:
             search["measured_modes"] = measured_modes(fm, pairs, data.exponential_window_s)
         if search_starts and "damping_ratio" in free and "damping_ratio" not in fitted_before:
@@ -861,7 +855,7 @@ def _stage_problem(fm: FitModel, spec: Stage, free, state, data, settings: FitSe
 def _stage_record(fm: FitModel, stage: StageProblem, free, state, spec: Stage) -> dict:
     """The stage's entry in fit.json: the best start's result, its uncertainties and the
     noise-level test (module docstring)."""
-    finals = [LMState.from_json(f) for f in state["finals"]]
+    finals = state.finals
     k_best = int(np.argmin([f.cost for f in finals]))
     st = finals[k_best]
     u = np.asarray(st.u)
@@ -877,7 +871,7 @@ def _stage_record(fm: FitModel, stage: StageProblem, free, state, spec: Stage) -
         model_cov += consider_covariance(jac, j_full[:, len(free):], stage.consider_std_u)
         model_error["consider"] = {n: float(np.sqrt(max(model_cov[i, i], 0.0)) * abs(d[i]))
                                    for i, n in enumerate(free)}
-    earlier = [z for s in state["stages"]
+    earlier = [z for s in state.stages
                for z in distinct_damping(s["search"].get("measured_modes", {}))]
     zeta_error = None if "damping_ratio" not in free else mean_damping_error(
         distinct_damping(stage.search.get("measured_modes", {})), earlier)
@@ -922,7 +916,7 @@ def _stage_record(fm: FitModel, stage: StageProblem, free, state, spec: Stage) -
         "starts": [{"cost": f.cost, "iterations": f.iteration, "converged": f.converged}
                    for f in finals], "best_start": k_best, "search": stage.search,
         "mode_pairs": mode_pairs(fm, ("housing",) if spec.is_running else spec.parts,
-                                 {**state["values"], **fitted}),
+                                 {**state.values, **fitted}),
         "splits": determined_combinations(free, fitted, dict(zip(free, std)), [
             [float(c) if np.isfinite(c) else None for c in row] for row in corr])}
 
@@ -968,96 +962,91 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
             raise FitError(f"fit.free has {name!r} but the config does not switch the effect "
                            f"on: add an [effects.{effect}] table (its values are the start)")
         PARAMETERS[name].to_internal(initial[name])        # bounds check, clear error
-    ckpt_path = Path(out_dir) / ".checkpoint.json" if out_dir is not None else None
-    state = {"values": dict(initial), "stage": 0, "lm": None, "start": 0, "finals": [],
-             "stages": [], "damping": {k: v.to_json() for k, v in fm.damping.items()
-                                       if v is not None}}
-    if resume and ckpt_path is None:
+    state = FitCheckpoint(dict(initial), {k: v.to_json() for k, v in fm.damping.items()
+                                          if v is not None})
+    if resume and out_dir is None:
         raise FitError("resume needs the output folder that holds the checkpoint")
-    if resume and ckpt_path.exists():
-        state = json.loads(ckpt_path.read_text())
-        progress(f"resuming at stage {state['stage'] + 1}")
+    if resume and (Path(out_dir) / CHECKPOINT).exists():
+        state = FitCheckpoint.read(out_dir)
+        progress(f"resuming at stage {state.stage + 1}")
     elif resume:
-        progress(f"no checkpoint {ckpt_path} (stopped before its first iteration): "
-                 "starting from the beginning")
-    fm = fm.with_damping(damping_from_json(state["damping"]))
+        progress(f"no checkpoint {Path(out_dir) / CHECKPOINT} (stopped before its first "
+                 "iteration): starting from the beginning")
+
+    def save(**replace):
+        if out_dir is not None:
+            state.write(out_dir, **replace)
+
+    fm = fm.with_damping(damping_from_json(state.damping))
     before = metrics(FitModel.from_config(cfg), jvals(initial), data, settings.frf_averages)
     for i_stage, stage_spec, free in plan:
-        if i_stage < state["stage"]:
+        if i_stage < state.stage:
             continue
         if per_mode and not stage_spec.is_running:
-            found = identify_stage_modes(fm, stage_spec, data, state["values"],
-                                         look_at_model=bool(state["stages"]))
+            found = identify_stage_modes(fm, stage_spec, data, state.values,
+                                         look_at_model=bool(state.stages))
             for part, md in found.items():
                 progress(f"{stage_spec.name}: {len(md.modes)} measured modes of {part} (LSCF, "
                          f"paired by {md.rule}): " + ", ".join(
                              f"{m.frequency_hz:.1f} Hz ζ {m.damping_ratio:.4f}" for m in md.modes))
-                state["damping"][part] = md.to_json()
+                state.damping[part] = md.to_json()
             fm = fm.with_damping(found)
         if per_mode and stage_spec.is_running:
-            fm = with_housing_damping(fm, state["values"])
+            fm = with_housing_damping(fm, state.values)
             if fm.damping.get("housing") is not None:
-                state["damping"]["housing"] = fm.damping["housing"].to_json()
+                state.damping["housing"] = fm.damping["housing"].to_json()
         stage = _stage_problem(fm, stage_spec, free, state, data, settings, search, progress)
         stage_t0 = time.perf_counter()
 
         def report(st, name=stage_spec.name):
-            progress(f"{name}: start {state['start'] + 1}/{len(stage.starts)}, iteration "
+            progress(f"{name}: start {state.start + 1}/{len(stage.starts)}, iteration "
                      f"{st.iteration}, cost {st.cost:.6g}, {st.evaluations} evaluations, "
                      f"{st.jacobians} Jacobians, {time.perf_counter() - stage_t0:.1f} s")
 
-        def save(st, i_stage=i_stage):
-            if ckpt_path is not None:
-                snapshot = dict(state, stage=i_stage, lm=st.to_json())
-                atomic_write_bytes(ckpt_path, json.dumps(snapshot).encode())
-
         progress(f"{stage_spec.name}: fitting {free} from {len(stage.starts)} start(s)")
-        while state["start"] < len(stage.starts):
-            lm = LMState.from_json(state["lm"]) if state["lm"] is not None else None
+        while state.start < len(stage.starts):
             try:
-                st, jac = levenberg_marquardt(stage.residual, stage.starts[state["start"]],
+                st, jac = levenberg_marquardt(stage.residual, stage.starts[state.start],
                                               max_iterations=settings.max_iterations,
                                               tol=settings.tolerance,
-                                              edm_tol=settings.edm_tolerance, resume=lm,
-                                              checkpoint=save, progress=report,
+                                              edm_tol=settings.edm_tolerance,
+                                              resume=state.lm, progress=report,
+                                              checkpoint=lambda st, i=i_stage: save(
+                                                  stage=i, lm=st),
                                               functions=stage.functions)
             except NonFiniteError as exc:
                 names = [free[k] for k in exc.columns]
-                raise FitError(f"stage {stage_spec.name}, start {state['start'] + 1}: {exc}"
+                raise FitError(f"stage {stage_spec.name}, start {state.start + 1}: {exc}"
                                f"{f' (parameters {names})' if names else ''}; the fit stops "
                                "here, its checkpoint is kept") from None
-            stage.jacobians[state["start"]] = np.asarray(jac)
-            state["finals"].append(st.to_json())
-            state["start"], state["lm"] = state["start"] + 1, None
-            if ckpt_path is not None:
-                atomic_write_bytes(ckpt_path, json.dumps(dict(state, stage=i_stage)).encode())
+            stage.jacobians[state.start] = np.asarray(jac)
+            state.finals.append(st)
+            state.next_start()
+            save(stage=i_stage)
         record = _stage_record(fm, stage, free, state, stage_spec)
-        best = LMState.from_json(min(state["finals"], key=lambda f: f["cost"]))
+        best = min(state.finals, key=lambda f: f.cost)
         for name in record["at_null"]:
             progress(f"{stage_spec.name}: {name} ended at its null end: refitting with it held "
                      f"at its start {initial[name]:.4g} {PARAMETERS[name].unit}")
             record.setdefault("null_evidence", {})[name] = null_evidence(
                 stage, free, best.u, best.cost, name, initial[name], settings)
-        state["stages"].append(record)
-        state["values"].update(physical_floats(free, best.u))
-        state["stage"], state["lm"], state["start"], state["finals"] = i_stage + 1, None, 0, []
-        if ckpt_path is not None:
-            atomic_write_bytes(ckpt_path, json.dumps(state).encode())
-    final = {k: float(v) for k, v in state["values"].items()}
+        state.next_stage(i_stage, record, physical_floats(free, best.u))
+        save()
+    final = {k: float(v) for k, v in state.values.items()}
     if per_mode and fm.damping.get("housing") is None:    # no running stage carried it
         fm = with_housing_damping(fm, final)
         if fm.damping.get("housing") is not None:
-            state["damping"]["housing"] = fm.damping["housing"].to_json()
+            state.damping["housing"] = fm.damping["housing"].to_json()
     after = metrics(fm, jvals(final), data, settings.frf_averages)
     std_of, noise_of = {}, {}
-    for s in state["stages"]:
+    for s in state.stages:
         std_of.update(s["std"])
         noise_of.update({n: s["std_noise"][n] if s["std"][n] is not None else None
                          for n in s["free"]})
     params = {n: {"value": final[n], "unit": PARAMETERS[n].unit, "initial": initial[n],
                   "std": std_of.get(n), "std_noise": noise_of.get(n)} for n in settings.free}
     msgs = []
-    for s in state["stages"]:
+    for s in state.stages:
         if not s["converged"]:
             msgs.append(f"stage {s['stage']} did not converge: {s['reason']}")
         if s["at_bound"]:
@@ -1082,8 +1071,8 @@ def fit(cfg, data, *, settings: FitSettings | None = None, out_dir=None, resume:
                         f"the noise level {s['noise_level']:.4g} (limit {NOISE_RATIO_LIMIT}): "
                         f"{s['diagnosis']}")
     converged = all(s["converged"] and not s["at_bound"] and (
-        s["noise_ratio"] is None or s["noise_ratio"] <= NOISE_RATIO_LIMIT) for s in state["stages"])
+        s["noise_ratio"] is None or s["noise_ratio"] <= NOISE_RATIO_LIMIT) for s in state.stages)
     return FitResult(params, {k: {"before": before[k], "after": after.get(k)} for k in before},
-                     converged, sum(s["iterations"] for s in state["stages"]),
-                     time.perf_counter() - t0, state["stages"], msgs, state["damping"],
+                     converged, sum(s["iterations"] for s in state.stages),
+                     time.perf_counter() - t0, state.stages, msgs, state.damping,
                      frf_noise_floor(cfg, data, settings.frf_averages))

@@ -149,6 +149,6 @@ def markdown(result: dict) -> str:
               f"{run['parameters']['clearance_m'] * 1e6:.2f} µm; at a bound: "
               f"{run['at_bound'] or 'none'}; {run['reason']}.", ""]
     if math.isfinite(ox["after"]) and abs(ox["after"] - ox["measured"]) > 0.3:
-        lines += ["The 1X level is not reached within the parameter bounds: see docs/updating.md "
+        lines += ["The 1X level is not reached within the parameter bounds: see docs/results/updating.md "
                   "(the thesis' dB reference is not stated).", ""]
     return "\n".join(lines)

@@ -52,7 +52,7 @@ PART_MASS_KG = {"KT": 0.350, "KTA": 0.400, "stator": 1.30}
 SCREW_MASS_KG = 4 * 0.005
 MODULUS_RANGE = {                      # declared calibration ranges [Pa]
     # covers: effective moduli of the solid simplified cups (the real die-cast covers
-    # have windows and thin webs the lattice lacks, see docs/flexbody.md), hence the wide range
+    # have windows and thin webs the lattice lacks, see docs/theory/flexbody.md), hence the wide range
     "KT": (2e9, 105e9), "KTA": (2e9, 105e9), "KT skirt": (2e9, 105e9),
     "KTA skirt": (2e9, 105e9),
     "KT joint": (0.5e9, 105e9), "KTA joint": (0.5e9, 105e9),   # joint_compliance effect
@@ -170,7 +170,7 @@ def main(argv: list[str] | None = None) -> int:
         _build_mesh_parts(args, out)
     elif args.mesh:
         raise UsageError(f"--mesh: {args.config} has no [[housing.parts]] table to say the "
-                         "mesh's materials and interface nodes (see docs/own-motor.md)")
+                         "mesh's materials and interface nodes (see docs/guides/own-motor.md)")
     else:
         _build_lattice_parts(args, out)
     return 0

@@ -26,7 +26,7 @@ def mesh_parts(path) -> tuple[MeshPart, ...]:
     parts = read_toml(Path(path)).get("housing", {}).get("parts")
     if parts is None:
         raise ConfigError(f"{file}: no [[housing.parts]] table; a mesh part is described "
-                          "there (see docs/own-motor.md)")
+                          "there (see docs/guides/own-motor.md)")
     return parts_from_table(parts, file)
 
 

@@ -1,5 +1,5 @@
 """Measurement sets: a folder with ``manifest.toml`` and UFF files (the format of
-docs/measurement-sets.md).
+docs/guides/measurement-sets.md).
 
 ``manifest.toml``::
 

@@ -4,7 +4,7 @@ chain, written as a measurement set (``python -m motorjax.rig``).
 The twin is the motor of a *truth* config, usually ``configs/atlas_truth.toml``: the
 default motor plus effects the fitted model lacks, at higher fidelity than any fitted
 model class. What differs from ``configs/atlas_fit.toml``, and what each difference
-alone moves (``python -m motorjax.rig.fidelity``, docs/rig.md): the RK4 step halved
+alone moves (``python -m motorjax.rig.fidelity``, docs/theory/rig.md): the RK4 step halved
 (order lines −0.01 dB); all 150 reduced modes below 55 kHz instead of 60 (+0.15 dB);
 per-mode damping scattered log-normally by 20 % (the first modes' ζ up to 8 %,
 −0.08 dB); EM amplitudes scattered 3 % per armature (+0.91 dB at 18X, whose excitation
