@@ -18,35 +18,15 @@ circle of a 6205, about a contact ellipse). Null: d = 0.
 
 from __future__ import annotations
 
-import math
 from typing import ClassVar
 
-import equinox as eqx
 
-from motorjax.effects.base import AbstractEffect
-from motorjax.effects.races import BUMP_LADDER, add_bump, with_races
-from motorjax.schema import spec
+from motorjax.effects.races import AbstractRaceBump
 
 
-class InnerRaceDefect(AbstractEffect):
+class InnerRaceDefect(AbstractRaceBump):
     """A bump of ``depth_m`` on the inner race of ``bearing`` (module docstring)."""
 
     name: ClassVar[str] = "inner_race_defect"
-    null_fields: ClassVar[tuple[str, ...]] = ("depth_m",)
-    structural: ClassVar[bool] = False
-    ladder: ClassVar[tuple[float, ...]] = BUMP_LADDER
-    depth_m: float = eqx.field(default=0.0, metadata=spec(0.0, 2e-5))
-    angle_rad: float = eqx.field(default=0.0, metadata=spec(-2 * math.pi, 2 * math.pi))
-    width_rad: float = eqx.field(default=0.05, metadata=spec(1e-3, 1.0))
-    bearing: str = eqx.field(default="KT", static=True,
-                             metadata=spec(doc="a [[bearings]] name or 'both'"))
-
-    def apply(self, model, ctx):
-        if self.is_null():
-            return model
-
-        def update(r, _bearing):
-            return add_bump(r, ("inner_defect_depth", "inner_defect_angle",
-                                "inner_defect_width"),
-                            self.depth_m, self.angle_rad, self.width_rad)
-        return with_races(model, self.bearing, update, ctx, self.name)
+    race_fields: ClassVar[tuple[str, str, str]] = ("inner_defect_depth", "inner_defect_angle",
+                                                   "inner_defect_width")

@@ -20,29 +20,14 @@ from typing import ClassVar
 
 import equinox as eqx
 
-from motorjax.effects.base import AbstractEffect
-from motorjax.effects.races import BUMP_LADDER, add_bump, with_races
+from motorjax.effects.races import AbstractRaceBump
 from motorjax.schema import spec
 
 
-class OuterRaceDefect(AbstractEffect):
+class OuterRaceDefect(AbstractRaceBump):
     """A bump of ``depth_m`` on the outer race of ``bearing`` (module docstring)."""
 
     name: ClassVar[str] = "outer_race_defect"
-    null_fields: ClassVar[tuple[str, ...]] = ("depth_m",)
-    structural: ClassVar[bool] = False
-    ladder: ClassVar[tuple[float, ...]] = BUMP_LADDER
-    depth_m: float = eqx.field(default=0.0, metadata=spec(0.0, 2e-5))
-    angle_rad: float = eqx.field(default=-math.pi / 2, metadata=spec(-2 * math.pi, 2 * math.pi))
-    width_rad: float = eqx.field(default=0.05, metadata=spec(1e-3, 1.0))
-    bearing: str = eqx.field(default="KT", static=True,
-                             metadata=spec(doc="a [[bearings]] name or 'both'"))
-
-    def apply(self, model, ctx):
-        if self.is_null():
-            return model
-
-        def update(r, _bearing):
-            return add_bump(r, ("defect_depth", "defect_angle", "defect_width"),
-                            self.depth_m, self.angle_rad, self.width_rad)
-        return with_races(model, self.bearing, update, ctx, self.name)
+    race_fields: ClassVar[tuple[str, str, str]] = ("defect_depth", "defect_angle", "defect_width")
+    angle_rad: float = eqx.field(default=-math.pi / 2,      # the bottom of the race (docstring)
+                                 metadata=spec(-2 * math.pi, 2 * math.pi))

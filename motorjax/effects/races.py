@@ -6,12 +6,14 @@ effect does not act, so that they stay one vmapped batch)."""
 from __future__ import annotations
 
 import dataclasses
+import math
+from typing import ClassVar
 
 import equinox as eqx
 
 from motorjax.bearing.contact import HertzBearing, round_races
-from motorjax.effects.base import bearing_index
-from motorjax.schema import ConfigError
+from motorjax.effects.base import AbstractEffect, bearing_index
+from motorjax.schema import ConfigError, spec
 
 
 def with_races(model, which: str, update, ctx, effect: str, **waves):
@@ -44,3 +46,28 @@ def add_bump(profile, fields: tuple[str, str, str], depth, angle, width):
         return tuple(getattr(x, f) for f in fields)
     d, a, w = get(profile)
     return eqx.tree_at(get, profile, (d + depth, a * 0 + angle, w * 0 + width))
+
+
+class AbstractRaceBump(AbstractEffect):
+    """A bump of ``depth_m`` on one race of ``bearing``, at ``angle_rad`` on the ring, of
+    angular width ``width_rad`` (:func:`add_bump`); ``race_fields`` names the race's
+    (depth, angle, width) fields of :class:`~motorjax.bearing.contact.RaceProfile`.
+    Null: depth 0."""
+
+    race_fields: eqx.AbstractClassVar[tuple[str, str, str]]
+    null_fields: ClassVar[tuple[str, ...]] = ("depth_m",)
+    structural: ClassVar[bool] = False
+    ladder: ClassVar[tuple[float, ...]] = BUMP_LADDER
+    depth_m: float = eqx.field(default=0.0, metadata=spec(0.0, 2e-5))
+    angle_rad: float = eqx.field(default=0.0, metadata=spec(-2 * math.pi, 2 * math.pi))
+    width_rad: float = eqx.field(default=0.05, metadata=spec(1e-3, 1.0))
+    bearing: str = eqx.field(default="KT", static=True,
+                             metadata=spec(doc="a [[bearings]] name or 'both'"))
+
+    def apply(self, model, ctx):
+        if self.is_null():
+            return model
+
+        def update(r, _bearing):
+            return add_bump(r, self.race_fields, self.depth_m, self.angle_rad, self.width_rad)
+        return with_races(model, self.bearing, update, ctx, self.name)
