@@ -10,6 +10,8 @@ Run:  python bench/diagnosis.py [--quick] [--brute-force] [--shard I/N] [--only 
                                                     LocalCluster; --scheduler ADDRESS: a
                                                     running cluster; docs/guides/scale-out.md)
       python bench/diagnosis.py --summary-only
+      python bench/diagnosis.py --family NAME        (a fresh family: the method's commit
+                                                    tagged first; below)
 
 Cases (all on the higher-fidelity truth configs/atlas_truth.toml, so nuisance mismatch
 is always present; the rig without its run-up):
@@ -38,6 +40,19 @@ and over the detectable ones; the null false-positive rate, the median held-out 
 after adding the named effect, a confusion matrix (PNG), and the cost and accuracy
 against the brute force.
 
+**A family** (``--family NAME``, case files in bench/results/diagnosis_family_NAME/) judges
+the method as it stands on truths no run has seen. Its seed is the first 8 bytes of
+SHA-256(NAME), so a new name is a new draw; per case k it draws, from
+``default_rng([seed, k])``, the withheld effect (every effect of the library twice, then
+:data:`FAMILY_NULLS` null cases), its magnitude log-uniform between the effect's
+barely-detectable and large values (:data:`MAGNITUDES`), the noise seed, and every
+nuisance quantity of bench/fit_recovery.py (:func:`fit_recovery.draw_nuisance`: the EM
+phases and amplitude scatter, the damping seed and scatter, the part densities, the
+lamination shear, the suspension). The rules are frozen before the family is drawn: the
+run refuses to start unless HEAD carries a tag and motorjax/, configs/ and this script
+are committed, and it writes the commit and its tag into every case file; a family
+folder written at another commit is refused, not resumed.
+
 **Detectable** is a property of the data, not of the method: a case is detectable when
 its base fit's gap, in a stage of the fit records or on the held-out records, exceeds
 that of every null case (the nuisance mismatch and the noise alone; :func:`detectable`). The threshold of
@@ -53,6 +68,7 @@ import dataclasses
 import hashlib
 import json
 import shutil
+import subprocess
 import time
 from pathlib import Path
 
@@ -69,6 +85,7 @@ from motorjax.effects import NAMES, with_effect
 from motorjax.fit.job import STAGES
 from motorjax.io import read_set, write_set
 from motorjax.rig import RigSettings, measure
+from fit_recovery import draw_nuisance, with_nuisance, with_stable_step
 
 # the magnitudes (barely detectable, typical, large) of each effect, with their sources
 MAGNITUDES = {
@@ -87,6 +104,9 @@ MAGNITUDES = {
     # 2X dominant, 1X and 3X weaker (Sekhar & Prabhu, J. Sound Vib. 185, 1995)
     "outer_race_defect": tuple({"depth_m": d} for d in (0.5e-6, 1e-6, 2e-6)),
     # the thesis' bumps of 0.001 and 0.002 mm (Section 5.3), and half the smaller
+    "inner_race_defect": tuple({"depth_m": d} for d in (0.5e-6, 1e-6, 2e-6)),
+    "ball_defect": tuple({"depth_m": d} for d in (0.5e-6, 1e-6, 2e-6)),
+    # the same bump depths on the inner race and on a ball
     "race_waviness": tuple({"amplitude_m": a, "waves": 8} for a in (0.1e-6, 0.3e-6, 1e-6)),
     # typical waviness 0.1–1 µm (Wardle 1988; Harsha 2006), 8 waves = the ball count
     "rotor_em_forces": tuple({"reaction_share": 1.0, "pull_stiffness_n_per_m": 1e6,
@@ -139,6 +159,62 @@ def cases(quick: bool, validation: int = 0) -> list[dict]:
             + [c for seed in SEEDS[1:] for c in withheld(LEVELS, seed)])
 
 
+FAMILY_NULLS = 4             # null cases of a family, after two cases of every effect
+FROZEN_PATHS = ("motorjax", "configs", "bench/diagnosis.py", "bench/fit_recovery.py")
+
+
+def family_seed(name: str) -> int:
+    """The family's seed: the first 8 bytes of SHA-256(name), as an integer."""
+    return int.from_bytes(hashlib.sha256(name.encode()).digest()[:8], "big")
+
+
+def family_cases(name: str, base_cfg) -> list[dict]:
+    """The cases of family ``name`` (module docstring), each with its effect's fields,
+    its noise seed and its nuisance quantities; ``base_cfg``: the model's config, whose
+    values the nuisance laws scatter about."""
+    seed = family_seed(name)
+    effects = [e for e in NAMES for _ in range(2)] + [None] * FAMILY_NULLS
+    out = []
+    for k, effect in enumerate(effects):
+        rng = np.random.default_rng([seed, k])
+        params = None
+        if effect is not None:
+            lo, hi = MAGNITUDES[effect][0], MAGNITUDES[effect][-1]
+            u = rng.uniform()
+            params = {f: v if hi[f] == v else float(v * (hi[f] / v) ** u)
+                      for f, v in lo.items()}
+        out.append({"id": f"{name}-{k:02d}-{effect or 'null'}", "effect": effect,
+                    "level": None, "params": params,
+                    "seed": int(rng.integers(1000, 2**31 - 1)),   # the rig's noise
+                    "nuisance": draw_nuisance(rng, int(rng.integers(1000, 2**31 - 1)),
+                                              base_cfg),           # its damping seed drawn
+                    "family": name})
+    return out
+
+
+def frozen_method(out: Path) -> dict:
+    """{commit, tag} of the method a family runs under; a SystemExit unless HEAD is
+    tagged and :data:`FROZEN_PATHS` are committed, or if ``out`` holds case files of
+    another commit."""
+    def git(*a):
+        return subprocess.run(["git", *a], capture_output=True, text=True,
+                              check=True).stdout.strip()
+    commit, tags = git("rev-parse", "HEAD"), git("tag", "--points-at", "HEAD").split()
+    if not tags:
+        raise SystemExit(f"--family: HEAD {commit[:10]} has no tag; tag the commit that fixes "
+                         "the method first (git tag method-NAME) and run from it")
+    dirty = git("status", "--porcelain", "--", *FROZEN_PATHS)
+    if dirty:
+        raise SystemExit(f"--family: uncommitted changes to the method:\n{dirty}")
+    for p in sorted(out.glob("case_*.json")):
+        other = json.loads(p.read_text()).get("method_commit")
+        if other != commit:
+            raise SystemExit(f"--family: {p} was written at commit {other}, not HEAD "
+                             f"{commit[:10]}: a family is judged under one method; give "
+                             "another NAME")
+    return {"method_commit": commit, "method_tag": tags[0]}
+
+
 def case_by_id() -> dict:
     """Every case of the development and the validation sets, by its id."""
     return {c["id"]: c for c in cases(False) + [c for n in VALIDATION_SETS
@@ -148,9 +224,11 @@ def case_by_id() -> dict:
 def case_configs(case: dict, truth_cfg, fit_cfg):
     """(truth config, model-class config) of a case (module docstring)."""
     truth, model = truth_cfg, fit_cfg
+    if case.get("nuisance"):                       # a family's case (module docstring)
+        truth = with_stable_step(with_nuisance(truth_cfg, case["nuisance"]))
     if case["effect"] is not None:
-        params = MAGNITUDES[case["effect"]][LEVELS.index(case["level"])]
-        truth = with_effect(truth_cfg, case["effect"], **params)
+        params = case.get("params") or MAGNITUDES[case["effect"]][LEVELS.index(case["level"])]
+        truth = with_effect(truth, case["effect"], **params)
         if case["effect"] in fit_cfg.effects:
             effects = {k: v for k, v in fit_cfg.effects.items() if k != case["effect"]}
             free = tuple(n for n in fit_cfg.fit.free if not n.startswith(case["effect"] + "."))
@@ -494,6 +572,10 @@ def main():
     parser.add_argument("--scratch", default="bench/out/diagnosis",
                         help="rig data and diagnosis states (regenerated when missing)")
     parser.add_argument("--summary-only", action="store_true")
+    parser.add_argument("--family", metavar="NAME",
+                        help="a fresh family of cases drawn from NAME's seed, under the "
+                        "tagged method at HEAD (module docstring); its own --out default "
+                        "bench/results/diagnosis_family_NAME")
     parser.add_argument("--shard", default="0/1",
                         help="I/N: run the cases k with k mod N = I (N processes side by side "
                              "use N cores; each case is one file, so shards share --out)")
@@ -503,8 +585,11 @@ def main():
                         "LocalCluster of N single-threaded workers (motorjax.scale_out)")
     parser.add_argument("--scheduler", help="one case per task on the Dask cluster there")
     args = parser.parse_args()
-    out = Path(args.out or "bench/results/diagnosis" + {0: "", 1: "_validation"}.get(
-        args.validation, f"_validation{args.validation}"))
+    out = Path(args.out or "bench/results/diagnosis" + (
+        f"_family_{args.family}" if args.family else
+        {0: "", 1: "_validation"}.get(args.validation, f"_validation{args.validation}")))
+    if args.family and (args.quick or args.validation or args.only):
+        parser.error("--family takes no --quick, --validation or --only")
     scratch = Path(args.scratch)
     if args.rule != "top" and (args.out is None or
                                args.scratch == parser.get_default("scratch")):
@@ -522,7 +607,12 @@ def main():
         truth_cfg = mj.load_config("configs/atlas_truth.toml")
         fit_cfg = mj.load_config("configs/atlas_fit.toml")
         shard, n_shards = (int(x) for x in args.shard.split("/"))
-        chosen = cases(args.quick, args.validation)
+        if args.family:
+            method = frozen_method(out)
+            chosen = [{**c, **method} for c in family_cases(
+                args.family, mj.load_config("configs/atlas.toml"))]
+        else:
+            chosen = cases(args.quick, args.validation)
         if args.only:                                     # these cases, in this order
             by_id = {c["id"]: c for c in chosen}
             unknown = [i for i in args.only.split(",") if i not in by_id]

@@ -99,6 +99,14 @@ def draw_nuisance(rng, k: int, base_cfg) -> dict:
             "suspension_hz": float(base_cfg.housing.suspension_hz * rng.uniform(0.8, 1.2))}
 
 
+def with_nuisance(cfg, nuisance: dict):
+    """``cfg`` with a case's nuisance quantities (:func:`draw_nuisance`'s dict)."""
+    return dataclasses.replace(
+        cfg, flexbody=dataclasses.replace(cfg.flexbody, **nuisance["flexbody"]),
+        excitation=dataclasses.replace(cfg.excitation, **nuisance["excitation"]),
+        housing=dataclasses.replace(cfg.housing, suspension_hz=nuisance["suspension_hz"]))
+
+
 def with_stable_step(cfg):
     """``cfg`` with its RK4 step doubled from the config's until it resolves the truth's
     stiffest kept housing mode, ω_max Δt ≤ 2√2 (:data:`motorjax.assemble.RK4_STABILITY_LIMIT`),
@@ -121,7 +129,7 @@ def draw_truth(k: int, base_cfg, truth_cfg):
     """Case k's truth config and its parameter values (module docstring)."""
     rng = np.random.default_rng([*TRUTH_STREAM, k])
     nuisance = draw_nuisance(np.random.default_rng([2026, 43, k]), k, base_cfg)
-    fb = {"damping_ratio": float(rng.uniform(0.01, 0.04)), **nuisance["flexbody"]}
+    fb = {"damping_ratio": float(rng.uniform(0.01, 0.04))}
     values = {}
     for name in MODULI:
         if name in ("lamination_shear_modulus_pa", "screw_modulus_pa"):
@@ -140,11 +148,10 @@ def draw_truth(k: int, base_cfg, truth_cfg):
     effects["joint_compliance"] = dataclasses.replace(effects["joint_compliance"], **joints)
     effects["lamination_damping"] = dataclasses.replace(effects["lamination_damping"],
                                                         loss_factor=loss)
+    cfg = with_nuisance(truth_cfg, nuisance)
     cfg = dataclasses.replace(
-        truth_cfg, flexbody=dataclasses.replace(truth_cfg.flexbody, **fb),
-        excitation=dataclasses.replace(truth_cfg.excitation, orders=orders,
-                                       **nuisance["excitation"]),
-        housing=dataclasses.replace(truth_cfg.housing, suspension_hz=nuisance["suspension_hz"]),
+        cfg, flexbody=dataclasses.replace(cfg.flexbody, **fb),
+        excitation=dataclasses.replace(cfg.excitation, orders=orders),
         unbalance=unb, effects=effects)
     values.update({f"{o.name}_n": o.amplitude_n for o in orders})
     values["unbalance_kg_m"] = unb.mass_kg * unb.radius_m
