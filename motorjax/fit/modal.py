@@ -57,10 +57,11 @@ def identify_modes(freq_hz, frf, coherence=None, window_s: float | None = None,
         model.select_closest_poles(list(peaks))
     fn = np.atleast_1d(np.asarray(model.nat_freq, dtype=float))
     zeta = np.atleast_1d(np.asarray(model.nat_xi, dtype=float))
+    inside = (band[0] <= fn) & (fn <= band[1])     # LSCF may return a pole at 0 Hz
+    fn, zeta = fn[inside], zeta[inside]
     if window_s is not None:
         zeta = zeta - 1.0 / (2 * np.pi * fn * window_s)
-    return [Mode(float(a), float(z)) for a, z in zip(fn, zeta) if band[0] <= a <= band[1]
-            and z > 0]
+    return [Mode(float(a), float(z)) for a, z in zip(fn, zeta) if z > 0]
 
 
 def resonance_peaks(freq_hz, frf, band=BAND_HZ, coherence=None,
