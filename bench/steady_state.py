@@ -5,28 +5,31 @@ Run:  python bench/steady_state.py   (needs the bench extra: pip install -e '.[b
 Reports, in one process: JAX fixed-path compile time and seconds per point; the same
 equations in a Numba fixed-step RK4 loop; a 71-point vmapped/sharded sweep
 (6500–10000 step 50) against the same 71 speeds run by Numba with ``prange`` on as many
-threads as XLA has devices (one per core); scipy solve_ivp at matched spectral accuracy,
-with the JAX right-hand side and with the Numba one (Python calls into each); and the
-gradient of a spectrum loss w.r.t. 22 parameters against the forward time, with the
-peak resident memory. Threads: XLA one device per core (XLA_FLAGS), Numba
-``set_num_threads`` to the same count, both printed.
+threads as XLA has devices (one per core), and against the user's command for the same
+speeds, ``python -m motorjax.sweep configs/atlas.toml --rpm 6500:10000:50``, timed as a
+process; scipy solve_ivp at matched spectral accuracy, with the JAX right-hand side and
+with the Numba one (Python calls into each). Then the gradient of a spectrum loss
+w.r.t. the running parameters against the forward time, with the peak resident memory:
+each variant in its own process, ``REPEATS`` times, and the spread of the ratio over
+those runs. Threads: XLA one device per core (XLA_FLAGS), Numba ``set_num_threads`` to
+the same count, both printed.
 
-The model is the default motor without its housing's residual flexibility
-(``residual_flexibility = None``, ``seat_compliance = False``): the Numba loop implements
-the kept modes' equations of motion and the modal accelerometer only, and a baseline
-must run the same equations. The residual flexibility puts the seats' static compliance
-in series with the contacts and adds the EM forces' quasi-static share to the output
-(``MotorModel.bearing_forces``, ``MotorModel.accelerometer``).
+The model is the shipped default motor, as the user runs it: its housing's residual
+flexibility puts the seats' static compliance in series with the contacts and adds the
+EM forces' share of the left-out modes to the output (``MotorModel.bearing_forces``,
+``MotorModel.accelerometer``), and the Numba loop has the same equations
+(``numba_motor``).
 """
 
 import os
 
 os.environ.setdefault("XLA_FLAGS", f"--xla_force_host_platform_device_count={os.cpu_count()}")
 
-import dataclasses  # noqa: E402
+import json  # noqa: E402
 import resource  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
+import tempfile  # noqa: E402
 import time  # noqa: E402
 
 import equinox as eqx  # noqa: E402
@@ -51,11 +54,12 @@ def order_db(sig, fs, rpm=RPM):
     return np.asarray(to_db(order_amplitudes(jnp.asarray(sig), fs, rpm / 60, ORDERS)))
 
 
+REPEATS = 3          # processes per gradient variant
+
+
 def bench_model():
-    """The default motor without the residual flexibility (module docstring)."""
-    model = eqx.tree_at(lambda m: m.housing.residual_flexibility, mj.atlas_example(), None,
-                        is_leaf=lambda x: x is None)
-    return dataclasses.replace(model, seat_compliance=False)
+    """The shipped default motor (module docstring)."""
+    return mj.atlas_example()
 
 
 def main():
@@ -101,6 +105,17 @@ def main():
           f"{numba.get_num_threads()} threads, run: {t_nb_sweep:.2f} s (orders differ by "
           f"{diff_sw:.2e} dB); JAX/Numba = {t_sweep / t_nb_sweep:.2f}; "
           f"all ok: {bool(np.all(np.asarray(sw.ok)))}")
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "motorjax.sweep", "configs/atlas.toml", "--rpm",
+                        "6500:10000:50", "--out", tmp], check=True, capture_output=True)
+        t_cli = time.perf_counter() - t0
+        cli = np.load(os.path.join(tmp, "campbell.npz"))
+        same = float(np.max(np.abs(cli["amplitude_db"] - np.asarray(sw.amplitude_db))))
+    print(f"the same sweep as the user's command (python -m motorjax.sweep configs/atlas.toml "
+          f"--rpm 6500:10000:50), a process: {t_cli:.2f} s wall against {t_sweep_first:.2f} s "
+          f"in process with compilation ({t_sweep:.2f} s without); spectra differ by "
+          f"{same:.2e} dB")
 
     # scipy at matched spectral accuracy: loosest DOP853 rtol whose orders agree with the
     # JAX fast path within 0.1 dB (the accuracy the fast path is tested to)
@@ -126,9 +141,19 @@ def main():
             if d < 0.1:
                 break
 
-    # the gradient variants, each in a fresh process: the peak RSS is the process's
+    # the gradient variants, each in a fresh process (the peak RSS is the process's),
+    # REPEATS times: the spread of the ratio is the machine's
     for variant in GRADIENTS:
-        subprocess.run([sys.executable, __file__, "--gradient", variant], check=True)
+        runs = []
+        for _ in range(REPEATS):
+            out = subprocess.run([sys.executable, __file__, "--gradient", variant], check=True,
+                                 capture_output=True, text=True).stdout.strip().splitlines()
+            print(out[0], flush=True)
+            runs.append(json.loads(out[-1]))
+        ratio = sorted(r["ratio"] for r in runs)
+        print(f"{variant}: gradient / forward over {REPEATS} processes: min {ratio[0]:.2f}, "
+              f"median {ratio[len(ratio) // 2]:.2f}, max {ratio[-1]:.2f}; peak RSS "
+              f"{max(r['peak_rss_gb'] for r in runs):.2f} GB", flush=True)
 
 
 GRADIENTS = ("checkpointed", "previous", "forward")
@@ -172,6 +197,8 @@ def gradient(variant: str):
           f"{t_fwd:.3f} s, ratio {t_grad / t_fwd:.2f}; peak RSS {peak_rss_gb():.2f} GB "
           f"(after the forward pass alone {rss_fwd:.2f} GB); |grad| {np.linalg.norm(flat):.6e}",
           flush=True)
+    print(json.dumps({"gradient_s": t_grad, "forward_s": t_fwd, "ratio": t_grad / t_fwd,
+                      "peak_rss_gb": peak_rss_gb()}), flush=True)
 
 
 def peak_rss_gb() -> float:

@@ -8,6 +8,9 @@ Two integration paths:
 * **adaptive** (reference): ``diffrax.diffeqsolve`` with Dopri8 and a PID controller,
   saving the state at the output instants.
 
+The fixed path is not diffrax's fixed-step RK4, which bench/integrators.py measures at
+1.4–2.3× its time on the same problem (:func:`rk4_step`).
+
 Every run starts from the static equilibrium under gravity (optimistix Newton), at
 rest, with the forcing ramped in (see :mod:`motorjax.motor`).
 """
@@ -34,9 +37,13 @@ def rk4_step(vector_field, t, y, dt, args):
         k1 = f(t, y),  k2 = f(t + h/2, y + h/2 k1),  k3 = f(t + h/2, y + h/2 k2),
         k4 = f(t + h, y + h k3),  y ← y + h/6 (k1 + 2 k2 + 2 k3 + k4).
 
-    Written out rather than taken from diffrax: diffrax's ERK step runs its stages in a
-    checkpointed while loop, which supports reverse-mode AD only, and the updating
-    job's Jacobians are forward mode (``jax.jacfwd``).
+    Written out and stepped in ``lax.scan`` rather than run by ``diffrax.diffeqsolve``:
+    on the shipped motor's steady state at 10000 RPM, diffrax 0.7's fixed-step RK4
+    (the same tableau as an ``AbstractERK``, ``ConstantStepSize``, ``SaveAt(ts)``) took
+    1.41× this loop's time for the signal, 2.04× for the updating job's Jacobian
+    (``ForwardMode``, ``jax.jacfwd``) and 2.25× for a gradient (its checkpointed
+    adjoint), with the same signal to 2e-12 (``python bench/integrators.py``,
+    decision 0013).
     """
     k1 = vector_field(t, y, args)
     k2 = vector_field(t + 0.5 * dt, y + 0.5 * dt * k1, args)
