@@ -3,7 +3,7 @@
 Run:  python bench/fit_recovery.py [--cases 12] [--shard I/N] [--summary-only]
       (N shards side by side: start each on its own core, taskset -c I; bench/side_by_side.py of commit 37e43df)
       python bench/fit_recovery.py --workers N | --scheduler ADDRESS   (one case per Dask
-      task; docs/scale-out.md)
+      task; docs/guides/scale-out.md)
 
 For each case k, a truth is drawn (seed stream :data:`TRUTH_STREAM`) within the declared
 prior ranges about configs/atlas.toml's values:
@@ -15,7 +15,7 @@ prior ranges about configs/atlas.toml's values:
   (Wang & Lai 1999);
 on top of the higher-fidelity truth configs/atlas_truth.toml (150 modes, seat
 compliance), with every nuisance quantity drawn per case from its law
-(:data:`NUISANCE`, docs/rig.md): the EM phases (the case's own seed; the model keeps
+(:data:`NUISANCE`, docs/theory/rig.md): the EM phases (the case's own seed; the model keeps
 its own), the EM amplitude scatter, the damping seed and scatter, the part densities,
 the lamination shear modulus and the suspension. The rig measures it with noise seed k
 (no run-up: the job does not use it). Then:
@@ -66,7 +66,7 @@ ORDERS = mj.atlas_config().excitation.orders
 AMPLITUDES = tuple(f"{o.name}_n" for o in ORDERS)      # the EM amplitude parameters
 JOINTS = ("joint_compliance.kt_compliance_m3_per_n", "joint_compliance.kta_compliance_m3_per_n")
 DENSITIES = ("kt_density_scale", "kta_density_scale", "stator_density_scale")
-NUISANCE = {   # drawn per case (draw_nuisance); the laws and their sources are in docs/rig.md
+NUISANCE = {   # drawn per case (draw_nuisance); the laws and their sources are in docs/theory/rig.md
     "excitation.phase_seed": "its own draw: uniform phases per armature and order",
     "excitation.amplitude_scatter": "U(0.01, 0.05)",
     "flexbody.damping_seed": "the case number", "flexbody.damping_scatter": "U(0.1, 0.3)",
@@ -78,7 +78,7 @@ LOSS = "lamination_damping.loss_factor"
 # the truths' seed stream, [*TRUTH_STREAM, k] for case k: one that no earlier version of
 # this benchmark drew from ([2026, k]), so that the job was not developed on its truths
 TRUTH_STREAM = (2026, 43, 1)
-# issue 5's tolerances (docs/updating.md) and issue 39's for the joints
+# issue 5's tolerances (docs/results/updating.md) and issue 39's for the joints
 TOLERANCE = {**{m: 0.03 for m in MODULI}, "damping_ratio": 0.20, "unbalance_kg_m": 0.05,
              **{k: 0.10 for k in AMPLITUDES}, **{j: 0.25 for j in JOINTS}}
 CROSS_FRF = "fit FRF rms dB: frf/assembly/accelerometer:y/KT hammer:z"
@@ -97,6 +97,14 @@ def draw_nuisance(rng, k: int, base_cfg) -> dict:
             "excitation": {"phase_seed": int(rng.integers(1, 2**31 - 1)),
                            "amplitude_scatter": float(rng.uniform(0.01, 0.05))},
             "suspension_hz": float(base_cfg.housing.suspension_hz * rng.uniform(0.8, 1.2))}
+
+
+def with_nuisance(cfg, nuisance: dict):
+    """``cfg`` with a case's nuisance quantities (:func:`draw_nuisance`'s dict)."""
+    return dataclasses.replace(
+        cfg, flexbody=dataclasses.replace(cfg.flexbody, **nuisance["flexbody"]),
+        excitation=dataclasses.replace(cfg.excitation, **nuisance["excitation"]),
+        housing=dataclasses.replace(cfg.housing, suspension_hz=nuisance["suspension_hz"]))
 
 
 def with_stable_step(cfg):
@@ -121,7 +129,7 @@ def draw_truth(k: int, base_cfg, truth_cfg):
     """Case k's truth config and its parameter values (module docstring)."""
     rng = np.random.default_rng([*TRUTH_STREAM, k])
     nuisance = draw_nuisance(np.random.default_rng([2026, 43, k]), k, base_cfg)
-    fb = {"damping_ratio": float(rng.uniform(0.01, 0.04)), **nuisance["flexbody"]}
+    fb = {"damping_ratio": float(rng.uniform(0.01, 0.04))}
     values = {}
     for name in MODULI:
         if name in ("lamination_shear_modulus_pa", "screw_modulus_pa"):
@@ -140,11 +148,10 @@ def draw_truth(k: int, base_cfg, truth_cfg):
     effects["joint_compliance"] = dataclasses.replace(effects["joint_compliance"], **joints)
     effects["lamination_damping"] = dataclasses.replace(effects["lamination_damping"],
                                                         loss_factor=loss)
+    cfg = with_nuisance(truth_cfg, nuisance)
     cfg = dataclasses.replace(
-        truth_cfg, flexbody=dataclasses.replace(truth_cfg.flexbody, **fb),
-        excitation=dataclasses.replace(truth_cfg.excitation, orders=orders,
-                                       **nuisance["excitation"]),
-        housing=dataclasses.replace(truth_cfg.housing, suspension_hz=nuisance["suspension_hz"]),
+        cfg, flexbody=dataclasses.replace(cfg.flexbody, **fb),
+        excitation=dataclasses.replace(cfg.excitation, orders=orders),
         unbalance=unb, effects=effects)
     values.update({f"{o.name}_n": o.amplitude_n for o in orders})
     values["unbalance_kg_m"] = unb.mass_kg * unb.radius_m
