@@ -39,7 +39,8 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, os.path.dirname(__file__))
 import motorjax as mj  # noqa: E402
 from motorjax.signal import order_amplitudes, to_db  # noqa: E402
-from motorjax.simulate import integrate_fixed, record_lengths, sample_times  # noqa: E402
+from motorjax.simulate import integrate_fixed, record_lengths, sample_times, \
+    speed_args  # noqa: E402
 
 RPM = 10000.0
 ORDERS = np.arange(1, 20)
@@ -67,7 +68,7 @@ def integrate_diffrax(model, y0, rpm, n_settle: int, n_samples: int, forward: bo
     dt = 1.0 / s.step_hz
     n_steps = n_settle + s.output_decimation * n_samples
     ts = sample_times(model, n_settle, n_samples)
-    args = {"omega": jnp.asarray(rpm, dtype=jnp.float64) * (2.0 * jnp.pi / 60.0)}   # as integrate_fixed
+    args = speed_args(rpm)
     solver = RK4(scan_kind="lax") if forward else RK4()
     adjoint = diffrax.ForwardMode() if forward else diffrax.RecursiveCheckpointAdjoint()
     sol = diffrax.diffeqsolve(diffrax.ODETerm(model.vector_field), solver, 0.0, ts[-1], dt, y0,

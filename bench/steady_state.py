@@ -44,7 +44,8 @@ import motorjax as mj  # noqa: E402
 import numba_motor  # noqa: E402
 from timing import best_of  # noqa: E402
 from motorjax.signal import order_amplitudes, to_db  # noqa: E402
-from motorjax.simulate import integrate_fixed, record_lengths, sample_times, sweep  # noqa: E402
+from motorjax.simulate import integrate_fixed, record_lengths, sample_times, speed_args, \
+    sweep  # noqa: E402
 
 RPM = 10000.0
 ORDERS = np.arange(1, 20)
@@ -120,7 +121,7 @@ def main():
     # scipy at matched spectral accuracy: loosest DOP853 rtol whose orders agree with the
     # JAX fast path within 0.1 dB (the accuracy the fast path is tested to)
     ts = np.asarray(sample_times(model, n_settle, n_samples))
-    args = {"omega": RPM * 2 * np.pi / 60}
+    args = speed_args(RPM)
     vf = jax.jit(lambda t, y: model.vector_field(t, y, args))
     acc = jax.jit(jax.vmap(lambda t, y: model.accelerometer(t, y, args)))
     vf(0.0, y0)

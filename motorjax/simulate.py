@@ -121,7 +121,8 @@ def _max_clearance(model: MotorModel):
 
 # --------------------------------------------------------------------------- integration
 
-def _args(rpm):
+def speed_args(rpm):
+    """The vector field's ``args`` at ``rpm``: {"omega": Ω = 2π rpm/60 [rad/s]}."""
     return {"omega": jnp.asarray(rpm, dtype=jnp.float64) * (2.0 * jnp.pi / 60.0)}
 
 
@@ -142,7 +143,7 @@ def integrate_fixed(model: MotorModel, y0, rpm, n_settle_steps: int, n_samples: 
     """
     s = model.settings
     dt = 1.0 / s.step_hz
-    args = _args(rpm)
+    args = speed_args(rpm)
 
     def advance(i, y):
         return rk4_step(model.vector_field, i * dt, y, dt, args)
@@ -174,7 +175,7 @@ def integrate_adaptive(model: MotorModel, y0, rpm, n_settle_steps: int, n_sample
     """
     dt = 1.0 / model.settings.step_hz
     ts = sample_times(model, n_settle_steps, n_samples)
-    args = _args(rpm)
+    args = speed_args(rpm)
     sol = diffrax.diffeqsolve(
         diffrax.ODETerm(model.vector_field), solver or diffrax.Dopri8(), 0.0, ts[-1], dt,
         y0, args, saveat=diffrax.SaveAt(ts=ts),
@@ -362,7 +363,7 @@ def linearize(model: MotorModel, rpm, *, y0=None) -> Linearisation:
     """
     if y0 is None:
         y0 = static_equilibrium(model)
-    args = _args(rpm)
+    args = speed_args(rpm)
     a = jax.jacfwd(lambda y: model.vector_field(0.0, y, args))(y0)
     lam = jnp.linalg.eigvals(a)
     lam = lam[jnp.imag(lam) > 0]
