@@ -39,7 +39,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from motorjax.effects import EFFECTS, numeric_fields
+from motorjax.effects import EFFECTS, STRUCTURAL, numeric_fields
 from motorjax.config import ORDER_NAME
 from motorjax.errors import InputError
 from motorjax.schema import spec_fields
@@ -80,7 +80,7 @@ class Parameter:
     def rebuilds_housing(self) -> bool:
         """True when a new value re-solves the housing's modes (moduli, damping,
         structural effects) rather than replacing one model leaf."""
-        return self.write is None and (self.effect is None or EFFECTS[self.effect].structural)
+        return self.write is None and (self.effect is None or self.effect in STRUCTURAL)
 
     def to_physical(self, u):
         s = jax.nn.sigmoid(u)

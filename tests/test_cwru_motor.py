@@ -17,7 +17,9 @@ import pytest
 
 from motorjax import ConfigError, load_config
 from motorjax.assemble import motor_from_config
+from motorjax.diagnose.attribute import fitting_stage
 from motorjax.diagnose.state import DiagnosisState
+from motorjax.errors import InputError
 from motorjax.fit.job import stages
 from motorjax.flexbody.housing import hammer_parts, housing_modes_from
 from motorjax.parameters import parameter_table
@@ -59,6 +61,10 @@ def test_the_motor_is_its_config():
     assert hammer_parts(cfg) == ("frame",) and housing_modes_from(cfg) == "frame"
     assert [s.name for s in stages(cfg)] == ["components", "running"]
     assert stages(cfg)[0].parts == ("frame",)
+    assert fitting_stage("sensor_mass", cfg) == "components"
+    with pytest.raises(InputError, match=r"cwru.toml: effect joint_compliance is fitted in "
+                                         r"the assembly stage"):
+        fitting_stage("joint_compliance", cfg)
 
 
 def test_the_hammer_tests_follow_the_sensors():

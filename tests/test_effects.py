@@ -2,6 +2,7 @@
 
 import dataclasses
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -9,7 +10,9 @@ import pytest
 import motorjax as mj
 import motorjax.signal
 from motorjax import ConfigError
-from motorjax.effects import EFFECTS, NAMES, EffectContext
+from motorjax.effects import EFFECTS, NAMES, EffectContext, fitted_in
+from motorjax.fit.job import stages
+from motorjax.parameters import PARAMETERS
 from motorjax.fit.features import LINE_HALF_WIDTH_HZ
 from motorjax.flexbody.housing import fe_housing, load_part
 from motorjax.flexbody.modal import add_point_mass
@@ -260,3 +263,23 @@ def test_rotor_em_forces_are_an_action_reaction_pair(cfg, base):
     housing_resultant = np.asarray(m.housing.participation[:, :2].T @ g_h)
     np.testing.assert_allclose(housing_resultant, -np.asarray(g_r[:2]), rtol=1e-9,
                                atol=1e-12 * float(jnp.max(jnp.abs(g_r))))
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_an_effects_stage_says_whether_it_changes_the_housing(cfg, base, name):
+    """An effect first seen on the running motor leaves the housing's modal body bit for
+    bit; one first seen on a hammer test (a structural effect) changes it. Each is
+    switched on at the geometric mean of its null fields' log ranges (the top of a
+    linear one)."""
+    ranges = {f: PARAMETERS[f"{name}.{f}"] for f in EFFECTS[name].null_fields}
+    on = {f: float(np.sqrt(p.lo * p.hi)) if p.transform == "log" else p.hi
+          for f, p in ranges.items()}
+    model = base[0]
+    fe = fe_housing(cfg)
+    changed = EFFECTS[name](**on).apply(model, EffectContext(cfg, fe, fe.positions))
+    same = jax.tree_util.tree_all(jax.tree_util.tree_map(
+        lambda a, b: np.array_equal(np.asarray(a), np.asarray(b)),
+        changed.housing, model.housing))
+    assert same == (EFFECTS[name].stage == "running"), (name, EFFECTS[name].stage)
+    assert name in fitted_in(EFFECTS[name].stage)
+    assert sum(name in s.effects for s in stages()) == 1

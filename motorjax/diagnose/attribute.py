@@ -46,10 +46,11 @@ import numpy as np
 
 from motorjax.diagnose.gap import blocks, noise_ratio, stage_residual
 from motorjax.diagnose.screen import BaseStage, Screen
-from motorjax.effects import EFFECTS, with_effect
+from motorjax.effects import EFFECTS, STRUCTURAL, with_effect
 from motorjax.fit.job import NOISE_RATIO_LIMIT, FitError, fit, jvals, stages, \
     start_values
 from motorjax.fit.model import FitModel
+from motorjax.errors import InputError
 from motorjax.least_squares import compiled, levenberg_marquardt, reduced_chi2
 from motorjax.fit.settings import FitSettings
 from motorjax.io import HELDOUT
@@ -153,7 +154,7 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
                               + list(screened.parameters)))
     for name in free:                    # the base fit may have ended on a bound
         vals[name] = start_inside(name, vals[name])
-    if EFFECTS[screened.effect].structural:
+    if screened.effect in STRUCTURAL:
         # every value, not only the free ones: the fixed ones are the base fit's (its
         # earlier stages' moduli), not the config's; the refit is judged at ``vals``
         settings = dataclasses.replace(job, free=tuple(free),
@@ -184,9 +185,15 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
 
 
 def fitting_stage(effect: str, cfg=None) -> str:
-    """The updating job's stage that fits ``effect`` (:func:`motorjax.fit.job.stages` of
-    ``cfg``; the Atlas' by default)."""
-    return next(s.name for s in stages(cfg) if effect in s.effects)
+    """The updating job's stage that fits ``effect``: its ``stage``, which must be one of
+    the stages of ``cfg`` (:func:`motorjax.fit.job.stages`; the Atlas' by default)."""
+    stage = EFFECTS[effect].stage
+    names = [s.name for s in stages(cfg)]
+    if stage not in names:
+        where = cfg.source if cfg is not None else "the Atlas"
+        raise InputError(f"{where}: effect {effect} is fitted in the {stage} stage, which "
+                         f"this model class does not have (its stages: {names})")
+    return stage
 
 
 def job_start(fm, settings: FitSettings, values: dict, free: list, effect_names) -> dict:

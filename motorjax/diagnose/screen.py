@@ -68,7 +68,7 @@ import numpy as np
 from scipy.optimize import lsq_linear
 from scipy.stats import chi2
 
-from motorjax.effects import EFFECTS, with_effect
+from motorjax.effects import EFFECTS, STRUCTURAL, with_effect
 from motorjax.diagnose.gap import stage_residual
 from motorjax.fit.job import RUNNING, jvals, stages
 from motorjax.fit.model import FitModel
@@ -110,10 +110,10 @@ class Screen(JSONRecord):
 
 
 def effect_stages(effect: str, cfg=None) -> tuple[str, ...]:
-    """The stages an effect acts on: a structural one changes the parts' FRFs and the
-    motor's housing (every stage of ``cfg``, :func:`motorjax.fit.job.stages`; the Atlas'
+    """The stages an effect acts on: a structural one changes the housing's structure,
+    which every stage of ``cfg`` measures (:func:`motorjax.fit.job.stages`; the Atlas'
     by default), the others the running motor only."""
-    if not EFFECTS[effect].structural:
+    if effect not in STRUCTURAL:
         return (RUNNING.name,)
     return tuple(s.name for s in stages(cfg))
 

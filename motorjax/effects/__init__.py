@@ -34,8 +34,8 @@ from __future__ import annotations
 import dataclasses
 
 from motorjax.effects.ball_defect import BallDefect
-from motorjax.effects.base import BOTH, AbstractEffect, EffectContext, bearing_index, is_null, \
-    numeric_fields
+from motorjax.effects.base import BOTH, FIT_STAGES, AbstractEffect, EffectContext, bearing_index, \
+    is_null, numeric_fields
 from motorjax.effects.contact_angle import ContactAngle
 from motorjax.effects.joint_compliance import JointCompliance, soften_joints
 from motorjax.effects.lamination_damping import LaminationDamping, damp_axial_modes
@@ -65,12 +65,24 @@ must be registered; more may be added."""
 if not set(CONTRACT_NAMES) <= set(EFFECTS):
     raise ImportError(f"effects registry lacks {sorted(set(CONTRACT_NAMES) - set(EFFECTS))}")
 
-STRUCTURAL = tuple(n for n, cls in EFFECTS.items() if cls.structural)
-"""Effects that change the housing structure (and so the parts' hammer FRFs too)."""
+for _cls in EFFECTS.values():
+    if _cls.stage not in FIT_STAGES:
+        raise ImportError(f"effect {_cls.name}: stage {_cls.stage!r} is not one of {FIT_STAGES}")
+
+
+def fitted_in(stage: str) -> tuple[str, ...]:
+    """The effects the updating stage ``stage`` (one of :data:`FIT_STAGES`) fits: those
+    whose ``stage`` it is, in the order of :data:`NAMES`."""
+    return tuple(n for n, cls in EFFECTS.items() if cls.stage == stage)
+
+
+STRUCTURAL = tuple(n for n, cls in EFFECTS.items() if cls.stage != "running")
+"""Effects that change the housing structure (so the hammer FRFs too): those first seen
+before the running motor."""
 
 __all__ = ["AbstractEffect", "EffectContext", "EFFECTS", "NAMES", "CONTRACT_NAMES",
-           "STRUCTURAL", "effect_class", "effects_from_table", "with_effect", "apply_effects",
-           "part_moduli", "on_structure", "numeric_fields", "is_null", "bearing_index"]
+           "STRUCTURAL", "FIT_STAGES", "fitted_in", "effect_class", "effects_from_table",
+           "with_effect", "apply_effects", "part_moduli", "on_structure", "numeric_fields", "is_null", "bearing_index"]
 
 
 def effect_class(name: str, where: str = "") -> type[AbstractEffect]:

@@ -32,7 +32,7 @@ class BallDefect(AbstractEffect):
 
     name: ClassVar[str] = "ball_defect"
     null_fields: ClassVar[tuple[str, ...]] = ("depth_m",)
-    structural: ClassVar[bool] = False
+    stage: ClassVar[str] = "running"
     ladder: ClassVar[tuple[float, ...]] = BUMP_LADDER
     depth_m: float = eqx.field(default=0.0, metadata=spec(0.0, 2e-5))
     width_rad: float = eqx.field(default=0.1, metadata=spec(1e-3, 1.0))

@@ -34,8 +34,9 @@ class AbstractEffect(eqx.Module):
 
     Subclasses set the class variables ``name`` (the fixed contract name, e.g.
     ``"outer_race_defect"``), ``null_fields`` (the fields that are all zero exactly
-    when the effect is off) and ``structural`` (True when it changes the housing's
-    structure, so the parts' hammer FRFs too), and implement :meth:`apply`; ``ladder``
+    when the effect is off) and ``stage`` (the first test that sees it, one of
+    :data:`FIT_STAGES`, and so the updating job's stage that fits it), and implement
+    :meth:`apply`; ``ladder``
     (optional): values of its one null field [SI] at which the diagnosis evaluates the
     cost when the first-order screen is blind to it (a signature whose power grows as
     the field squared: :func:`motorjax.diagnose.profile.ladder_profile`). An effect
@@ -45,7 +46,7 @@ class AbstractEffect(eqx.Module):
 
     name: eqx.AbstractClassVar[str]
     null_fields: eqx.AbstractClassVar[tuple[str, ...]]
-    structural: eqx.AbstractClassVar[bool]
+    stage: eqx.AbstractClassVar[str]
     single_bearing: ClassVar[bool] = False
     ladder: ClassVar[tuple[float, ...]] = ()
 
@@ -56,6 +57,13 @@ class AbstractEffect(eqx.Module):
     def is_null(self) -> bool:
         """True when every null field is a concrete zero (see :func:`is_null`)."""
         return is_null(*(getattr(self, f) for f in self.null_fields))
+
+
+FIT_STAGES = ("components", "assembly", "running")
+"""The updating job's stages in order, each named by the test it fits: the parts' hammer
+FRFs, the assembled housing's FRFs, the running motor's spectra. An effect's ``stage``
+is the first of them that sees it; one before ``"running"`` changes the housing's
+structure (a structural effect), and every later test sees it too."""
 
 
 def numeric_fields(effect) -> tuple[str, ...]:

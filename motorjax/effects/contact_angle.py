@@ -23,7 +23,7 @@ class ContactAngle(AbstractEffect):
 
     name: ClassVar[str] = "contact_angle"
     null_fields: ClassVar[tuple[str, ...]] = ("delta_angle_rad", "delta_clearance_m")
-    structural: ClassVar[bool] = False
+    stage: ClassVar[str] = "running"
     delta_angle_rad: float = eqx.field(default=0.0, metadata=spec(-0.3, 0.4))
     delta_clearance_m: float = eqx.field(default=0.0, metadata=spec(-1.8e-5, 5e-5))
     bearing: str = eqx.field(default="both", static=True,

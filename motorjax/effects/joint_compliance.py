@@ -30,7 +30,7 @@ class JointCompliance(AbstractEffect):
 
     name: ClassVar[str] = "joint_compliance"
     null_fields: ClassVar[tuple[str, ...]] = ("kt_compliance_m3_per_n", "kta_compliance_m3_per_n")
-    structural: ClassVar[bool] = True
+    stage: ClassVar[str] = "assembly"
     kt_compliance_m3_per_n: float = eqx.field(default=0.0, metadata=spec(0.0, 1e-9))
     kta_compliance_m3_per_n: float = eqx.field(default=0.0, metadata=spec(0.0, 1e-9))
 

@@ -27,7 +27,7 @@ class LaminationDamping(AbstractEffect):
 
     name: ClassVar[str] = "lamination_damping"
     null_fields: ClassVar[tuple[str, ...]] = ("loss_factor",)
-    structural: ClassVar[bool] = True
+    stage: ClassVar[str] = "assembly"
     loss_factor: float = eqx.field(default=0.0, metadata=spec(0.0, 1.0))
 
     def apply(self, model, ctx):

@@ -30,7 +30,7 @@ class Misalignment(AbstractEffect):
 
     name: ClassVar[str] = "misalignment"
     null_fields: ClassVar[tuple[str, ...]] = ("force_1x_n", "force_2x_n", "force_3x_n")
-    structural: ClassVar[bool] = False
+    stage: ClassVar[str] = "running"
     single_bearing: ClassVar[bool] = True
     force_1x_n: float = eqx.field(default=0.0, metadata=spec(0.0, 1e3))
     force_2x_n: float = eqx.field(default=0.0, metadata=spec(0.0, 1e3))

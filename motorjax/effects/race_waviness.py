@@ -26,7 +26,7 @@ class RaceWaviness(AbstractEffect):
 
     name: ClassVar[str] = "race_waviness"
     null_fields: ClassVar[tuple[str, ...]] = ("amplitude_m",)
-    structural: ClassVar[bool] = False
+    stage: ClassVar[str] = "running"
     amplitude_m: float = eqx.field(default=0.0, metadata=spec(0.0, 1e-5))
     waves: int = eqx.field(default=8, static=True, metadata=spec(1, 64))
     phase_rad: float = eqx.field(default=0.0, metadata=spec(-2 * math.pi, 2 * math.pi))

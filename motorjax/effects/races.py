@@ -56,7 +56,7 @@ class AbstractRaceBump(AbstractEffect):
 
     race_fields: eqx.AbstractClassVar[tuple[str, str, str]]
     null_fields: ClassVar[tuple[str, ...]] = ("depth_m",)
-    structural: ClassVar[bool] = False
+    stage: ClassVar[str] = "running"
     ladder: ClassVar[tuple[float, ...]] = BUMP_LADDER
     depth_m: float = eqx.field(default=0.0, metadata=spec(0.0, 2e-5))
     angle_rad: float = eqx.field(default=0.0, metadata=spec(-2 * math.pi, 2 * math.pi))

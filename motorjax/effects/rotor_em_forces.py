@@ -36,7 +36,7 @@ class RotorEMForces(AbstractEffect):
     name: ClassVar[str] = "rotor_em_forces"
     null_fields: ClassVar[tuple[str, ...]] = ("reaction_share", "pull_stiffness_n_per_m",
                                               "eccentricity_m")
-    structural: ClassVar[bool] = False
+    stage: ClassVar[str] = "running"
     reaction_share: float = eqx.field(default=0.0, metadata=spec(0.0, 1.0))
     pull_stiffness_n_per_m: float = eqx.field(default=0.0, metadata=spec(0.0, 1e8))
     eccentricity_m: float = eqx.field(default=0.0, metadata=spec(0.0, 5e-4))

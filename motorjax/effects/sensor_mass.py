@@ -24,7 +24,7 @@ class SensorMass(AbstractEffect):
 
     name: ClassVar[str] = "sensor_mass"
     null_fields: ClassVar[tuple[str, ...]] = ("mass_kg",)
-    structural: ClassVar[bool] = True
+    stage: ClassVar[str] = "components"
     mass_kg: float = eqx.field(default=0.0, metadata=spec(0.0, 0.5))
     node: str = eqx.field(default=ACCELEROMETER, static=True, metadata=spec())
 

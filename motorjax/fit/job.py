@@ -60,7 +60,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from motorjax.effects import NAMES, STRUCTURAL
+from motorjax.effects import fitted_in
 from motorjax.errors import InputError
 from motorjax.fit.checkpoint import CHECKPOINT, FitCheckpoint
 from motorjax.fit.em_incoherent import EMLines, em_amplitudes, em_lines
@@ -119,12 +119,12 @@ class Stage:
 
 JOINTS = ("joint_compliance.kt_compliance_m3_per_n", "joint_compliance.kta_compliance_m3_per_n")
 RUNNING = Stage("running", ("unbalance_kg_m", "unbalance_phase_rad", "clearance_m"),
-                tuple(n for n in NAMES if n not in STRUCTURAL), (MOTOR,), kind=RUNNING_STAGE)
+                fitted_in("running"), (MOTOR,), kind=RUNNING_STAGE)
 STAGES = (
-    Stage("components", (*MODULI, *DENSITY_SCALES, "damping_ratio"), ("sensor_mass",),
+    Stage("components", (*MODULI, *DENSITY_SCALES, "damping_ratio"), fitted_in("components"),
           ("KT", "KTA", "stator"),
           MODULI),
-    Stage("assembly", ("damping_ratio",), ("joint_compliance", "lamination_damping"),
+    Stage("assembly", ("damping_ratio",), fitted_in("assembly"),
           ("assembly",), JOINTS),
     RUNNING,
 )
@@ -135,12 +135,13 @@ def stages(cfg=None) -> tuple[Stage, ...]:
     """The updating job's stages for ``cfg``: the Atlas' :data:`STAGES` (also for no
     config), or for a mesh housing its components stage (the one part's moduli and
     modal damping against its hammer FRFs, the moduli searched on a grid first; the
-    sensor mass) and the running stage. An effect is fitted in the stage of the same
-    name either way."""
+    sensor mass) and the running stage. Each stage fits the effects whose ``stage`` it
+    is (:func:`motorjax.effects.fitted_in`); a mesh housing is one part, with no
+    assembly stage and so no assembly effects."""
     if cfg is None or not cfg.is_mesh:
         return STAGES
     moduli = moduli_names(cfg)
-    return (Stage("components", (*moduli, "damping_ratio"), ("sensor_mass",),
+    return (Stage("components", (*moduli, "damping_ratio"), fitted_in("components"),
                   (cfg.housing.part.name,), moduli), RUNNING)
 
 
