@@ -50,13 +50,17 @@ def pytest_configure_node(node):
     for thread in os.listdir(f"/proc/{pid}/task"):
         os.sched_setaffinity(int(thread), {core})
 
-# The test files of the longest runs, longest first (their slowest tests, full suite on
-# 2 cores, 2026-12-21: the fit job's fixture 178-304 s, the notebooks 130-190 s, the
-# diagnosis cases 84-128 s, the SIGKILL fit 63-186 s, the Dask sweeps 47-135 s).
-# xdist's loadfile hands files to its two workers in collection order, so a long file
-# collected late keeps one worker busy after the other has run out of work.
-LONGEST_FIRST = ("test_fit_job.py", "test_notebooks.py", "test_diagnose.py",
-                 "test_reliability.py", "test_scale_out.py")
+# The test files of the longest runs, longest first (their slowest tests in the
+# fresh-clone suite of 2026-12-24, bench/RESULTS.md: the notebooks 45-170 s each, the
+# fit job's fixture 359 s, the diagnosis cases 62-86 s, the Dask sweeps 68-73 s, the
+# SIGKILL fit 105 s, the CWRU rig 58 s, the resumed fit 56 s, the thesis fit 55 s).
+# xdist's loadfile hands files to its two workers in collection order (addopts'
+# --no-loadscope-reorder: by default xdist >= 3.8 orders them by their number of
+# tests instead), so a long file collected late keeps one worker busy after the other
+# has run out of work.
+LONGEST_FIRST = ("test_notebooks.py", "test_fit_job.py", "test_diagnose.py",
+                 "test_scale_out.py", "test_reliability.py", "test_cwru_motor.py",
+                 "test_fit.py", "test_fit_thesis.py", "test_fit_robust.py")
 
 
 def pytest_collection_modifyitems(config, items):
