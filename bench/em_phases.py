@@ -7,7 +7,10 @@ set's fit and held-out speeds for each ``phase_seed`` (uniform phases per armatu
 order, motorjax.excitation), and the line the running class of ``fit.em_phases =
 "incoherent"`` predicts without any phases: 10 log10(P⁰ + A² Σ_k |H_k|²) ± σ over
 uniform phases (motorjax.fit.em_incoherent). Levels in dB re 1 (m/s²)², the line's
-power over ±2.5 Hz plus the measured floor, as the fit compares them.
+power over ±2.5 Hz plus the measured floor, as the fit compares them. Then the other
+order lines, the EM orders' intermodulation with the shaft's and with each other: the
+model's own draw against the mean over the class's simulated draws, to which the
+running class shifts them.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ def main(argv=None) -> int:
     import jax
 
     jax.config.update("jax_enable_x64", True)
+    from motorjax.fit.em_incoherent import SPREAD_DRAWS
     from motorjax.fit.job import model_features, running_targets, with_em_lines
     from motorjax.fit.model import FitModel
     from motorjax.io import ROLES, read_set
@@ -64,6 +68,17 @@ def main(argv=None) -> int:
             print(f"{key:>8} {t.features[key]:9.1f} " + " ".join(f"{v:8.1f}" for v in vals)
                   + f" {float(feats[key]):8.1f} ± {lines.sigma_db.get(key, 0.0):4.1f}"
                   + f" {max(vals) - min(vals):7.1f}")
+        own = model_features(fm, values, dataclasses.replace(t, em=None))[0]
+        print(f"{t.rpm:.0f} RPM, the other order lines: the model's own draw (seed "
+              f"{cfg.excitation.phase_seed}), the mean over the class's "
+              f"{SPREAD_DRAWS} draws, and the own draw's distance from it [dB, σ]:")
+        print(f"{'order':>8} {'measured':>9} {'own':>8} {'mean ± σ':>14} {'own − mean':>10}")
+        for key in sorted((k for k in lines.offset_db if k.startswith("order ")),
+                          key=lambda k: int(k.split()[1][:-1])):
+            d, sd = lines.offset_db[key], lines.sigma_db.get(key, 0.0)
+            print(f"{key:>8} {t.features[key]:9.1f} {float(own[key]):8.1f} "
+                  f"{float(own[key]) + d:8.1f} ± {sd:4.1f} "
+                  + (f"{-d / sd:9.1f}σ" if sd > 0.05 else f"{'':>10}"))
     print(f"({time.perf_counter() - t0:.0f} s)")
     return 0
 

@@ -36,7 +36,7 @@ data allow: the cross FRF metric the model reads at the truth's values (a target
 it is out of any fit's reach), and each joint's 2σ (relative), since a split the data
 do not determine cannot be recovered to 25 %. One JSON file per case in
 bench/results/fit_recovery/ (committed: the benchmark resumes where it stopped, in a
-later checkout too; a case file of another version, :func:`is_current`, runs again);
+later checkout too; a case file of another method commit, :func:`is_current`, runs again);
 the rig data in bench/out/fit_recovery/ (not committed).
 """
 
@@ -45,6 +45,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import subprocess
 import time
 from pathlib import Path
 
@@ -84,6 +85,8 @@ TOLERANCE = {**{m: 0.03 for m in MODULI}, "damping_ratio": 0.20, "unbalance_kg_m
 CROSS_FRF = "fit FRF rms dB: frf/assembly/accelerometer:y/KT hammer:z"
 CROSS_FRF_DB = 1.0            # issue 39: the assembly's cross FRF after the fit
 ORDER_RMS_DB = 1.5            # issue 43: the order lines on the fit and held-out spectra
+ROOT = Path(__file__).resolve().parents[1]
+METHOD_PATHS = ("motorjax", "configs", "bench/fit_recovery.py")   # what the cases measure
 
 
 def draw_nuisance(rng, k: int, base_cfg) -> dict:
@@ -184,9 +187,23 @@ def within_2sigma(result, truth: dict, key: str = "std") -> dict:
             for n, p in result.parameters.items() if n in truth}
 
 
-def is_current(case: dict) -> bool:
-    """Whether a case file was written by this version of the benchmark."""
-    return case.get("truth_stream") == list(TRUTH_STREAM) and "order_rms_db" in case["default"]
+def method_commit() -> str:
+    """The last commit that changed the method (:data:`METHOD_PATHS`): each case file
+    names it, so a case measured under another method runs again. A SystemExit while
+    those paths hold uncommitted changes, which no commit would name."""
+    def git(*a):
+        return subprocess.run(["git", *a], capture_output=True, text=True, check=True,
+                              cwd=ROOT).stdout.strip()
+    dirty = git("status", "--porcelain", "--", *METHOD_PATHS)
+    if dirty:
+        raise SystemExit(f"fit_recovery: uncommitted changes to the method:\n{dirty}")
+    return git("log", "-1", "--format=%H", "--", *METHOD_PATHS)
+
+
+def is_current(case: dict, method: str) -> bool:
+    """Whether a case file was written from this truth stream under the method of
+    commit ``method`` (:func:`method_commit`)."""
+    return case.get("truth_stream") == list(TRUTH_STREAM) and case.get("method_commit") == method
 
 
 def truth_reads(fm: FitModel, result, truth: dict, data, averages: int) -> float:
@@ -214,11 +231,12 @@ def unpaired_damping_truth(fm: FitModel, result, truth_cfg, data) -> float | Non
     return float(np.mean(list(zeta.values()))) if zeta else None
 
 
-def run_case(k: int, out: Path, scratch: Path, cfg_fit, base_cfg, truth_cfg, log) -> dict:
+def run_case(k: int, out: Path, scratch: Path, cfg_fit, base_cfg, truth_cfg, log,
+             method: str) -> dict:
     path = out / f"case_{k:02d}.json"
     if path.exists():
         done = json.loads(path.read_text())
-        if is_current(done):
+        if is_current(done, method):
             return done
     cfg, truth = draw_truth(k, base_cfg, truth_cfg)
     cfg = with_stable_step(cfg)
@@ -265,7 +283,8 @@ def run_case(k: int, out: Path, scratch: Path, cfg_fit, base_cfg, truth_cfg, log
     shown = identifiable(data)
     if runs["default"]["damping_truth_unpaired"] is None:   # the fitted ζ acts on no visible mode
         shown.remove("damping_ratio")
-    record = {"case": k, "truth_stream": list(TRUTH_STREAM), "truth": truth,
+    record = {"case": k, "truth_stream": list(TRUTH_STREAM), "method_commit": method,
+              "truth": truth,
               "identifiable": shown, "rig_seconds": t_rig,
               "truth_step_hz": cfg.simulation.step_hz,
               "nuisance": {"excitation": {"phase_seed": cfg.excitation.phase_seed,
@@ -390,6 +409,7 @@ def main():
     truth_cfg = mj.load_config("configs/atlas_truth.toml")
     t0 = time.perf_counter()
     log = lambda m: print(f"[{time.perf_counter() - t0:7.1f} s] {m}", flush=True)
+    method = method_commit()
     if args.summary_only:
         cases = [json.loads(p.read_text()) for p in sorted(out.glob("case_*.json"))]
     else:
@@ -399,19 +419,19 @@ def main():
             from motorjax.scale_out import dask_client, each_completed
 
             tasks = {k: (k, out.resolve(), scratch.resolve(), cfg_fit, base_cfg, truth_cfg,
-                         print) for k in mine}
+                         print, method) for k in mine}
             with dask_client(args.scheduler, args.workers) as client:
                 for k, _ in each_completed(client, run_case, tasks,
                                            f"fit recovery {out.resolve()}"):
                     log(f"case {k} done")
         else:
             for k in mine:
-                run_case(k, out, scratch, cfg_fit, base_cfg, truth_cfg, log)
+                run_case(k, out, scratch, cfg_fit, base_cfg, truth_cfg, log, method)
         # one shard: the cases asked for; several: what every shard has written so far
         paths = [out / f"case_{k:02d}.json" for k in mine] if n_shards == 1 else \
             sorted(out.glob("case_*.json"))
         cases = [json.loads(p.read_text()) for p in paths]
-    cases = [c for c in cases if is_current(c)]     # another shard may still be running
+    cases = [c for c in cases if is_current(c, method)]   # another shard may still be running
     summary = summarise(cases)
     atomic_write_bytes(out / "summary.json", json.dumps(summary, indent=1).encode())
     print(json.dumps({k: v for k, v in summary.items() if k != "rows"}, indent=1))

@@ -7,8 +7,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from motorjax.fit.em_incoherent import (EMLines, level_spread_db, order_frequencies_hz,
-                                        simulate_spectrum)
+from motorjax.fit.em_incoherent import (EMLines, draw_statistics_db, level_spread_db,
+                                        order_frequencies_hz, simulate_spectrum)
 from motorjax.fit.features import line_power
 from motorjax.fit.job import RUNNING_RPM, RunningTarget, spectrum_record
 from motorjax.fit.model import FitModel
@@ -93,3 +93,24 @@ def test_a_line_window_takes_the_phase_free_power_and_keeps_the_rest():
     assert band == pytest.approx(0.5 + 4.0 * 3.0 + 1.0)
     assert float(lines.line_change("order 6X", f, amp, {"a": 2.0})) == pytest.approx(
         0.5 + 12.0 - 9.0)
+
+
+def test_the_other_lines_shift_from_the_own_draw_to_the_draws_mean(atlas_running_target):
+    """A 9X line 40 dB over the floor whose draws scale it by c_i: d = mean 20 log10 c_i
+    (to the floor's share, < 0.01 dB), σ their std with the mean's error, √(1 + 1/n);
+    a line no draw moves (1X) gets d = σ = 0."""
+    t = atlas_running_target
+    f = np.arange(t.n_freq) * t.step_hz
+    own = np.zeros(t.n_freq)
+    own[np.argmin(np.abs(f - 9 * t.rpm / 60))] = 100 * np.sqrt(t.floor_power)
+    own[np.argmin(np.abs(f - t.rpm / 60))] = 1e3 * np.sqrt(t.floor_power)
+    nine = np.argmin(np.abs(f - 9 * t.rpm / 60))
+    c = np.array([0.5, 1.0, 2.0, 4.0, 0.25, 3.0, 1.5, 0.8])
+    draws = np.tile(own, (c.size, 1))
+    draws[:, nine] *= c
+    sigma, shift = draw_statistics_db(f, own, draws, t)
+    level = 20 * np.log10(c)
+    assert shift["order 9X"] == pytest.approx(level.mean(), abs=0.01)
+    assert sigma["order 9X"] == pytest.approx(level.std(ddof=1) * np.sqrt(1 + 1 / c.size),
+                                              abs=0.01)
+    assert shift["order 1X"] == 0.0 and sigma["order 1X"] == 0.0

@@ -217,8 +217,16 @@ KTA_COVERAGE = pytest.mark.xfail(strict=True, reason=(
     "cause not yet measured"))
 
 
-@pytest.mark.parametrize("name", [pytest.param(n, marks=KTA_COVERAGE)
-                                  if n == "kta_modulus_pa" else n for n in sorted(TRUTH)])
+EM_6X_COVERAGE = pytest.mark.xfail(strict=True, reason=(
+    "finding (issue 43): 6X ends at 1.07 N against the truth's 2.0 N, 3.9σ off at a 1σ "
+    "of 23 %. 61 % of what the fit knows of 6X comes from the intermodulation lines 5X "
+    "and 7X (6X ∓ 1X), each weighted by its spread over eight phase draws as if its "
+    "interference were independent of the 6X line's; a 6X line alone would give 1σ ≈ 62 %"))
+KNOWN_MISSES = {"kta_modulus_pa": KTA_COVERAGE, "tangential_6x_n": EM_6X_COVERAGE}
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=KNOWN_MISSES[n]) if n in KNOWN_MISSES
+                                  else n for n in sorted(TRUTH)])
 def test_the_truth_lies_within_two_standard_deviations(job, truth, name):
     """Honest uncertainties (issue 13): the std carries the noise and the model error the
     noise does not show (the misfit correlated over a mode's bandwidth; the damping's

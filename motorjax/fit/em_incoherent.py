@@ -33,11 +33,17 @@ an amplitude fitted to 10 log10 E[P] alone would come out 25 % low. The level's 
 the phases, σ_f [dB], is the standard deviation of L_f over 2000 phase draws at the
 values given (:func:`phase_spread_db`); the fit adds it to the feature's σ in
 quadrature, so that an order whose interference the data cannot know weighs as little
-as it should, and the fitted amplitudes' std carry it. The other features keep the
-model's own draw, weighted by their spread over :data:`SPREAD_DRAWS` simulated draws
-(:func:`draw_spread_db`): the lines the EM orders make with the shaft's through the
-bearings (7X = 8X − 1X, …) move with the phases too, and at the levels' 1 dB they
-would pull the amplitudes to the model's draw again.
+as it should, and the fitted amplitudes' std carry it.
+
+The other features, the lines the EM orders make with the shaft's and with each other
+through the bearings (9X = 8X + 1X, 14X = 8X + 6X, …), move with the phases too. They
+take the model's own draw shifted to the mean level over :data:`SPREAD_DRAWS`
+simulated draws, d_f = mean_i L_f(φ_i) − L_f(φ_own), and the draws' spread as their σ
+(:func:`draw_statistics_db`, the mean's own error in quadrature). The own draw alone
+would pull the amplitudes to its interference: on the Atlas model it lies 2.9σ and
+3.0σ under the mean at 9X and 14X at 10000 RPM (bench/em_phases.py), a fade the 8X
+amplitude, which feeds both, would make up
+(docs/decisions/0014-intermodulation-lines-at-the-draws-mean.md).
 
 Superposition holds where the bearings are linear about their loaded state: two
 armatures simulated alone and together, in and out of phase, give |H₁ + H₂|² +
@@ -47,7 +53,7 @@ armatures simulated alone and together, in and out of phase, give |H₁ + H₂|�
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import equinox as eqx
 import jax
@@ -69,8 +75,9 @@ class EMLines:
     """The armatures' line powers of each EM order at one speed and sensor: ``powers``
     {order name: (n_armatures,) |H_k|² [(m/s²)²/N²]}, ``members`` {feature: order
     names whose line it holds}, ``sigma_db`` {feature: σ_f [dB]}, ``bias_db`` {feature:
-    b_f [dB]}, ``freq_hz`` {order name: f_n [Hz]} and ``unforced`` {order name: the
-    line's power without EM forces [(m/s²)²]} (module docstring)."""
+    b_f [dB]}, ``freq_hz`` {order name: f_n [Hz]}, ``unforced`` {order name: the
+    line's power without EM forces [(m/s²)²]} and ``offset_db`` {feature that holds no
+    EM line: d_f [dB]} (module docstring)."""
 
     powers: dict
     members: dict
@@ -78,6 +85,7 @@ class EMLines:
     bias_db: dict
     freq_hz: dict
     unforced: dict
+    offset_db: dict = field(default_factory=dict)
 
     def power(self, feature: str, amplitudes: dict):
         """Σ_n A_n² C_{f,n} [(m/s²)²] of ``feature``; ``amplitudes`` {order name: A_n}."""
@@ -202,28 +210,34 @@ def _em_lines(fm, values: dict, target) -> EMLines:
     amp = amps[0]
     unforced = {n: float(line_power(f, amps[1], c)) for n, c in freq_hz.items()}
     lines = EMLines(powers, members, {}, {}, freq_hz, unforced)
-    sigma = draw_spread_db(f, amps[2:], target)
+    sigma, offset = draw_statistics_db(f, amp, amps[2:], target)
     spread = phase_spread_db(lines, f, amp, em_amplitudes(fm, values), target)
     sigma.update({k: s for k, (s, _) in spread.items()})
     return EMLines(powers, members, sigma, {k: b for k, (_, b) in spread.items()}, freq_hz,
-                   unforced)
+                   unforced, {k: d for k, d in offset.items() if k not in members})
 
 
-def draw_spread_db(f, spectra, target) -> dict:
-    """{feature: σ [dB]} of every spectrum feature over ``spectra`` simulated with
-    phases drawn anew (uniform per armature and order, :data:`SPREAD_DRAWS` of them):
-    what the model's own draw is worth on the features that are not EM lines (the EM
-    orders' intermodulation lines with the shaft's; the unbalance's lines do not move).
-    The standard deviation of the draws, itself uncertain by ≈ σ/√(2·draws)."""
+def draw_statistics_db(f, own, spectra, target) -> tuple[dict, dict]:
+    """({feature: σ [dB]}, {feature: d [dB]}) of every spectrum feature over ``spectra``
+    simulated with phases drawn anew (uniform per armature and order,
+    :data:`SPREAD_DRAWS` of them): σ the draws' standard deviation with the error of
+    their mean in quadrature, σ_draws·√(1 + 1/draws), and d = mean_i L_i − L_own the
+    shift from the model's own draw (spectrum ``own``) to the draws' mean level (module
+    docstring). The unbalance's lines do not move (σ = d = 0)."""
     shaft = target.rpm / 60.0
-    levels = []
-    for amp in spectra:
+
+    def levels(amp):
         feats = spectrum_features(f, amp, shaft, target.spacing_hz, target.floor_power,
                                   target.feature_set)
         feats.update(line_levels(f, amp, target.lines_hz, target.floor_power))
-        levels.append([float(feats[k]) for k in sorted(target.features) if k in feats])
-    names = [k for k in sorted(target.features) if k in feats]
-    return dict(zip(names, map(float, np.std(np.asarray(levels), axis=0, ddof=1))))
+        return {k: float(v) for k, v in feats.items() if k in target.features}
+
+    mine = levels(own)
+    names = sorted(mine)
+    drawn = np.asarray([[d[k] for k in names] for d in map(levels, spectra)])
+    sigma = np.std(drawn, axis=0, ddof=1) * np.sqrt(1.0 + 1.0 / len(spectra))
+    shift = drawn.mean(axis=0) - np.asarray([mine[k] for k in names])
+    return dict(zip(names, map(float, sigma))), dict(zip(names, map(float, shift)))
 
 
 def phase_spread_db(lines: EMLines, f, amp, amplitudes: dict, target) -> dict:

@@ -539,6 +539,7 @@ def model_features_at(fm: FitModel, values: dict, targets: list) -> list:
         if t.em is not None:             # the EM lines without the model's phases
             feats.update({k: 10.0 * jnp.log10(10.0 ** (feats[k] / 10.0) + t.em.line_change(
                 k, f, amp, amplitudes)) + t.em.bias_db[k] for k in t.em.members if k in feats})
+            feats.update({k: feats[k] + d for k, d in t.em.offset_db.items() if k in feats})
         feats.update({k: 10.0 * jnp.log10(10.0 ** (feats[k] / 10.0) + b)
                       for k, b in t.background.items()})
         out.append(({k: v for k, v in feats.items() if k in t.features}, spacing, (f, amp)))

@@ -7,7 +7,7 @@ then moves one axis to the truth's value alone and reports:
 - the shift of the first elastic modes of the hammer-tested assembly (max |Δf/f|, %);
 - the largest change of those modes' damping ratios (%);
 - the change of the order lines of the 10000 RPM spectrum (max |ΔdB| over the orders
-  the fit uses, and which order).
+  the fit uses, 1X to ``measurement.max_order``, and which order).
 The last row moves every axis together (the truth itself).
 """
 
@@ -33,6 +33,7 @@ AXES = (
     ("seat compliance", (("flexbody", ("seat_compliance",)),)),
     ("modal damping scatter", (("flexbody", ("damping_scatter", "damping_seed")),)),
     ("EM amplitude scatter", (("excitation", ("amplitude_scatter",)),)),
+    ("EM phases", (("excitation", ("phase_seed",)),)),
     ("lamination shear modulus", (("flexbody", ("lamination_shear_modulus_pa",)),)),
     ("screw modulus", (("flexbody", ("screw_modulus_pa",)),)),
     ("part densities", (("flexbody", ("kt_density_scale", "kta_density_scale",
@@ -40,7 +41,6 @@ AXES = (
     ("suspension", (("housing", ("suspension_hz",)),)),
 )
 """(label, ((config section, fields), ...)): one row per fidelity axis."""
-ORDERS = (1, 6, 8, 12, 16, 18)
 N_FIRST_MODES = 4
 ELASTIC_ABOVE_HZ = 100.0        # the suspension's modes lie at ~5 Hz, the first elastic at 872 Hz
 
@@ -73,10 +73,12 @@ def first_modes(cfg) -> tuple[np.ndarray, np.ndarray]:
 
 
 def order_levels(cfg, rpm: float = 10000.0) -> dict:
-    """Order-line levels [dB re 1 m/s²] of the steady state at ``rpm``."""
+    """Order-line levels [dB re 1 m/s²] of the steady state at ``rpm``, 1X to the
+    config's ``measurement.max_order``."""
     res = steady_state(motor_from_config(cfg), rpm)
     f, a = np.asarray(res.freq_hz), np.asarray(res.amplitude)
-    return {k: 10 * np.log10(float(line_power(f, a, k * rpm / 60.0))) for k in ORDERS}
+    return {k: 10 * np.log10(float(line_power(f, a, k * rpm / 60.0)))
+            for k in range(1, cfg.measurement.max_order + 1)}
 
 
 def table(truth, model, progress=print) -> list[dict]:
@@ -91,7 +93,7 @@ def table(truth, model, progress=print) -> list[dict]:
         cfg = with_axes(base, truth, axis)
         f, z = first_modes(cfg)
         levels = order_levels(cfg)
-        d = {k: levels[k] - l0[k] for k in ORDERS}
+        d = {k: levels[k] - l0[k] for k in l0}
         worst = max(d, key=lambda k: abs(d[k]))
         rows.append({"axis": label, "model": _values(model, axis), "truth": _values(truth, axis),
                      "first_modes_shift_percent": float(np.max(np.abs(f / f0 - 1)) * 100),
