@@ -7,6 +7,7 @@ names file, record or line, and field (key, for configs).
 """
 
 import json
+import os
 import random
 import subprocess
 import sys
@@ -322,6 +323,10 @@ def test_a_missing_or_truncated_housing_file_is_a_one_line_error(tmp_path, damag
 # --------------------------------------------------------------- interrupted jobs
 
 @pytest.mark.slow
+@pytest.mark.skipif(not os.environ.get("MOTORJAX_LONG"), reason=(
+    "84-320 s on 2 cores, by what the other core runs; the fresh-clone suite of "
+    "2026-12-25 took 24:32 of CI's 25 minutes with it (180 s). MOTORJAX_LONG=1 runs it; "
+    "bench/kill_resume.py kills each job five times"))
 def test_a_fit_killed_with_sigkill_resumes_to_the_same_result(tmp_path):
     """One seeded kill of bench/kill_resume.py's five (the fit of the KT cover): the
     folder does not look finished after the kill, and the resumed fit.json equals the
