@@ -165,9 +165,10 @@ def _run(*args, timeout=1200):
 
 
 LONG = pytest.mark.skipif(not os.environ.get("MOTORJAX_LONG"), reason=(
-    "the fit and diagnosis commands take 7 of the suite's minutes in CI (427 s in the "
-    "fresh-clone run of 2026-12-24, which went to 26:19 with them); MOTORJAX_LONG=1 "
-    "runs them"))
+    "the fit and diagnosis commands take 404 s on one core (2026-12-25), and the "
+    "fresh-clone suite without them already takes 22:34 of CI's 25 minutes; 0.25-s "
+    "records, which would halve them, leave no line for the 2X sideband search. "
+    "MOTORJAX_LONG=1 runs them"))
 
 SHORT = "[simulation]\nsettle_s = 0.1\nramp_s = 0.1\nrecord_s = 0.5\n"
 """The chain at test size: 0.5-s records (a 2 Hz grid) after a 0.1-s ramp and 0.1 s of
@@ -267,10 +268,13 @@ def test_the_diagnosis_places_the_gap_at_the_defect_lines(diagnosed):
 
 @pytest.mark.slow
 @LONG
-@pytest.mark.xfail(strict=True, reason=(
-    "the running cost along the defect's depth is rugged at the base point (+67 at 20 nm, "
-    "-18 at 40 nm, +1008 at 0.2 um, -1950 at the truth's 2 um): its slope at the null "
-    "points uphill, so the score test there and a refit started there stay at depth 0 "
-    "(docs/results/cwru-motor.md)"))
-def test_the_diagnosis_names_the_withheld_defect(diagnosed):
+def test_the_diagnosis_names_the_withheld_defect_at_its_depth(diagnosed):
+    """The verdict is the truth's outer-race defect, and its fitted depth is the truth's
+    2 µm rung of the bump's ladder (0.25, 1, 2, 5 µm), not a neighbour's: it lies between
+    the geometric midpoints √(1·2) = 1.41 µm and √(2·5) = 3.16 µm. The running cost along
+    the depth is rugged at the base point (+67 at 20 nm, +1008 at 0.2 µm, −1950 at 2 µm;
+    docs/results/cwru-motor.md), so the ladder, not the score test, finds it."""
     assert diagnosed["verdict"] == "outer_race_defect"
+    named = next(r for r in diagnosed["ranking"] if r["effect"] == "outer_race_defect")
+    depth = named["parameters"]["outer_race_defect.depth_m"]
+    assert 1.41e-6 < depth < 3.16e-6, depth
