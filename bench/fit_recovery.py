@@ -17,7 +17,8 @@ on top of the higher-fidelity truth configs/atlas_truth.toml (150 modes, seat
 compliance), with every nuisance quantity drawn per case from its law
 (:data:`NUISANCE`, docs/theory/rig.md): the EM phases (the case's own seed; the model keeps
 its own), the EM amplitude scatter, the damping seed and scatter, the part densities,
-the lamination shear modulus and the suspension. The rig measures it with noise seed k
+the lamination shear modulus, the suspension and the screws' modulus (on reductions
+enriched over it, :data:`TRUTH_REDUCTION`). The rig measures it with noise seed k
 (no run-up: the job does not use it). Then:
 1. the main job, configs/atlas_fit.toml as shipped: the same default start for every case;
 2. the floor: the same job started at the case's truth, without the start search. What
@@ -74,6 +75,7 @@ NUISANCE = {   # drawn per case (draw_nuisance); the laws and their sources are 
     **{f"flexbody.{d}": "N(1, 0.01)" for d in DENSITIES},
     "flexbody.lamination_shear_modulus_pa": "nominal x N(1, 0.05)",
     "housing.suspension_hz": "nominal x U(0.8, 1.2)",
+    "flexbody.screw_modulus_pa": "U(150, 230) GPa, its declared range, on TRUTH_REDUCTION",
 }
 LOSS = "lamination_damping.loss_factor"
 # the truths' seed stream, [*TRUTH_STREAM, k] for case k: one that no earlier version of
@@ -86,7 +88,12 @@ CROSS_FRF = "fit FRF rms dB: frf/assembly/accelerometer:y/KT hammer:z"
 CROSS_FRF_DB = 1.0            # issue 39: the assembly's cross FRF after the fit
 ORDER_RMS_DB = 1.5            # issue 43: the order lines on the fit and held-out spectra
 ROOT = Path(__file__).resolve().parents[1]
-METHOD_PATHS = ("motorjax", "configs", "bench/fit_recovery.py")   # what the cases measure
+# the truths' reductions: the shipped ones, with the assembly and the housing enriched over
+# the screws' modulus as well (data/README.md), so that a truth's screws move off nominal
+# while the model's reduction declares no range for them
+TRUTH_REDUCTION = ROOT / "data" / "housing_truth"
+METHOD_PATHS = ("motorjax", "configs", "data/housing", "data/housing_truth",
+                "bench/fit_recovery.py")                   # what the cases measure
 
 
 def draw_nuisance(rng, k: int, base_cfg) -> dict:
@@ -96,10 +103,14 @@ def draw_nuisance(rng, k: int, base_cfg) -> dict:
           "lamination_shear_modulus_pa": float(base_cfg.flexbody.lamination_shear_modulus_pa
                                                * rng.normal(1.0, 0.05))}
     fb.update({f: float(rng.normal(1.0, 0.01)) for f in DENSITIES})
-    return {"flexbody": fb,
-            "excitation": {"phase_seed": int(rng.integers(1, 2**31 - 1)),
-                           "amplitude_scatter": float(rng.uniform(0.01, 0.05))},
-            "suspension_hz": float(base_cfg.housing.suspension_hz * rng.uniform(0.8, 1.2))}
+    out = {"flexbody": fb,
+           "excitation": {"phase_seed": int(rng.integers(1, 2**31 - 1)),
+                          "amplitude_scatter": float(rng.uniform(0.01, 0.05))},
+           "suspension_hz": float(base_cfg.housing.suspension_hz * rng.uniform(0.8, 1.2))}
+    screw = PARAMETERS["screw_modulus_pa"]
+    fb.update(screw_modulus_pa=float(rng.uniform(screw.lo, screw.hi)),
+              reduced_model_dir=str(TRUTH_REDUCTION))
+    return out
 
 
 def with_nuisance(cfg, nuisance: dict):

@@ -1,6 +1,7 @@
 """The engineers' flexbody command and the shipped reduced housing models."""
 
 import json
+import re
 
 import jax
 import jax.numpy as jnp
@@ -76,8 +77,6 @@ def test_energy_shares_are_the_stator_modes_modulus_sensitivities(config_path, c
 
 
 def test_modulus_outside_the_declared_range_is_an_error(config_path, tmp_path):
-    import re
-
     text, n = re.subn(r"(?m)^armature_modulus_pa = \S+", "armature_modulus_pa = 900e9",
                       config_path.read_text(), count=1)     # the [flexbody] value
     assert n == 1
@@ -93,17 +92,22 @@ def test_shipped_reduced_part_matches_full_fe(config_path, part):
     """Elastic modes below 3.5 kHz at the config's moduli: reduced within 0.5 % of full FE
     (scipy eigsh), free-free with empty bores as hammer-tested; the motor's housing with
     the same RBE2 seats on both sides."""
-    cfg = load_config(config_path)
-    reduced, body, e, rho = load_part(cfg, part)
-    fe = assemble(HousingGeometry(), part)
-    mats = material_table(dict(zip(body.materials, e)), dict(zip(body.materials, rho)))
-    g = HousingGeometry()
-    k, m = constrained_matrices(fe, bind_lattice_dofs(fe, g, interface_nodes(g, part)), mats)
-    full = natural_frequencies_full(k, m, 26)[6:]
-    red = np.asarray(body.natural_frequencies_hz(e, rho, full.size))
+    _, body, e, rho = load_part(load_config(config_path), part)
+    red, full = reduced_and_full_hz(part, body, e, rho, 26)
     band = full < 3500.0
     assert band.sum() >= 1
     np.testing.assert_allclose(red[band], full[band], rtol=0.005)
+
+
+def reduced_and_full_hz(part: str, body, e, rho, n: int):
+    """(reduced, full FE) elastic natural frequencies [Hz] of a built-in part at the
+    moduli ``e`` and densities ``rho`` (the first ``n`` modes, rigid ones dropped)."""
+    g = HousingGeometry()
+    fe = assemble(g, part)
+    mats = material_table(dict(zip(body.materials, e)), dict(zip(body.materials, rho)))
+    k, m = constrained_matrices(fe, bind_lattice_dofs(fe, g, interface_nodes(g, part)), mats)
+    full = natural_frequencies_full(k, m, n)[6:]
+    return np.asarray(body.natural_frequencies_hz(e, rho, full.size)), full
 
 
 @pytest.mark.slow
@@ -143,3 +147,42 @@ def test_calibration_command_json(config_path):
     assert code == 0, stderr
     out = json.loads(stdout)
     assert out["converged"] and max(abs(x) for x in out["error_percent"]) <= 2.0
+
+
+@pytest.mark.parametrize("item, message", [
+    ("screws=150e9,230e9", r"no material 'screws' in the built-in housing"),
+    ("screw=150e9", r"expected MATERIAL=LO,HI in Pa"),
+    ("screw=220e9,230e9", r"expected 0 < LO <= the nominal 2.1e\+11 Pa <= HI")])
+def test_a_bad_build_range_is_a_one_line_error(config_path, tmp_path, item, message):
+    from motorjax.flexbody.build import main
+
+    code, _, stderr = run_cli(main, "--config", config_path, "--out", tmp_path, "--parts",
+                              "KT", "--range", item)
+    assert code == 2 and len(stderr.strip().splitlines()) == 1
+    assert re.search(message, stderr), stderr
+    assert not list(tmp_path.iterdir())                     # nothing built
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("part", ["assembly", "housing"])
+def test_the_truths_reduction_follows_full_fe_over_the_screws_range(config_path, part):
+    """data/housing_truth (bench/fit_recovery.py's truths): the assembly and the housing
+    enriched over the screws' modulus as well, over the parameter's declared range of
+    150-230 GPa. At its lower end, the farther from the nominal 210 GPa, the elastic
+    modes below 3.5 kHz are within the build's 0.5 % of full FE, as the shipped
+    reduction's are at the nominal (both ends measured: docs/theory/rig.md)."""
+    import dataclasses
+
+    from motorjax.parameters import PARAMETERS
+
+    cfg = load_config(config_path)
+    screw = PARAMETERS["screw_modulus_pa"]
+    at = dataclasses.replace(cfg, flexbody=dataclasses.replace(
+        cfg.flexbody, screw_modulus_pa=screw.lo,
+        reduced_model_dir=str(config_path.parent.parent / "data" / "housing_truth")))
+    reduced, body, e, rho = load_part(at, part)
+    assert tuple(reduced.modulus_range["screw"]) == (screw.lo, screw.hi)
+    red, full = reduced_and_full_hz(part, body, e, rho, 16)
+    band = full < 3500.0
+    assert band.sum() >= 6
+    np.testing.assert_allclose(red[band], full[band], rtol=0.005)

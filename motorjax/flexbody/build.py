@@ -83,9 +83,13 @@ def nominal_properties(geometry: HousingGeometry) -> tuple[dict, dict]:
     return modulus, density
 
 
-def build_part(part: str, geometry: HousingGeometry, modulus: dict, density: dict):
+def build_part(part: str, geometry: HousingGeometry, modulus: dict, density: dict,
+               extra_ranges: dict | None = None):
+    """The parametric reduction of a built-in part over :data:`MODULUS_RANGE` and
+    ``extra_ranges`` {material: (lo, hi) [Pa]} (``--range``), those of its materials."""
     fe = assemble(geometry, part)
-    ranges = {m: r for m, r in MODULUS_RANGE.items() if m in fe.stiffness}
+    ranges = {m: r for m, r in {**MODULUS_RANGE, **(extra_ranges or {})}.items()
+              if m in fe.stiffness}
     return craig_bampton(fe, bind_lattice_dofs(fe, geometry, interface_nodes(geometry, part)),
                          {m: modulus[m] for m in fe.stiffness},
                          {m: density[m] for m in fe.mass}, ranges, n_modes=N_MODES[part],
@@ -123,10 +127,33 @@ def _build_lattice_parts(args, out: Path) -> None:
     geometry = HousingGeometry()
     nominal, density = nominal_properties(geometry)
     calibrated = {**nominal, **config_moduli(load_config(args.config))}
+    extra = parse_ranges(args.range or (), set(nominal))
     for part in args.parts or PARTS:
         t0 = time.perf_counter()
         modulus = calibrated if part in ASSEMBLED else nominal
-        _write(out, part, build_part(part, geometry, modulus, density), t0)
+        _write(out, part, build_part(part, geometry, modulus, density, extra), t0)
+
+
+def parse_ranges(items, materials: set) -> dict:
+    """{material: (lo, hi) [Pa]} of ``--range MATERIAL=LO,HI`` items: a material of the
+    built-in housing whose range holds its nominal modulus."""
+    out = {}
+    for item in items:
+        name, _, bounds = item.partition("=")
+        try:
+            lo, hi = (float(v) for v in bounds.split(","))
+        except ValueError:
+            raise UsageError(f"--range {item!r}: expected MATERIAL=LO,HI in Pa, "
+                             "e.g. screw=150e9,230e9") from None
+        if name not in materials:
+            raise UsageError(f"--range {item!r}: no material {name!r} in the built-in "
+                             f"housing; its materials: {sorted(materials)}")
+        nominal = DEFAULT_MATERIALS[name].youngs_modulus
+        if not 0 < lo <= nominal <= hi:
+            raise UsageError(f"--range {item!r}: expected 0 < LO <= the nominal "
+                             f"{nominal:.4g} Pa <= HI")
+        out[name] = (lo, hi)
+    return out
 
 
 def _export(args, folder: Path) -> None:
@@ -157,6 +184,10 @@ def main(argv: list[str] | None = None) -> int:
                              "housing) the calibrated [flexbody] moduli the assemblies are "
                              "expanded about")
     parser.add_argument("--mesh", help="mesh file (.msh, .inp, .bdf) for the one part built")
+    parser.add_argument("--range", action="append", metavar="MATERIAL=LO,HI",
+                        help="built-in housing: enrich the basis over this modulus range "
+                             "[Pa] as well (repeatable; a truth's nuisance, e.g. "
+                             "screw=150e9,230e9)")
     parser.add_argument("--export-msh", metavar="DIR",
                         help="write the built-in KT/KTA covers as DIR/<part>.msh with their "
                              "[[housing.parts]] table DIR/<part>.toml, and build nothing")
@@ -167,6 +198,9 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if "parts" in read_toml(Path(args.config)).get("housing", {}):
+        if args.range:
+            raise UsageError(f"--range: {args.config} describes its parts by meshes; give "
+                             "each material its modulus_range_pa there")
         _build_mesh_parts(args, out)
     elif args.mesh:
         raise UsageError(f"--mesh: {args.config} has no [[housing.parts]] table to say the "
