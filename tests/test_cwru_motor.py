@@ -18,7 +18,6 @@ import pytest
 from motorjax import ConfigError, load_config
 from motorjax.assemble import motor_from_config
 from motorjax.diagnose.attribute import fitting_stage
-from motorjax.diagnose.state import DiagnosisState
 from motorjax.errors import InputError
 from motorjax.fit.job import stages
 from motorjax.flexbody.housing import hammer_parts, housing_modes_from
@@ -234,15 +233,13 @@ def test_the_fit_recovers_the_frame_and_shows_the_running_gap(fitted, chain):
 
 @pytest.fixture(scope="module")
 def diagnosed(fitted, chain):
-    """``python -m motorjax.diagnose`` on the same data with the outer-race defect among
-    the candidates, resumed after its base fit: the fit test's fit.json is that fit (the
-    same job on the same config and data)."""
-    fit, _ = fitted
+    """``python -m motorjax.diagnose --fit`` on the same data with the outer-race defect
+    among the candidates: the fit test's job is its base fit (the same config and data,
+    which the command checks by fit.json's inputs)."""
+    _, fit_dir = fitted
     model, _, rig = chain
     out = rig.parent / "diagnose"
-    out.mkdir()
-    DiagnosisState(base=fit).write(out)
-    _run("-m", "motorjax.diagnose", model, "--data", rig, "--out", out, "--resume",
+    _run("-m", "motorjax.diagnose", model, "--data", rig, "--out", out, "--fit", fit_dir,
          "--candidates", "outer_race_defect", "--steps", "1")
     return json.loads((out / "diagnosis.json").read_text())
 

@@ -1,8 +1,9 @@
-"""``python -m motorjax.diagnose CONFIG --data DIR [--out DIR] [--candidates a,b] [--refits RULE] [--resume]``
+"""``python -m motorjax.diagnose CONFIG --data DIR [--out DIR] [--candidates a,b] [--refits RULE] [--fit DIR | --resume]``
 or ``python -m motorjax.diagnose CONFIG --thesis [--out DIR]``.
 
 Diagnoses the sim-to-real gap of CONFIG's model class on a measurement set: fits the
-model class (the updating job), localises the residual gap, screens every effect of
+model class (the updating job; ``--fit DIR`` takes that job's fit.json instead, after
+checking that it was made from this config and data, :mod:`motorjax.fit.inputs`), localises the residual gap, screens every effect of
 the library the model class lacks (score test), refits the best three (``--refits``:
 another rule), ranks them by
 ΔQBIC with the gap on held-out records before and after, and gives the verdict: an
@@ -47,6 +48,10 @@ def main(argv: list[str] | None = None) -> int:
                              "three best and any the gate passes; sequential: one at a time "
                              "by evidence, until one explains the held-out records as well "
                              "as the fit records; every: all, the brute force)")
+    parser.add_argument("--fit", metavar="DIR",
+                        help="the updating job's output folder (python -m motorjax.fit on the "
+                             "same config and data, checked by its fit.json's inputs): its "
+                             "fit is the base fit, which the diagnosis then does not repeat")
     parser.add_argument("--thesis", action="store_true",
                         help="diagnose the gap on the thesis' measured numbers (Tables "
                              "4.2–4.5, the sidebands of Fig. 5.4) instead of a measurement set")
@@ -67,10 +72,24 @@ def main(argv: list[str] | None = None) -> int:
     steps = STEPS if args.steps is None else args.steps
     if steps < 1:
         raise UsageError(f"--steps {steps}: expected a whole number ≥ 1")
+    base = _base_fit(Path(args.fit), cfg, data) if args.fit else None
+    if base is not None:
+        from motorjax.diagnose.state import STATE
+        if args.resume:
+            raise UsageError("--fit with --resume: a resumed diagnosis has its base fit "
+                             "already; give one of them")
+        earlier = sorted(Path(args.out).rglob(STATE)) if Path(args.out).is_dir() else []
+        if earlier:
+            raise UsageError(f"--fit: {earlier[0]} holds an earlier diagnosis' state; --resume "
+                             "that diagnosis, or give --fit a fresh --out")
     log = elapsed_logger()
     with output_folder(args.out, OUTPUTS) as out:
+        if base is not None:
+            from motorjax.diagnose.state import DiagnosisState
+            DiagnosisState(base=base).write(out)
+            log(f"base fit: {Path(args.fit) / 'fit.json'} (its inputs are this config's and data)")
         d = diagnose(cfg, data, candidates=only, rule=args.refits, out_dir=out,
-                     resume=args.resume, progress=log, steps=steps)
+                     resume=args.resume or base is not None, progress=log, steps=steps)
         atomic_write_bytes(out / "residual_map.png", report.residual_map_png(
             d["residual_map"], f"Gap of {Path(cfg.source).name} on {data.name} after its fit"))
         atomic_write_bytes(out / "ranking.png", report.ranking_png(d))
@@ -78,6 +97,24 @@ def main(argv: list[str] | None = None) -> int:
         atomic_write_bytes(out / "diagnosis.json", json.dumps(d, indent=1).encode())
     log(f"verdict: {d['verdict']}; wrote {out / 'diagnosis.json'} and {out / 'report.md'}")
     return 0
+
+
+def _base_fit(folder: Path, cfg, data) -> dict:
+    """The updating job's result in ``folder`` (its fit.json without its ``inputs``),
+    after :func:`motorjax.fit.inputs.check_inputs`."""
+    from motorjax.errors import InputError
+    from motorjax.fit.inputs import check_inputs
+
+    path = folder / "fit.json"
+    try:
+        fitted = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"{path}: not found; --fit takes the folder python -m motorjax.fit "
+                         "wrote") from None
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{path}: not a fit.json ({exc})") from None
+    check_inputs(path, fitted, cfg, data)
+    return {k: v for k, v in fitted.items() if k != "inputs"}
 
 
 def _thesis(cfg, args) -> int:

@@ -11,6 +11,7 @@ module         role
                (the LM itself: :mod:`motorjax.least_squares`)
 ``job``        the staged job: components → assembly → running motor
 ``report``     report.md and the overlay plots
+``inputs``     fit.json's digests of its config and data (``diagnose --fit``)
 ``thesis``     the fit to the thesis' published numbers (``--thesis``)
 ``__main__``   the command line
 =============  =======================================================================

@@ -6,7 +6,8 @@ to the measurement set (``--data``, default ``fit.data_dir``) in three stages
 stdout and a checkpoint after every iteration (``--resume`` continues an interrupted
 job to the same result). Writes, atomically and only when the job completes:
 ``OUT/fit.json`` (parameters {value, unit, initial, std}, metrics {before, after},
-converged, iterations, seconds), ``OUT/report.md``, the overlay plots and, on time
+converged, iterations, seconds, and the digests of its config and data,
+:mod:`motorjax.fit.inputs`), ``OUT/report.md``, the overlay plots and, on time
 records (``measurement.running_records = "time"``), ``OUT/background.json``: what the
 fitted class lacks on those records, for ``measurement.background_file``
 (:mod:`motorjax.fit.running_records`). Exit status:
@@ -118,7 +119,9 @@ def write_outputs(out: Path, result, cfg, data, log) -> None:
                        report.markdown(result, data.name, cfg.source, curves, coherence,
                                        data.exponential_window_s, start.features.frf_band_hz,
                                        cfg.measurement.rpm).encode())
-    atomic_write_bytes(out / "fit.json", json.dumps(result.to_json(), indent=1).encode())
+    from motorjax.fit.inputs import input_digests
+    atomic_write_bytes(out / "fit.json", json.dumps(
+        {**result.to_json(), "inputs": input_digests(cfg, data)}, indent=1).encode())
 
 
 if __name__ == "__main__":
