@@ -51,16 +51,20 @@ def pytest_configure_node(node):
         os.sched_setaffinity(int(thread), {core})
 
 # The test files of the longest runs, longest first (their slowest tests in the
-# fresh-clone suite of 2026-12-24, bench/RESULTS.md: the notebooks 45-170 s each, the
-# fit job's fixture 359 s, the diagnosis cases 62-86 s, the Dask sweeps 68-73 s, the
-# SIGKILL fit 105 s, the CWRU rig 58 s, the resumed fit 56 s, the thesis fit 55 s).
-# xdist's loadfile hands files to its two workers in collection order (addopts'
-# --no-loadscope-reorder: by default xdist >= 3.8 orders them by their number of
-# tests instead), so a long file collected late keeps one worker busy after the other
-# has run out of work.
+# fresh-clone suites of 2026-12-24 and -25, bench/RESULTS.md: the notebooks 45-185 s
+# each, the fit job's fixture 308-359 s, the diagnosis cases 56-86 s, the Dask sweeps
+# 47-73 s, the CWRU rig 48-58 s, the resumed fit 44-86 s, the thesis fit 55-118 s, the
+# rig's set 52 s and its speeds 44 s, the full-FE checks of the shipped and the truths'
+# reductions 16-45 s each, the seat compliance and adaptive paths 42-45 s, the
+# damping-per-mode gradients 47 s, the defect line 44 s). xdist's loadfile hands files
+# to its two workers in collection order (addopts' --no-loadscope-reorder: by default
+# xdist >= 3.8 orders them by their number of tests instead), so a long file collected
+# late keeps one worker busy after the other has run out of work.
 LONGEST_FIRST = ("test_notebooks.py", "test_fit_job.py", "test_diagnose.py",
                  "test_scale_out.py", "test_reliability.py", "test_cwru_motor.py",
-                 "test_fit.py", "test_fit_thesis.py", "test_fit_robust.py")
+                 "test_fit.py", "test_fit_thesis.py", "test_rig.py", "test_flexbody_cli.py",
+                 "test_simulate.py", "test_fit_robust.py", "test_mode_damping.py",
+                 "test_effects.py", "test_diagnose_thesis.py")
 
 
 def pytest_collection_modifyitems(config, items):
