@@ -93,7 +93,9 @@ ROOT = Path(__file__).resolve().parents[1]
 # while the model's reduction declares no range for them
 TRUTH_REDUCTION = ROOT / "data" / "housing_truth"
 METHOD_PATHS = ("motorjax", "configs", "data/housing", "data/housing_truth",
-                "bench/fit_recovery.py")                   # what the cases measure
+                "bench/fit_recovery.py")                   # what the cases measure,
+METHOD_EXCLUDED = ("motorjax/diagnose",)  # but for library code this script never imports
+                                          # (tests/test_architecture.py checks it)
 
 
 def draw_nuisance(rng, k: int, base_cfg) -> dict:
@@ -199,16 +201,18 @@ def within_2sigma(result, truth: dict, key: str = "std") -> dict:
 
 
 def method_commit() -> str:
-    """The last commit that changed the method (:data:`METHOD_PATHS`): each case file
+    """The last commit that changed the method (:data:`METHOD_PATHS` but
+    :data:`METHOD_EXCLUDED`): each case file
     names it, so a case measured under another method runs again. A SystemExit while
     those paths hold uncommitted changes, which no commit would name."""
     def git(*a):
         return subprocess.run(["git", *a], capture_output=True, text=True, check=True,
                               cwd=ROOT).stdout.strip()
-    dirty = git("status", "--porcelain", "--", *METHOD_PATHS)
+    paths = [*METHOD_PATHS, *(f":(exclude){p}" for p in METHOD_EXCLUDED)]
+    dirty = git("status", "--porcelain", "--", *paths)
     if dirty:
         raise SystemExit(f"fit_recovery: uncommitted changes to the method:\n{dirty}")
-    return git("log", "-1", "--format=%H", "--", *METHOD_PATHS)
+    return git("log", "-1", "--format=%H", "--", *paths)
 
 
 def is_current(case: dict, method: str) -> bool:

@@ -177,3 +177,37 @@ def test_the_sharding_entry_points_set_xla_flags_only_when_run():
                      if isinstance(n, ast.Expr) and isinstance(n.value, ast.Call)]
         assert not top_calls, f"{path}: module-level calls with side effects"
         assert "use_all_cpu_cores()" in src.split('if __name__ == "__main__":', 1)[1], path
+
+
+def imported_closure(start: str, modules) -> set[str]:
+    """The modules of ``modules`` that ``start`` imports, directly or through others
+    (lazy imports included; a package's ``__init__`` counts as importing its modules'
+    names only where it names them)."""
+    graph = _imports(modules)
+    seen, todo = set(), [start]
+    while todo:
+        m = todo.pop()
+        if m in seen:
+            continue
+        seen.add(m)
+        for mod, name in graph.get(m, ()):
+            target = f"{mod}.{name}" if f"{mod}.{name}" in modules else _resolve(mod, modules)
+            todo += [target] + ([_resolve(mod, modules)] if target != mod else [])
+    return seen
+
+
+def test_the_fit_recovery_method_leaves_out_only_code_it_never_imports():
+    """bench/fit_recovery.py names a case's method by the last commit of its paths but
+    METHOD_EXCLUDED, so that work on those leaves its 24 truths' case files current:
+    nothing it imports, directly or through the library, may lie there."""
+    root = PACKAGE.parent
+    script = root / "bench" / "fit_recovery.py"
+    assigned = {t.id: n.value for n in ast.parse(script.read_text()).body
+                if isinstance(n, ast.Assign) for t in n.targets if isinstance(t, ast.Name)}
+    excluded = ast.literal_eval(assigned["METHOD_EXCLUDED"])
+    modules = {**_modules(), "bench.fit_recovery": script}
+    used = imported_closure("bench.fit_recovery", modules)
+    assert "motorjax.fit.job" in used and "motorjax.rig" in used
+    prefixes = [p.replace("/", ".") for p in excluded]
+    bad = sorted(m for m in used if any(m == p or m.startswith(p + ".") for p in prefixes))
+    assert not bad, f"bench/fit_recovery.py imports {bad}, which METHOD_EXCLUDED leaves out"
