@@ -35,16 +35,19 @@ One JSON file per case: the benchmark resumes.
 ``--quick``: one typical case of each effect class (a structural and a running one)
 and one null case, seed 0.
 
-Reported (summary.json, confusion.png, and cases.md: a table row per case): top-1 and top-2 accuracy over the non-null cases, per effect and magnitude,
-and over the detectable ones; the null false-positive rate, the median held-out shrink
-after adding the named effect, a confusion matrix (PNG), and the cost and accuracy
-against the brute force.
+Reported (summary.json, confusion.png, null_pvalues_qq.png, and cases.md: a table row
+per case): top-1 and top-2 accuracy over the non-null cases, per effect and magnitude,
+and over the detectable ones; the null false-positive rate with its exact 95 % interval,
+the share of null cases in which a screen passes its own gate and their screen p-values
+against the uniform (a QQ plot with its 95 % band), the median held-out shrink after
+adding the named effect, a confusion matrix (PNG), and the cost and accuracy against
+the brute force.
 
 **A family** (``--family NAME``, case files in bench/results/diagnosis_family_NAME/) judges
 the method as it stands on truths no run has seen. Its seed is the first 8 bytes of
 SHA-256(NAME), so a new name is a new draw; per case k it draws, from
-``default_rng([seed, k])``, the withheld effect (every effect of the library twice, then
-:data:`FAMILY_NULLS` null cases), its magnitude log-uniform between the effect's
+``default_rng([seed, k])``, the withheld effect (every effect of the library
+:data:`FAMILY_PER_EFFECT` times, then :data:`FAMILY_NULLS` null cases), its magnitude log-uniform between the effect's
 barely-detectable and large values (:data:`MAGNITUDES`), the noise seed, and every
 nuisance quantity of bench/fit_recovery.py (:func:`fit_recovery.draw_nuisance`: the EM
 phases and amplitude scatter, the damping seed and scatter, the part densities, the
@@ -77,7 +80,7 @@ import numpy as np
 import motorjax as mj
 from motorjax.cli import atomic_write_bytes
 from motorjax.diagnose import diagnose
-from motorjax.diagnose.job import RULES
+from motorjax.diagnose.job import RULES, SCREEN_LEVEL
 from motorjax.diagnose.state import STATE
 from motorjax.fit.checkpoint import CHECKPOINT, FitCheckpoint
 from motorjax.diagnose.screen import effect_stages
@@ -159,7 +162,10 @@ def cases(quick: bool, validation: int = 0) -> list[dict]:
             + [c for seed in SEEDS[1:] for c in withheld(LEVELS, seed)])
 
 
-FAMILY_NULLS = 4             # null cases of a family, after two cases of every effect
+FAMILY_PER_EFFECT = 5        # withheld cases of each effect in a family: 50 of the 10 effects
+FAMILY_NULLS = 16            # null cases of a family, after the withheld ones: at 0 of 16
+                             # false positives, the rate's 95 % interval is [0, 0.21]
+INTERVAL_LEVEL = 0.95        # the false-positive rate's interval and the QQ plot's band
 FROZEN_PATHS = ("motorjax", "configs", "bench/diagnosis.py", "bench/fit_recovery.py")
 
 
@@ -173,7 +179,7 @@ def family_cases(name: str, base_cfg) -> list[dict]:
     its noise seed and its nuisance quantities; ``base_cfg``: the model's config, whose
     values the nuisance laws scatter about."""
     seed = family_seed(name)
-    effects = [e for e in NAMES for _ in range(2)] + [None] * FAMILY_NULLS
+    effects = [e for e in NAMES for _ in range(FAMILY_PER_EFFECT)] + [None] * FAMILY_NULLS
     out = []
     for k, effect in enumerate(effects):
         rng = np.random.default_rng([seed, k])
@@ -394,6 +400,7 @@ def summarise(records: list[dict]) -> dict:
     top1_in_fit = [r["screened"]["verdict"] == r["effect"] for r in withheld
                    if detectable(r, nulls, held_out=False)]
     brute = [r for r in records if "brute_force" in r and "screened" in r]
+    false_positive = [r["screened"]["verdict"] not in ("none", "unexplained") for r in nulls]
     seconds = [r["screened"]["seconds"] for r in withheld + nulls
                if not r["screened"].get("resumed", True)]
     return {
@@ -404,9 +411,9 @@ def summarise(records: list[dict]) -> dict:
         "top1_by_seed": {str(seed): float(np.mean([r["screened"]["verdict"] == r["effect"]
                                                    for r in withheld if r["seed"] == seed]))
                          for seed in seeds},
-        "null_false_positive_rate": float(np.mean([r["screened"]["verdict"] not in
-                                                   ("none", "unexplained") for r in nulls]))
-        if nulls else None,
+        "null_false_positive_rate": float(np.mean(false_positive)) if nulls else None,
+        "null_false_positive_interval": binomial_interval(sum(false_positive), len(nulls)),
+        "null_screen_gate_share": screen_gate_share(nulls),
         "median_heldout_shrink": float(np.median(shrink)) if shrink else None,
         "by_effect_and_level": {e: {lv: float(np.mean(x)) for lv, x in v.items()}
                                 for e, v in by.items()},
@@ -480,6 +487,74 @@ def detection_threshold(seen: dict, n_seeds: int) -> str | None:
             break
         found = lv
     return found
+
+
+def binomial_interval(k: int, n: int, level: float = INTERVAL_LEVEL) -> list[float] | None:
+    """The exact (Clopper–Pearson) two-sided interval of a rate from k of n:
+    [B⁻¹(α/2; k, n−k+1), B⁻¹(1−α/2; k+1, n−k)], 0 and 1 at k = 0 and k = n
+    (Clopper & Pearson, Biometrika 26, 1934); None for n = 0."""
+    from scipy.stats import beta
+
+    if n == 0:
+        return None
+    a = 1.0 - level
+    lo = 0.0 if k == 0 else float(beta.ppf(a / 2, k, n - k + 1))
+    hi = 1.0 if k == n else float(beta.ppf(1 - a / 2, k + 1, n - k))
+    return [lo, hi]
+
+
+def null_screen_pvalues(nulls: list[dict]) -> dict[str, list[float]]:
+    """Every candidate's screen p-value over the null cases' screened runs, by candidate.
+    Under the null (no effect withheld) a calibrated screen's p-values are uniform."""
+    out = {}
+    for r in nulls:
+        for row in r["screened"]["rows"]:
+            out.setdefault(row["effect"], []).append(float(row["p_value"]))
+    return out
+
+
+def screen_gate_share(nulls: list[dict]) -> float | None:
+    """The share of null cases in which the best screen passes the screen's own gate,
+    p < SCREEN_LEVEL / (number of candidates) (motorjax.diagnose.job.worth_refitting):
+    a calibrated screen passes it in at most SCREEN_LEVEL of them."""
+    passed = [min(row["p_value"] for row in r["screened"]["rows"])
+              < SCREEN_LEVEL / len(r["screened"]["rows"]) for r in nulls]
+    return float(np.mean(passed)) if passed else None
+
+
+def uniform_qq_band(n: int, level: float = INTERVAL_LEVEL):
+    """(expected, low, high) of the i-th smallest of n uniform p-values, i = 1 … n: its
+    mean i/(n+1) and the pointwise ``level`` interval of its Beta(i, n+1−i) law."""
+    from scipy.stats import beta
+
+    i = np.arange(1, n + 1)
+    a = 1.0 - level
+    return i / (n + 1), beta.ppf(a / 2, i, n + 1 - i), beta.ppf(1 - a / 2, i, n + 1 - i)
+
+
+def pvalue_qq_png(pvalues: dict[str, list[float]], title: str) -> bytes:
+    """The null cases' screen p-values against the uniform (log–log QQ plot), every
+    candidate's pooled, marked by candidate, with the uniform's pointwise 95 % band.
+    The candidates of one case share its data, so the pooled points are not independent;
+    the band is each point's under independence."""
+    from motorjax.plots import png_bytes, subplots
+
+    pooled = sorted((p, e) for e, ps in pvalues.items() for p in ps)
+    n = len(pooled)
+    expected, lo, hi = uniform_qq_band(n)
+    fig, ax = subplots(figsize=(6, 5.5))
+    ax.fill_between(expected, lo, hi, color="0.85", label=f"{INTERVAL_LEVEL:.0%} band (uniform)")
+    ax.plot(expected, expected, "k", lw=0.8)
+    floor = 1e-300                                     # a p-value of 0 drawn at the axis floor
+    for k, effect in enumerate(sorted(pvalues)):
+        idx = [i for i, (_, e) in enumerate(pooled) if e == effect]
+        ax.loglog(expected[idx], [max(pooled[i][0], floor) for i in idx], "o", ms=3.5,
+                  color=f"C{k % 10}", label=effect)
+    ax.set_xlabel("expected p (uniform quantile)")
+    ax.set_ylabel("screen p-value")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=6, loc="lower right")
+    return png_bytes(fig)
 
 
 def _number(x: float) -> str:
@@ -631,6 +706,11 @@ def main():
     summary = summarise(records)
     atomic_write_bytes(out / "summary.json", json.dumps(summary, indent=1).encode())
     atomic_write_bytes(out / "confusion.png", confusion_png(records))
+    nulls = [r for r in records if r["effect"] is None and "screened" in r]
+    if nulls:
+        atomic_write_bytes(out / "null_pvalues_qq.png", pvalue_qq_png(
+            null_screen_pvalues(nulls), f"{out.name}: screen p-values of {len(nulls)} null "
+            "cases against the uniform"))
     atomic_write_bytes(out / "cases.md", case_table(records).encode())
     print(json.dumps(summary, indent=1))
 
