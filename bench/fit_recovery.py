@@ -26,7 +26,10 @@ enriched over it, :data:`TRUTH_REDUCTION`). The rig measures it with noise seed 
    as the model-form share of its error, never used as a limit.
 A case succeeds when every identifiable parameter meets its tolerance (:data:`TOLERANCE`:
 moduli 3 %, damping 20 %, unbalance 5 %, EM amplitudes 10 %, joint compliances 25 %)
-and the assembly's cross FRF ends within 1 dB rms (:data:`CROSS_FRF_DB`). Reported per
+and the assembly's cross FRF ends within 1 dB rms (:data:`CROSS_FRF_DB`). Beside the success
+rate, per parameter, the share of cases whose fit's own 2σ lies within the tolerance
+(:func:`determined_to_tolerance`: the data determine it that well) and the success
+rate among those; beside the order lines' error, the floor's. Reported per
 case, beside it: the order lines' rms error on the fit and held-out spectra (target
 1.5 dB, :data:`ORDER_RMS_DB`), each parameter's error and its floor, converged, the cost over the noise level,
 time, and whether the truth lies within ±2σ. The fitted damping is judged against what
@@ -342,28 +345,46 @@ def summarise(cases: list[dict]) -> dict:
     same = [max(abs(c["default"]["values"][n] / c["floor"]["values"][n] - 1)
                 for n in c["identifiable"]) for c in cases]
     reachable_frf = [c["case"] for c in cases if c["default"]["truth_cross_frf_db"] <= CROSS_FRF_DB]
-    determined = [c["case"] for c in cases
-                  if all(c["default"]["std"][j] and 2 * c["default"]["std"][j]
-                         <= TOLERANCE[j] * abs(c["default"]["values"][j]) for j in JOINTS)]
+    determined = [c["case"] for c in cases if all(determined_to_tolerance(c, j) for j in JOINTS)]
     tags = sorted({t for c in cases for t in c["default"]["order_rms_db"]})
     order_rms = {t: {"median": float(np.median([c["default"]["order_rms_db"][t] for c in cases
                                                 if t in c["default"]["order_rms_db"]])),
                      "within_1.5_dB": float(np.mean([c["default"]["order_rms_db"][t]
                                                      <= ORDER_RMS_DB for c in cases
-                                                     if t in c["default"]["order_rms_db"]]))}
+                                                     if t in c["default"]["order_rms_db"]])),
+                     "floor_median": float(np.median([c["floor"]["order_rms_db"][t]
+                                                      for c in cases
+                                                      if t in c["floor"]["order_rms_db"]]))}
                  for t in tags}
+    # the fit's own 2σ within the tolerance: the data determine the parameter to it
+    sure = {n: [c for c in cases if n in c["identifiable"] and determined_to_tolerance(c, n)]
+            for n in names}
     return {"cases": len(cases), "tolerances": {n: TOLERANCE[n] for n in names},
             "order_level_rms_db": order_rms,
             "cases_where_the_truth_reads_within_the_cross_frf_target": reachable_frf,
             "cases_where_both_joints_2sigma_within_25_percent": determined,
             "worst_floor_errors": floor, "rows": rows, "success_rate": ok / len(cases),
             "success_rate_by_parameter": per_parameter,
+            "determined_to_tolerance_by_parameter": {
+                n: len(sure[n]) / sum(n in c["identifiable"] for c in cases) for n in names},
+            "success_rate_where_determined_by_parameter": {
+                n: float(np.mean([abs(c["default"]["errors"][n]) <= TOLERANCE[n]
+                                  for c in sure[n]])) if sure[n] else None for n in names},
             "converged_rate": float(np.mean([c["default"]["converged"] for c in cases])),
             "coverage_2sigma": float(np.mean(allc)) if allc else None,
             "coverage_2sigma_noise_alone": float(np.mean(noise_only)) if noise_only else None,
             "coverage_2sigma_by_parameter": {n: float(np.mean(v)) if v else None
                                              for n, v in cover.items()},
             "default_vs_floor_max_relative_difference": same}
+
+
+def determined_to_tolerance(case: dict, name: str) -> bool:
+    """Whether the main job's own 2σ of ``name`` lies within its tolerance,
+    2σ ≤ tol × |value|: the data determine the parameter to the tolerance, by the fit's
+    covariance (its consider part included); a parameter they do not determine cannot
+    be asked to meet it."""
+    d = case["default"]
+    return bool(d["std"][name]) and 2 * d["std"][name] <= TOLERANCE[name] * abs(d["values"][name])
 
 
 def markdown(cases: list[dict], summary: dict) -> str:
