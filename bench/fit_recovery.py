@@ -97,8 +97,9 @@ ROOT = Path(__file__).resolve().parents[1]
 TRUTH_REDUCTION = ROOT / "data" / "housing_truth"
 METHOD_PATHS = ("motorjax", "configs", "data/housing", "data/housing_truth",
                 "bench/fit_recovery.py")                   # what the cases measure,
-METHOD_EXCLUDED = ("motorjax/diagnose",)  # but for library code this script never imports
-                                          # (tests/test_architecture.py checks it)
+# but for library code this script never imports (tests/test_architecture.py checks it):
+# the diagnosis, and the truth mechanisms of the diagnosis benchmark's family
+METHOD_EXCLUDED = ("motorjax/diagnose", "motorjax/truths")
 
 
 def draw_nuisance(rng, k: int, base_cfg) -> dict:

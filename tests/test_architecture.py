@@ -4,7 +4,8 @@ importing a library module changes nothing outside Python.
 The layers, lowest first (a module may import from its own layer and those below):
 schema/CLI plumbing, the result records' JSON and the least-squares solver → config (with its part tables) → physics (bearing, flexbody, rotor, excitation, em_orders,
 signal, envelope, io, plots, coupling, effects, parameters) → motor → simulate/assemble → fit →
-diagnose → entry points (the loader, the rig, the sweep, the faults, every ``__main__`` and the
+diagnose → entry points (the loader, the rig, the sweep, the faults, the rig's truth mechanisms,
+every ``__main__`` and the
 flexbody build and calibrate commands, the package itself).
 """
 
@@ -25,7 +26,7 @@ LAYERS = (
     ("simulate", "assemble"),
     ("fit",),
     ("diagnose",),
-    ("load", "rig", "sweep", "scale_out", "faults"),
+    ("load", "rig", "sweep", "scale_out", "faults", "truths"),
 )
 ENTRY_POINTS = ("flexbody.build", "flexbody.calibrate")
 

@@ -69,6 +69,9 @@ class RigSettings:
     other_rpm: tuple | None = None     # None: its heldout_rpm
     runup_rpm: tuple | None = None     # None: its run-up speeds
     fit_rpm: tuple = ()                # speeds of other_rpm whose spectra get role fit too
+    # truth mechanisms (motorjax.truths): each one's apply(motor) -> motor, in order, on the
+    # running twin built from the config; a fault made otherwise than the config can say
+    mechanisms: tuple = ()
 
     def __post_init__(self):
         if self.other_rpm is None:
@@ -237,6 +240,8 @@ def measure(truth_config, *, seed: int = 0, settings: RigSettings = RigSettings(
     cfg = truth_config if isinstance(truth_config, MotorConfig) else load_config(truth_config)
     settings = settings.for_config(cfg)
     model = motor_from_config(cfg)
+    for mechanism in settings.mechanisms:
+        model = mechanism.apply(model)
     records = []
     names = model.housing.node_names
     positions = _housing_positions(cfg)
@@ -301,12 +306,20 @@ def _analyser_time(signal, sim_hz, rng, s: RunningSettings) -> np.ndarray:
     return x + s.sensor_noise_m_s2 * rng.standard_normal(x.shape)
 
 
+def _mechanisms(s: RigSettings) -> str:
+    """The description's sentence on the running twin's truth mechanisms, if any."""
+    if not s.mechanisms:
+        return ""
+    return " Running twin's truth mechanisms: " + "; ".join(
+        " ".join(repr(m).split()) for m in s.mechanisms) + "."
+
+
 def _description(cfg, path, seed, s: RigSettings) -> str:
     eff = ", ".join(f"{k} {' '.join(repr(v).split())}" for k, v in cfg.effects.items()) or "none"
     zeta = exponential_window_damping(1000.0, s.hammer)
     return (f"SYNTHETIC: made by python -m motorjax.rig {path} --seed {seed}. Truth: "
             f"{cfg.flexbody.n_modes} housing modes, step {cfg.simulation.step_hz:.0f} Hz, "
-            f"effects: {eff}. Hammer: {s.hammer.averages} averages, H1, exponential window "
+            f"effects: {eff}.{_mechanisms(s)} Hammer: {s.hammer.averages} averages, H1, exponential window "
             f"(adds damping {zeta:.1e} at 1 kHz). Running: {s.averages} averages with "
             f"{s.tacho_jitter_rpm} RPM tacho jitter, Hann, peak amplitude, sensor noise "
             f"{s.running.sensor_noise_m_s2} m/s^2.")
