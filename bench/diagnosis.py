@@ -51,7 +51,11 @@ SHA-256(NAME), so a new name is a new draw; per case k it draws, from
 barely-detectable and large values (:data:`MAGNITUDES`), the noise seed, and every
 nuisance quantity of bench/fit_recovery.py (:func:`fit_recovery.draw_nuisance`: the EM
 phases and amplitude scatter, the damping seed and scatter, the part densities, the
-lamination shear, the suspension). The rules are frozen before the family is drawn: the
+lamination shear, the suspension, the screws), and the truth mechanism that makes the
+effect where one exists (:func:`draw_mechanism`, motorjax.truths: a spall of finite
+length for a race defect, a waviness spectrum for the one-order waviness); the others
+carry the candidate's own formula, and the summary's accuracy is split by mechanism
+(``top1_by_truth_mechanism``). The rules are frozen before the family is drawn: the
 run refuses to start unless HEAD carries a tag and motorjax/, configs/ and this script
 are committed, and it writes the commit and its tag into every case file; a family
 folder written at another commit is refused, not resumed.
@@ -88,6 +92,7 @@ from motorjax.effects import NAMES, with_effect
 from motorjax.fit.job import STAGES
 from motorjax.io import read_set, write_set
 from motorjax.rig import RigSettings, measure
+from motorjax.truths import races as truth_races
 from fit_recovery import draw_nuisance, with_nuisance, with_stable_step
 
 # the magnitudes (barely detectable, typical, large) of each effect, with their sources
@@ -189,13 +194,52 @@ def family_cases(name: str, base_cfg) -> list[dict]:
             u = rng.uniform()
             params = {f: v if hi[f] == v else float(v * (hi[f] / v) ** u)
                       for f, v in lo.items()}
-        out.append({"id": f"{name}-{k:02d}-{effect or 'null'}", "effect": effect,
-                    "level": None, "params": params,
-                    "seed": int(rng.integers(1000, 2**31 - 1)),   # the rig's noise
-                    "nuisance": draw_nuisance(rng, int(rng.integers(1000, 2**31 - 1)),
-                                              base_cfg),           # its damping seed drawn
-                    "family": name})
+        case = {"id": f"{name}-{k:02d}-{effect or 'null'}", "effect": effect,
+                "level": None, "params": params,
+                "seed": int(rng.integers(1000, 2**31 - 1)),   # the rig's noise
+                "nuisance": draw_nuisance(rng, int(rng.integers(1000, 2**31 - 1)),
+                                          base_cfg),           # its damping seed drawn
+                "family": name}
+        case["mechanism"] = draw_mechanism(rng, effect, params)
+        out.append(case)
     return out
+
+
+def draw_mechanism(rng, effect: str | None, params: dict | None) -> dict | None:
+    """The truth mechanism (motorjax.truths) that makes a family case's withheld
+    ``effect`` at the candidate's magnitude ``params``, as {"name", "fields"}; None where
+    the truth carries the candidate's own formula (motorjax/truths/__init__.py says which
+    and why). A spall's length is drawn U(0.5, 2) mm, about the candidate bump's width
+    (0.05 rad on the outer race: 0.8 mm), an inner-race spall's place on the ring
+    uniform; the waviness' phases by :func:`motorjax.truths.races.drawn_waviness`."""
+    if effect in ("outer_race_defect", "inner_race_defect"):
+        fields = {"depth_m": params["depth_m"], "length_m": float(rng.uniform(0.5e-3, 2e-3))}
+        if effect == "inner_race_defect":
+            fields["angle_rad"] = float(rng.uniform(0.0, 2 * np.pi))
+        name = "OuterRaceSpall" if effect == "outer_race_defect" else "InnerRaceSpall"
+        return {"name": name, "fields": fields}
+    if effect == "race_waviness":
+        w = truth_races.drawn_waviness(rng, params["amplitude_m"])
+        return {"name": "WavinessSpectrum", "fields": {
+            "amplitudes_m": list(w.amplitudes_m), "waves": list(w.waves),
+            "phases_rad": list(w.phases_rad), "race": w.race, "bearing": w.bearing}}
+    return None
+
+
+def mechanism_of(case: dict):
+    """The truth mechanism object of a case (:func:`draw_mechanism`'s record), or None."""
+    m = case.get("mechanism")
+    if m is None:
+        return None
+    fields = {k: tuple(v) if isinstance(v, list) else v for k, v in m["fields"].items()}
+    return getattr(truth_races, m["name"])(**fields)
+
+
+def rig_settings(case: dict, fit_rpm: tuple = ()) -> RigSettings:
+    """The rig's settings for a case: no run-up, ``fit_rpm`` fitted too, and the case's
+    truth mechanism on the running twin."""
+    m = mechanism_of(case)
+    return RigSettings(runup_rpm=(), fit_rpm=fit_rpm, mechanisms=() if m is None else (m,))
 
 
 def frozen_method(out: Path) -> dict:
@@ -234,7 +278,8 @@ def case_configs(case: dict, truth_cfg, fit_cfg):
         truth = with_stable_step(with_nuisance(truth_cfg, case["nuisance"]))
     if case["effect"] is not None:
         params = case.get("params") or MAGNITUDES[case["effect"]][LEVELS.index(case["level"])]
-        truth = with_effect(truth, case["effect"], **params)
+        if case.get("mechanism") is None:     # else the rig's mechanism makes it (rig_settings)
+            truth = with_effect(truth, case["effect"], **params)
         if case["effect"] in fit_cfg.effects:
             effects = {k: v for k, v in fit_cfg.effects.items() if k != case["effect"]}
             free = tuple(n for n in fit_cfg.fit.free if not n.startswith(case["effect"] + "."))
@@ -293,8 +338,7 @@ def run_case(case: dict, out: Path, scratch: Path, truth_cfg, fit_cfg, brute_for
     data_dir = scratch / f"rig_{case['id']}"
     if not (data_dir / "manifest.toml").exists():
         t0 = time.perf_counter()
-        mset, _ = measure(truth, seed=case["seed"], settings=RigSettings(runup_rpm=(),
-                                                                         fit_rpm=fit_rpm),
+        mset, _ = measure(truth, seed=case["seed"], settings=rig_settings(case, fit_rpm),
                           progress=lambda m: None)
         write_set(data_dir, mset, file_of=lambda r: f"{r.kind}_{r.part}.uff")
         record["rig_seconds"] = time.perf_counter() - t0
@@ -417,6 +461,7 @@ def summarise(records: list[dict]) -> dict:
         "median_heldout_shrink": float(np.median(shrink)) if shrink else None,
         "by_effect_and_level": {e: {lv: float(np.mean(x)) for lv, x in v.items()}
                                 for e, v in by.items()},
+        "top1_by_truth_mechanism": top1_by_mechanism(withheld),
         "detectability_threshold": {e: detection_threshold(v, len(seeds))
                                     for e, v in seen.items()},
         "detectable_cases": len(top1_detectable),
@@ -435,6 +480,17 @@ def summarise(records: list[dict]) -> dict:
             "top1": top1_rate(brute, "brute_force"),
             "top1_screened": top1_rate(brute, "screened"),
             **cost_ratios(brute)}}
+
+
+def top1_by_mechanism(withheld: list[dict]) -> dict:
+    """{effect: {truth mechanism: top-1 rate}} over the withheld cases; "candidate" where
+    the truth carried the candidate's own formula."""
+    by = {}
+    for r in withheld:
+        truth = (r.get("mechanism") or {}).get("name", "candidate")
+        by.setdefault(r["effect"], {}).setdefault(truth, []).append(
+            r["screened"]["verdict"] == r["effect"])
+    return {e: {m: float(np.mean(x)) for m, x in v.items()} for e, v in by.items()}
 
 
 def top1_rate(records: list[dict], label: str) -> float | None:

@@ -64,7 +64,7 @@ LONGEST_FIRST = ("test_notebooks.py", "test_fit_job.py", "test_diagnose.py",
                  "test_scale_out.py", "test_reliability.py", "test_cwru_motor.py",
                  "test_fit.py", "test_fit_thesis.py", "test_rig.py", "test_flexbody_cli.py",
                  "test_simulate.py", "test_fit_robust.py", "test_mode_damping.py",
-                 "test_effects.py", "test_diagnose_thesis.py")
+                 "test_effects.py", "test_diagnose_thesis.py", "test_truths.py")
 
 
 def pytest_collection_modifyitems(config, items):

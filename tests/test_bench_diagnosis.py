@@ -73,3 +73,37 @@ def test_the_family_holds_five_cases_of_every_effect_and_sixteen_nulls(bench):
     assert all(effects.count(e) == bench.FAMILY_PER_EFFECT for e in bench.NAMES)
     assert len({c["seed"] for c in cases}) == len(cases)
     assert bench.family_cases("test", mj.load_config("configs/atlas.toml"))[0] == cases[0]
+
+
+def test_the_familys_race_faults_come_from_the_truth_mechanisms(bench):
+    """A family's race defects and waviness are made by the rig's truth mechanisms at the
+    candidate's drawn magnitude, through a case file's JSON; their truth configs leave the
+    candidate out, and the other effects keep the candidate's formula."""
+    import json
+
+    import motorjax as mj
+    from motorjax.truths.races import OuterRaceSpall, WavinessSpectrum
+
+    cases = json.loads(json.dumps(bench.family_cases("test", mj.load_config("configs/atlas.toml"))))
+    truth_cfg = mj.load_config("configs/atlas_truth.toml")
+    fit_cfg = mj.load_config("configs/atlas_fit.toml")
+    by_effect = {}
+    for c in cases:
+        by_effect.setdefault(c["effect"], []).append(c)
+    spall = by_effect["outer_race_defect"][0]
+    m = bench.mechanism_of(spall)
+    assert isinstance(m, OuterRaceSpall) and m.depth_m == spall["params"]["depth_m"]
+    assert 0.5e-6 <= m.depth_m <= 2e-6 and 0.5e-3 <= m.length_m <= 2e-3
+    assert bench.rig_settings(spall).mechanisms == (m,)
+    truth, _ = bench.case_configs(spall, truth_cfg, fit_cfg)
+    assert "outer_race_defect" not in truth.effects
+    waves = bench.mechanism_of(by_effect["race_waviness"][0])
+    assert isinstance(waves, WavinessSpectrum) and len(waves.waves) == 23
+    misaligned = by_effect["misalignment"][0]
+    assert misaligned["mechanism"] is None and bench.rig_settings(misaligned).mechanisms == ()
+    truth, _ = bench.case_configs(misaligned, truth_cfg, fit_cfg)
+    assert "misalignment" in truth.effects
+    rates = bench.top1_by_mechanism([{**spall, "screened": {"verdict": "outer_race_defect"}},
+                                     {**misaligned, "screened": {"verdict": "none"}}])
+    assert rates == {"outer_race_defect": {"OuterRaceSpall": 1.0},
+                     "misalignment": {"candidate": 0.0}}
