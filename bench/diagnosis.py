@@ -365,7 +365,7 @@ def run_case(case: dict, out: Path, scratch: Path, truth_cfg, fit_cfg, brute_for
                      progress=progress)
         ranking = [r["effect"] for r in d["ranking"]]
         record[label] = {"verdict": d["verdict"], "rule": run_rule, "ranking": ranking,
-                         "rows": d["ranking"], "gap": d["gap"],
+                         "rows": d["ranking"], "gap": d["gap"], "stand_in": d["stand_in"],
                          "seconds": time.perf_counter() - t0, "frf_stages_key": key,
                          "resumed": resumed,     # seconds of a resumed run: not its cost
                          "seconds_by_step": d["seconds_by_step"]}
@@ -646,6 +646,8 @@ def case_table(records: list[dict]) -> str:
         fitted = ", ".join(f"{k.split('.')[-1]} {v:.3g}" for k, v in
                            ((row or {}).get("parameters") or {}).items())
         wrong = "" if s["verdict"] == (effect or "none") else " ✗"
+        if s.get("stand_in"):                    # motorjax.diagnose.job.stand_in
+            wrong += " (possibly a stand-in)"
         if "verdict_as_run" in s:                          # bench/rejudge.py of commit 37e43df
             wrong += f" (re-judged; as run: {s['verdict_as_run']})"
         dq = _number(row["delta_qbic"]) if after and row["delta_qbic"] is not None else ""

@@ -640,3 +640,35 @@ def test_the_base_point_is_the_minimum_of_the_diagnosis_features(monkeypatch):
     assert record["cost"] < record["cost_at_fit"] == pytest.approx(fit_cost, rel=1e-12)
     assert record["values"] == {n: pytest.approx(float(PARAMETERS[n].to_physical(u)),
                                                  rel=1e-12) for n, u in zip(names, moved.u)}
+
+
+def _step(verdict, gap, refit_gap=None):
+    """One forward-selection step as diagnose() keeps it: its verdict, its base gap and
+    the named effect's refit gap (noise ratios only)."""
+    as_gap = lambda ratios: {"stage_costs": {}, "n_fit": 100,  # noqa: E731
+                             "fit_noise_ratio": ratios[0], "heldout_noise_ratio": ratios[1]}
+    step = {"verdict": verdict, "gap": as_gap(gap), "refit_gaps": {}}
+    if refit_gap is not None:
+        step["refit_gaps"][verdict] = as_gap(refit_gap)
+    return step
+
+
+def test_a_named_effect_that_leaves_a_gap_above_the_noise_level_is_flagged_a_stand_in():
+    """Named, and the refit leaves the fit records at 3.1× (over the 2× noise test): a
+    possible stand-in, named in the report; at 1.4× and 1.3× it explains the gap. With
+    two steps, the remainder is the last step's; "unexplained" after a named first step
+    leaves that step's class gap."""
+    from motorjax.diagnose.job import stand_in
+
+    left = stand_in([_step("misalignment", (5.0, 4.0), (3.1, 1.5))])
+    assert left == {"effects": ["misalignment"], "fit_noise_ratio": 3.1,
+                    "heldout_noise_ratio": 1.5}
+    assert stand_in([_step("misalignment", (5.0, 4.0), (1.4, 1.3))]) is None
+    assert stand_in([_step("none", (1.2, 1.1))]) is None
+    assert stand_in([_step("unexplained", (5.0, 4.0))]) is None
+    two = [_step("joint_compliance", (9.0, 6.0), (3.0, 2.5)),
+           _step("unexplained", (3.0, 2.5))]
+    assert stand_in(two)["effects"] == ["joint_compliance"]
+    words = report.stand_in_words(left)
+    assert "Possibly a stand-in" in words and "3.10×" in words and "misalignment" in words
+    assert report.stand_in_words(None) == ""

@@ -42,6 +42,9 @@
    for Digital Computers, 1960). The verdict is the first step's, the largest cause;
    ``selected`` lists every effect added, in order, and the ranking starts with them.
 
+6. **Stand-in** (:func:`stand_in`): when the named effects leave a gap above the noise
+   level, they may stand in for a cause outside the library, and the result says so.
+
 The state is saved after the base fit, the base point, the screens, each profile and
 each refit (``OUT/.diagnose_state.json``, atomically; step k ≥ 2 in ``OUT/step_k``):
 ``resume=True`` continues from it. It keeps the seconds each of them took
@@ -126,7 +129,29 @@ def diagnose(cfg, data, *, candidates=None, rule: str = RULE, out_dir=None,
         progress(f"step {k}: {best['effect']} joins the model class; diagnosing what is left")
         chain.append(_step(cfg, data, names, rule, None if out is None else out / f"step_{k}",
                            resume, lambda m, k=k: progress(f"step {k}: {m}"), search=False))
-    return dict(combined(chain), seconds=time.perf_counter() - t0)
+    return dict(combined(chain), stand_in=stand_in(chain), seconds=time.perf_counter() - t0)
+
+
+def stand_in(chain: list[dict]) -> dict | None:
+    """The gap the named effects leave, when it is still above the noise level
+    (:func:`~motorjax.diagnose.attribute.at_noise_level`): {effects, fit_noise_ratio,
+    heldout_noise_ratio}; None when no effect was named or they explain the gap.
+
+    The named effects then explain part of the gap and not its cause, and may stand in
+    for one outside the library: the verdict keeps the name, and the report says so. An
+    effect of the library, withheld from the class, leaves no such remainder: in the 88
+    cases of the diagnosis benchmark's development and validation sets named right
+    (bench/RESULTS.md), its refit brought both gaps to the noise level every time."""
+    named = [c["verdict"] for c in chain if c["verdict"] in NAMES]
+    if not named:
+        return None
+    last = chain[-1]
+    gap = Gap.from_json(last["refit_gaps"][last["verdict"]] if last["verdict"] in NAMES
+                        else last["gap"])
+    if at_noise_level(gap):
+        return None
+    return {"effects": named, "fit_noise_ratio": gap.fit_noise_ratio,
+            "heldout_noise_ratio": gap.heldout_noise_ratio}
 
 
 def with_selected(cfg, effect: str, values: dict):

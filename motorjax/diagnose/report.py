@@ -48,7 +48,21 @@ def summary(d: dict) -> str:
     params = ", ".join(f"{k} = {x:.4g}" for k, x in best["parameters"].items())
     return (f"{level} The gap lies mostly at: {where}. It is caused by **{v}** ({params}): "
             f"adding it lowers the fit records to {best['gap_after']:.2f}× the noise level "
-            f"(ΔQBIC {best['delta_qbic']:.1f}){heldout_words(best)}{compensation_words(best)}")
+            f"(ΔQBIC {best['delta_qbic']:.1f}){heldout_words(best)}{compensation_words(best)}"
+            f"{stand_in_words(d.get('stand_in'))}")
+
+
+def stand_in_words(remainder: dict | None) -> str:
+    """The warning when the named effects leave a gap above the noise level
+    (:func:`motorjax.diagnose.job.stand_in`), or ""."""
+    if remainder is None:
+        return ""
+    names = ", ".join(remainder["effects"])
+    return (f" **Possibly a stand-in:** with {names} the fit records stay at "
+            f"{optional(remainder['fit_noise_ratio'], '.2f')}× and the held-out ones at "
+            f"{optional(remainder['heldout_noise_ratio'], '.2f')}× the noise level (above "
+            f"{NOISE_RATIO_LIMIT:g}×). What remains is unexplained, and {names} may stand in "
+            "for a cause outside the library; read the localisation for where it lies.")
 
 
 def compensation_words(row: dict) -> str:
