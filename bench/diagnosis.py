@@ -55,7 +55,10 @@ lamination shear, the suspension, the screws), and the truth mechanism that make
 effect where one exists (:func:`draw_mechanism`, motorjax.truths: a spall of finite
 length for a race defect, a waviness spectrum for the one-order waviness); the others
 carry the candidate's own formula, and the summary's accuracy is split by mechanism
-(``top1_by_truth_mechanism``). The rules are frozen before the family is drawn: the
+(``top1_by_truth_mechanism``). After the nulls come two cases of each cause outside the
+library (:data:`OUT_OF_LIBRARY`: an oversized ball, a weakened magnet; motorjax.truths),
+whose right verdict is "unexplained" or a name flagged as a possible stand-in
+(:func:`right_verdict`). The rules are frozen before the family is drawn: the
 run refuses to start unless HEAD carries a tag and motorjax/, configs/ and this script
 are committed, and it writes the commit and its tag into every case file; a family
 folder written at another commit is refused, not resumed.
@@ -93,6 +96,7 @@ from motorjax.fit.job import STAGES
 from motorjax.io import read_set, write_set
 from motorjax.rig import RigSettings, measure
 from motorjax.truths import races as truth_races
+from motorjax.truths.rotor import with_weak_magnet
 from fit_recovery import draw_nuisance, with_nuisance, with_stable_step
 
 # the magnitudes (barely detectable, typical, large) of each effect, with their sources
@@ -170,6 +174,11 @@ def cases(quick: bool, validation: int = 0) -> list[dict]:
 FAMILY_PER_EFFECT = 5        # withheld cases of each effect in a family: 50 of the 10 effects
 FAMILY_NULLS = 16            # null cases of a family, after the withheld ones: at 0 of 16
                              # false positives, the rate's 95 % interval is [0, 0.21]
+# causes outside the library, two cases each after the nulls (motorjax.truths), and their
+# magnitudes' ranges (log-uniform): an oversized ball's excess diameter [m], as the
+# defects' depths; a weakened magnet's lost share
+OUT_OF_LIBRARY = {"ball_size_variation": ("oversize_m", 0.5e-6, 2e-6),
+                  "weak_magnet": ("weakness", 0.05, 0.3)}
 INTERVAL_LEVEL = 0.95        # the false-positive rate's interval and the QQ plot's band
 FROZEN_PATHS = ("motorjax", "configs", "bench/diagnosis.py", "bench/fit_recovery.py")
 
@@ -184,9 +193,10 @@ def family_cases(name: str, base_cfg) -> list[dict]:
     its noise seed and its nuisance quantities; ``base_cfg``: the model's config, whose
     values the nuisance laws scatter about."""
     seed = family_seed(name)
-    effects = [e for e in NAMES for _ in range(FAMILY_PER_EFFECT)] + [None] * FAMILY_NULLS
+    effects = [(e, None) for e in NAMES for _ in range(FAMILY_PER_EFFECT)] + \
+        [(None, None)] * FAMILY_NULLS + [(None, c) for c in OUT_OF_LIBRARY for _ in range(2)]
     out = []
-    for k, effect in enumerate(effects):
+    for k, (effect, cause) in enumerate(effects):
         rng = np.random.default_rng([seed, k])
         params = None
         if effect is not None:
@@ -194,13 +204,17 @@ def family_cases(name: str, base_cfg) -> list[dict]:
             u = rng.uniform()
             params = {f: v if hi[f] == v else float(v * (hi[f] / v) ** u)
                       for f, v in lo.items()}
-        case = {"id": f"{name}-{k:02d}-{effect or 'null'}", "effect": effect,
+        if cause is not None:
+            field, lo, hi = OUT_OF_LIBRARY[cause]
+            params = {field: float(lo * (hi / lo) ** rng.uniform())}
+        label = effect or (f"ool-{cause}" if cause else "null")
+        case = {"id": f"{name}-{k:02d}-{label}", "effect": effect, "cause": cause,
                 "level": None, "params": params,
                 "seed": int(rng.integers(1000, 2**31 - 1)),   # the rig's noise
                 "nuisance": draw_nuisance(rng, int(rng.integers(1000, 2**31 - 1)),
                                           base_cfg),           # its damping seed drawn
                 "family": name}
-        case["mechanism"] = draw_mechanism(rng, effect, params)
+        case["mechanism"] = draw_mechanism(rng, effect or cause, params)
         out.append(case)
     return out
 
@@ -218,6 +232,9 @@ def draw_mechanism(rng, effect: str | None, params: dict | None) -> dict | None:
             fields["angle_rad"] = float(rng.uniform(0.0, 2 * np.pi))
         name = "OuterRaceSpall" if effect == "outer_race_defect" else "InnerRaceSpall"
         return {"name": name, "fields": fields}
+    if effect == "ball_size_variation":              # a cause outside the library
+        return {"name": "BallSizeVariation", "fields": {
+            "oversize_m": params["oversize_m"], "ball": int(rng.integers(0, 8))}}
     if effect == "race_waviness":
         w = truth_races.drawn_waviness(rng, params["amplitude_m"])
         return {"name": "WavinessSpectrum", "fields": {
@@ -276,6 +293,8 @@ def case_configs(case: dict, truth_cfg, fit_cfg):
     truth, model = truth_cfg, fit_cfg
     if case.get("nuisance"):                       # a family's case (module docstring)
         truth = with_stable_step(with_nuisance(truth_cfg, case["nuisance"]))
+    if case.get("cause") == "weak_magnet":         # outside the library (motorjax.truths)
+        truth = with_weak_magnet(truth, case["params"]["weakness"])
     if case["effect"] is not None:
         params = case.get("params") or MAGNITUDES[case["effect"]][LEVELS.index(case["level"])]
         if case.get("mechanism") is None:     # else the rig's mechanism makes it (rig_settings)
@@ -425,7 +444,8 @@ def summarise(records: list[dict]) -> dict:
     """Top-1/top-2 accuracy, null false-positive rate, median held-out shrink, per
     effect and level, and against the brute force (module docstring)."""
     withheld = [r for r in records if r["effect"] is not None and "screened" in r]
-    nulls = [r for r in records if r["effect"] is None and "screened" in r]
+    nulls = null_cases(records)
+    outside = [r for r in records if r.get("cause") and "screened" in r]
     seeds = sorted({r["seed"] for r in withheld})
     top2 = [r["effect"] in r["screened"]["ranking"][:2] for r in withheld]
     shrink = [row["heldout_shrink"] for r in withheld for row in r["screened"]["rows"]
@@ -462,6 +482,14 @@ def summarise(records: list[dict]) -> dict:
         "by_effect_and_level": {e: {lv: float(np.mean(x)) for lv, x in v.items()}
                                 for e, v in by.items()},
         "top1_by_truth_mechanism": top1_by_mechanism(withheld),
+        # the right verdict: "unexplained", or a name flagged as a possible stand-in
+        "out_of_library": [{"id": r["id"], "cause": r["cause"], "params": r["params"],
+                            "verdict": r["screened"]["verdict"],
+                            "stand_in": r["screened"].get("stand_in") is not None}
+                           for r in outside],
+        "out_of_library_named_without_warning": sum(
+            r["screened"]["verdict"] in NAMES and not r["screened"].get("stand_in")
+            for r in outside),
         "detectability_threshold": {e: detection_threshold(v, len(seeds))
                                     for e, v in seen.items()},
         "detectable_cases": len(top1_detectable),
@@ -480,6 +508,12 @@ def summarise(records: list[dict]) -> dict:
             "top1": top1_rate(brute, "brute_force"),
             "top1_screened": top1_rate(brute, "screened"),
             **cost_ratios(brute)}}
+
+
+def null_cases(records: list[dict]) -> list[dict]:
+    """The run null cases: nothing withheld and no cause outside the library."""
+    return [r for r in records if r["effect"] is None and not r.get("cause")
+            and "screened" in r]
 
 
 def top1_by_mechanism(withheld: list[dict]) -> dict:
@@ -645,7 +679,7 @@ def case_table(records: list[dict]) -> str:
                 row["heldout_shrink"] is not None else f"{s['gap']['heldout_noise_ratio']:.2f}")
         fitted = ", ".join(f"{k.split('.')[-1]} {v:.3g}" for k, v in
                            ((row or {}).get("parameters") or {}).items())
-        wrong = "" if s["verdict"] == (effect or "none") else " ✗"
+        wrong = "" if right_verdict(r) else " ✗"
         if s.get("stand_in"):                    # motorjax.diagnose.job.stand_in
             wrong += " (possibly a stand-in)"
         if "verdict_as_run" in s:                          # bench/rejudge.py of commit 37e43df
@@ -657,15 +691,26 @@ def case_table(records: list[dict]) -> str:
     return "\n".join([head, *rows]) + "\n"
 
 
+def right_verdict(record: dict) -> bool:
+    """Whether a run case's verdict is right: the withheld effect's name; "none" for a
+    null case; for a cause outside the library "unexplained", or a name flagged as a
+    possible stand-in."""
+    s = record["screened"]
+    if record.get("cause"):
+        return s["verdict"] == "unexplained" or (s["verdict"] in NAMES and bool(s.get("stand_in")))
+    return s["verdict"] == (record["effect"] or "none")
+
+
 def confusion_png(records: list[dict]) -> bytes:
     from motorjax.plots import png_bytes, subplots
 
     labels = [*NAMES, "none", "unexplained"]
-    truth = [*NAMES, "none"]
+    truth = [*NAMES, "none", "outside the library"]
     m = np.zeros((len(truth), len(labels)))
     for r in records:
         if "screened" in r:
-            m[truth.index(r["effect"] or "none"), labels.index(r["screened"]["verdict"])] += 1
+            row = r["effect"] or ("outside the library" if r.get("cause") else "none")
+            m[truth.index(row), labels.index(r["screened"]["verdict"])] += 1
     fig, ax = subplots(figsize=(9, 6))
     ax.imshow(m, cmap="Blues")
     for i in range(m.shape[0]):
@@ -764,7 +809,7 @@ def main():
     summary = summarise(records)
     atomic_write_bytes(out / "summary.json", json.dumps(summary, indent=1).encode())
     atomic_write_bytes(out / "confusion.png", confusion_png(records))
-    nulls = [r for r in records if r["effect"] is None and "screened" in r]
+    nulls = null_cases(records)
     if nulls:
         atomic_write_bytes(out / "null_pvalues_qq.png", pvalue_qq_png(
             null_screen_pvalues(nulls), f"{out.name}: screen p-values of {len(nulls)} null "

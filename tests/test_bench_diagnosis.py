@@ -62,14 +62,17 @@ def test_the_qq_band_is_the_order_statistics_beta_law(bench):
     assert np.all(lo < expected) and np.all(expected < hi)
 
 
-def test_the_family_holds_five_cases_of_every_effect_and_sixteen_nulls(bench):
-    """The family's design (issue 44): at least 48 withheld cases and 16 nulls, each
-    with its own noise seed, drawn from the family's name."""
+def test_the_family_holds_five_cases_of_every_effect_sixteen_nulls_and_four_outside(bench):
+    """The family's design (issue 44): at least 48 withheld cases, 16 nulls and 4 causes
+    outside the library, each with its own noise seed, drawn from the family's name."""
     import motorjax as mj
 
     cases = bench.family_cases("test", mj.load_config("configs/atlas.toml"))
     effects = [c["effect"] for c in cases]
-    assert effects.count(None) == 16 and len(effects) - 16 >= 48
+    causes = [c["cause"] for c in cases if c["cause"]]
+    assert len([c for c in cases if c["effect"] is None and not c["cause"]]) == 16
+    assert len(effects) - effects.count(None) >= 48
+    assert sorted(causes) == ["ball_size_variation"] * 2 + ["weak_magnet"] * 2
     assert all(effects.count(e) == bench.FAMILY_PER_EFFECT for e in bench.NAMES)
     assert len({c["seed"] for c in cases}) == len(cases)
     assert bench.family_cases("test", mj.load_config("configs/atlas.toml"))[0] == cases[0]
@@ -107,3 +110,31 @@ def test_the_familys_race_faults_come_from_the_truth_mechanisms(bench):
                                      {**misaligned, "screened": {"verdict": "none"}}])
     assert rates == {"outer_race_defect": {"OuterRaceSpall": 1.0},
                      "misalignment": {"candidate": 0.0}}
+
+
+def test_the_causes_outside_the_library_reach_the_truth_and_are_judged_by_their_own_rule(bench):
+    """The weakened magnet adds its EM orders to the truth's config, the oversized ball
+    is the rig's mechanism; "unexplained" or a flagged stand-in is right for them, a
+    bare name wrong, and they are not counted as nulls."""
+    import json
+
+    import motorjax as mj
+    from motorjax.truths.races import BallSizeVariation
+
+    cases = json.loads(json.dumps(bench.family_cases("test", mj.load_config("configs/atlas.toml"))))
+    magnet = next(c for c in cases if c["cause"] == "weak_magnet")
+    ball = next(c for c in cases if c["cause"] == "ball_size_variation")
+    truth, model = bench.case_configs(magnet, mj.load_config("configs/atlas_truth.toml"),
+                                      mj.load_config("configs/atlas_fit.toml"))
+    assert {"weak_magnet_5x", "weak_magnet_7x"} <= {o.name for o in truth.excitation.orders}
+    assert not any(o.name.startswith("weak_magnet") for o in model.excitation.orders)
+    assert 0.05 <= magnet["params"]["weakness"] <= 0.3
+    assert isinstance(bench.mechanism_of(ball), BallSizeVariation)
+    judged = lambda verdict, flagged: bench.right_verdict(  # noqa: E731
+        {**ball, "screened": {"verdict": verdict, "stand_in": {"effects": [verdict]}
+                              if flagged else None}})
+    assert judged("unexplained", False) and judged("ball_defect", True)
+    assert not judged("ball_defect", False) and not judged("none", False)
+    null = next(c for c in cases if c["effect"] is None and not c["cause"])
+    run = [{**c, "screened": {"verdict": "none"}} for c in (null, ball)]
+    assert bench.null_cases(run) == [run[0]]

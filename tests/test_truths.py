@@ -8,8 +8,10 @@ import motorjax as mj
 import motorjax.signal
 from motorjax.errors import InputError
 from motorjax.signal import to_db
-from motorjax.truths.races import (InnerRaceSpall, OuterRaceSpall, WavinessSpectrum,
-                                   ball_drop, contact_quadrature, drawn_waviness)
+from motorjax.truths.races import (BallSizeVariation, InnerRaceSpall, OuterRaceSpall,
+                                   WavinessSpectrum, ball_drop, contact_quadrature,
+                                   drawn_waviness)
+from motorjax.truths.rotor import WEAK_MAGNET_ORDERS, with_weak_magnet
 
 R_B = 3e-3                       # the 6202's ball radius in the Atlas config [m]
 THETA = jnp.linspace(-np.pi, np.pi, 20001)
@@ -109,6 +111,31 @@ def test_the_drawn_waviness_has_the_candidates_mean_square_over_many_orders(moto
     assert drawn_waviness(np.random.default_rng(5), 3e-7) == w
 
 
+def test_an_oversized_ball_presses_harder_wherever_the_cage_takes_it(motor):
+    """Ball 3 of the KT bearing 1 µm oversized: +1 µm on that ball at any cage and shaft
+    angle, nothing on the others or on the KTA bearing."""
+    m = BallSizeVariation(oversize_m=1e-6, ball=3).apply(motor)
+    for cage, shaft in ((0.0, 0.0), (1.1, 2.9)):
+        theta = kt(m).ball_angles(cage)
+        np.testing.assert_array_equal(np.asarray(kt(m).races(theta, shaft, cage)),
+                                      1e-6 * (np.arange(8) == 3))
+        assert not np.any(np.asarray(kta(m).races(theta, shaft, cage)))
+
+
+def test_a_weak_magnet_adds_rotor_bound_radial_waves_at_its_orders(cfg):
+    """A magnet weakened by 20 %: radial forward waves of k lobes at 1X, 3X, 5X and 7X,
+    each its share × 0.2 × the 8X order's amplitude; the other orders untouched."""
+    weak = with_weak_magnet(cfg, 0.2)
+    added = {o.name: o for o in weak.excitation.orders[len(cfg.excitation.orders):]}
+    a8 = next(o.amplitude_n for o in cfg.excitation.orders if o.name == "radial_8x")
+    assert weak.excitation.orders[:len(cfg.excitation.orders)] == cfg.excitation.orders
+    for k, share in WEAK_MAGNET_ORDERS.items():
+        o = added[f"weak_magnet_{k}x"]
+        assert (o.direction, o.shaft_order, o.phases, o.wave_order) == ("radial", k, "wave", k)
+        assert o.amplitude_n == pytest.approx(share * 0.2 * a8, rel=1e-12)
+    mj.motor_from_config(weak)                          # the motor builds with them
+
+
 def test_bad_mechanism_fields_are_named(motor):
     with pytest.raises(InputError, match="OuterRaceSpall.depth_m"):
         OuterRaceSpall(depth_m=-1e-6, length_m=1e-3)
@@ -116,6 +143,10 @@ def test_bad_mechanism_fields_are_named(motor):
         OuterRaceSpall(depth_m=1e-6, length_m=1e-3, bearing="KX").apply(motor)
     with pytest.raises(InputError, match="one entry per order"):
         WavinessSpectrum((1e-7,), (8, 16), (0.0,))
+    with pytest.raises(InputError, match="BallSizeVariation.ball = 8"):
+        BallSizeVariation(oversize_m=1e-6, ball=8).apply(motor)
+    with pytest.raises(InputError, match="weakness 1.5"):
+        with_weak_magnet(mj.load_config(mj.default_config_path()), 1.5)
 
 
 @pytest.mark.slow

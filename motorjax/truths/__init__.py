@@ -13,6 +13,11 @@ the motor with the fault built in.
 | ``inner_race_defect`` (the same bump on the turning ring) | :class:`~motorjax.truths.races.InnerRaceSpall`: that spall on the inner race |
 | ``race_waviness`` (one order) | :class:`~motorjax.truths.races.WavinessSpectrum`: many orders with random phases |
 
+Causes outside the library, whose right verdict is "unexplained" or a name flagged as a
+possible stand-in: :class:`~motorjax.truths.races.BallSizeVariation` (an oversized ball:
+lines at the cage frequency) and :func:`~motorjax.truths.rotor.with_weak_magnet` (a
+weakened magnet: rotor-bound radial force waves at 1X, 3X, 5X and 7X).
+
 The truth cannot differ from its candidate for ``contact_angle``: the candidate shifts
 the bearing law's own contact angle and clearance (the contact circles of thesis
 Fig. 4.2), which is what a different fit or wear changes, not a reduced stand-in for it.

@@ -23,6 +23,14 @@ what the diagnosis is judged on.
 orders n with their own phases (θ − ψ on the inner race, ψ the shaft angle), against the
 candidate's single order (:mod:`motorjax.effects.race_waviness`).
 
+**An oversized ball** (:class:`BallSizeVariation`, a cause outside the library): ball j's
+diameter exceeds the others' by Δ, which adds Δ to its interference wherever it is
+(both contacts together: the races' radial gap takes the whole diameter). The ball
+carries more load each time the cage brings it through the load zone, a line at the
+cage frequency and its harmonics, for which the library has no candidate (the balls of one
+grade-G10 lot differ in diameter by about 0.5 µm, ISO 3290-1; a ball from another lot,
+or wear, gives more).
+
 Each mechanism gives both bearings the same profile structure (zero where it does not
 act), so that they stay one vmapped batch.
 """
@@ -224,3 +232,36 @@ def drawn_waviness(rng: np.random.Generator, amplitude_m: float, max_order: int 
     phases = rng.uniform(0.0, 2 * np.pi, n.size)
     return WavinessSpectrum(tuple(float(x) for x in a), tuple(int(k) for k in n),
                             tuple(float(p) for p in phases), race, bearing)
+
+
+class BallOffsets(eqx.Module):
+    """A constant departure [m] per ball, ``offsets`` (n_balls,), in the cage's order."""
+
+    offsets: jax.Array
+
+    def __call__(self, theta, shaft_angle, cage_angle):
+        return self.offsets + 0.0 * theta
+
+
+class BallSizeVariation(eqx.Module):
+    """Ball ``ball`` of ``bearing`` oversized by ``oversize_m`` [m] in diameter (module
+    docstring)."""
+
+    oversize_m: float
+    ball: int = eqx.field(static=True, default=0)
+    bearing: str = eqx.field(static=True, default="KT")
+
+    def __check_init__(self):
+        if not (isinstance(self.oversize_m, (int, float)) and math.isfinite(self.oversize_m)):
+            raise InputError(f"BallSizeVariation.oversize_m = {self.oversize_m!r}: expected "
+                             "a finite length [m]")
+
+    def apply(self, model):
+        def profile_of(b, acting):
+            if not 0 <= self.ball < b.n_balls:
+                raise InputError(f"BallSizeVariation.ball = {self.ball}: expected 0 … "
+                                 f"{b.n_balls - 1} (the bearing's {b.n_balls} balls)")
+            offsets = np.zeros(b.n_balls)
+            offsets[self.ball] = self.oversize_m if acting else 0.0
+            return BallOffsets(_f64(offsets))
+        return with_truth_races(model, self.bearing, profile_of, "BallSizeVariation")
