@@ -193,6 +193,14 @@ def test_the_housing_takes_the_assembly_modes_damping_by_mac_across_the_seats_sh
     assert sorted(z[[int(i) for i in pairing(housing, carried)[0]]]) == [0.02, 0.03]
 
 
+def test_a_structure_without_measured_modes_pairs_nothing_and_keeps_its_damping(stator):
+    """No measured mode (a drawn truth of bench/fit_recovery.py whose assembly modes did
+    not carry over to the housing): an empty pairing table, the body's ζ unchanged."""
+    md = ModeDamping((), shape_dofs=(("accelerometer", "y"),), rtol=None)
+    assert pairing_table(stator, md) == []
+    assert with_measured_damping(stator, md) is stator
+
+
 def test_frf_gradients_are_finite_with_damping_per_mode(truth, stator):
     """The pairing is a choice (stop_gradient), so the FRF stays differentiable in the
     moduli and the fitted ζ of the unpaired modes."""

@@ -202,7 +202,11 @@ def with_measured_damping(body, damping: ModeDamping | None):
 
 def pairing_table(body, damping: ModeDamping) -> list[dict]:
     """The pairs at concrete values, for fit.json and report.md: per measured mode its
-    f and ζ, the paired model mode's name and f (None if unpaired), Δf and the MAC."""
+    f and ζ, the paired model mode's name and f (None if unpaired), Δf and the MAC; none
+    for a structure without measured modes (the housing, when no assembly mode carries
+    over to it)."""
+    if not damping.modes:
+        return []
     index, paired, mac = pairing(body, damping)
     f = np.asarray(body.omega) / (2 * np.pi)
     rows = []
