@@ -80,6 +80,7 @@ NUISANCE = {   # drawn per case (draw_nuisance); the laws and their sources are 
     "housing.suspension_hz": "nominal x U(0.8, 1.2)",
     "flexbody.screw_modulus_pa": "U(150, 230) GPa, its declared range, on TRUTH_REDUCTION",
 }
+NUISANCE_FLEXBODY = tuple(n.removeprefix("flexbody.") for n in NUISANCE if n.startswith("flexbody."))
 LOSS = "lamination_damping.loss_factor"
 # the truths' seed stream, [*TRUTH_STREAM, k] for case k: one that no earlier version of
 # this benchmark drew from ([2026, k]), so that the job was not developed on its truths
@@ -308,7 +309,7 @@ def run_case(k: int, out: Path, scratch: Path, cfg_fit, base_cfg, truth_cfg, log
               "truth_step_hz": cfg.simulation.step_hz,
               "nuisance": {"excitation": {"phase_seed": cfg.excitation.phase_seed,
                                           "amplitude_scatter": cfg.excitation.amplitude_scatter},
-                           "damping_scatter": cfg.flexbody.damping_scatter,
+                           "flexbody": {f: getattr(cfg.flexbody, f) for f in NUISANCE_FLEXBODY},
                            "suspension_hz": cfg.housing.suspension_hz}, **runs}
     atomic_write_bytes(path, json.dumps(record, indent=1).encode())
     return record
