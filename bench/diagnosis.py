@@ -228,19 +228,24 @@ def draw_mechanism(rng, effect: str | None, params: dict | None) -> dict | None:
     uniform; the waviness' phases by :func:`motorjax.truths.races.drawn_waviness`."""
     if effect in ("outer_race_defect", "inner_race_defect"):
         fields = {"depth_m": params["depth_m"], "length_m": float(rng.uniform(0.5e-3, 2e-3))}
-        if effect == "inner_race_defect":
-            fields["angle_rad"] = float(rng.uniform(0.0, 2 * np.pi))
-        name = "OuterRaceSpall" if effect == "outer_race_defect" else "InnerRaceSpall"
-        return {"name": name, "fields": fields}
+        if effect == "outer_race_defect":
+            return mechanism_record(truth_races.OuterRaceSpall(**fields))
+        return mechanism_record(truth_races.InnerRaceSpall(
+            **fields, angle_rad=float(rng.uniform(0.0, 2 * np.pi))))
     if effect == "ball_size_variation":              # a cause outside the library
-        return {"name": "BallSizeVariation", "fields": {
-            "oversize_m": params["oversize_m"], "ball": int(rng.integers(0, 8))}}
+        return mechanism_record(truth_races.BallSizeVariation(
+            oversize_m=params["oversize_m"], ball=int(rng.integers(0, 8))))
     if effect == "race_waviness":
-        w = truth_races.drawn_waviness(rng, params["amplitude_m"])
-        return {"name": "WavinessSpectrum", "fields": {
-            "amplitudes_m": list(w.amplitudes_m), "waves": list(w.waves),
-            "phases_rad": list(w.phases_rad), "race": w.race, "bearing": w.bearing}}
+        return mechanism_record(truth_races.drawn_waviness(rng, params["amplitude_m"]))
     return None
+
+
+def mechanism_record(mechanism) -> dict:
+    """{"name", "fields"} of a truth mechanism, every field of its class (tuples as
+    lists): what a case file keeps and :func:`mechanism_of` rebuilds it from."""
+    return {"name": type(mechanism).__name__,
+            "fields": {f.name: list(v) if isinstance(v := getattr(mechanism, f.name), tuple)
+                       else v for f in dataclasses.fields(mechanism)}}
 
 
 def mechanism_of(case: dict):

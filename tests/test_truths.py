@@ -145,6 +145,9 @@ def test_bad_mechanism_fields_are_named(motor):
         WavinessSpectrum((1e-7,), (8, 16), (0.0,))
     with pytest.raises(InputError, match="BallSizeVariation.ball = 8"):
         BallSizeVariation(oversize_m=1e-6, ball=8).apply(motor)
+    with pytest.raises(InputError, match=r"BallSizeVariation.oversize_m = nan: expected a "
+                                         r"finite length \[m\]"):
+        BallSizeVariation(oversize_m=float("nan"))
     with pytest.raises(InputError, match="weakness 1.5"):
         with_weak_magnet(mj.load_config(mj.default_config_path()), 1.5)
 

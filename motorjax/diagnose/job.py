@@ -121,8 +121,7 @@ def diagnose(cfg, data, *, candidates=None, rule: str = RULE, out_dir=None,
         last = chain[-1]
         best = next((r for r in last["ranking"] if r["effect"] == last["verdict"]), None)
         names = [n for n in names if best is None or n != best["effect"]]
-        if best is None or not names or at_noise_level(Gap.from_json(last["refit_gaps"][
-                best["effect"]])):
+        if best is None or not names or at_noise_level(remaining_gap(last)):
             break
         cfg = with_selected(cfg, best["effect"], last["refit_values"][best["effect"]])
         k = len(chain) + 1
@@ -145,13 +144,18 @@ def stand_in(chain: list[dict]) -> dict | None:
     named = [c["verdict"] for c in chain if c["verdict"] in NAMES]
     if not named:
         return None
-    last = chain[-1]
-    gap = Gap.from_json(last["refit_gaps"][last["verdict"]] if last["verdict"] in NAMES
-                        else last["gap"])
+    gap = remaining_gap(chain[-1])
     if at_noise_level(gap):
         return None
     return {"effects": named, "fit_noise_ratio": gap.fit_noise_ratio,
             "heldout_noise_ratio": gap.heldout_noise_ratio}
+
+
+def remaining_gap(step: dict) -> Gap:
+    """The gap a step of the forward selection leaves: its named effect's refit's, or
+    the step's own where it names none."""
+    named = step["verdict"] in NAMES
+    return Gap.from_json(step["refit_gaps"][step["verdict"]] if named else step["gap"])
 
 
 def with_selected(cfg, effect: str, values: dict):

@@ -148,6 +148,16 @@ def _f64(x) -> jax.Array:
     return jnp.asarray(x, dtype=jnp.float64)
 
 
+def check_length(module, name: str, non_negative: bool = False):
+    """An InputError naming ``module``'s field ``name`` unless it is a finite length
+    [m] (and ≥ 0 if ``non_negative``)."""
+    value = getattr(module, name)
+    if not (isinstance(value, (int, float)) and math.isfinite(value)
+            and (value >= 0 or not non_negative)):
+        raise InputError(f"{type(module).__name__}.{name} = {value!r}: expected a finite "
+                         f"length{' ≥ 0' if non_negative else ''} [m]")
+
+
 class _Spall(eqx.Module):
     """A spall of ``depth_m`` and arc length ``length_m`` at ``angle_rad`` on one race
     of ``bearing`` (module docstring); ``contact_half_width_m``: the Hertz contact's
@@ -164,10 +174,7 @@ class _Spall(eqx.Module):
 
     def __check_init__(self):
         for name in ("depth_m", "length_m", "contact_half_width_m"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise InputError(f"{type(self).__name__}.{name} = {value!r}: expected a "
-                                 "finite length ≥ 0 [m]")
+            check_length(self, name, non_negative=True)
 
     def apply(self, model):
         def profile_of(b, acting):
@@ -252,9 +259,7 @@ class BallSizeVariation(eqx.Module):
     bearing: str = eqx.field(static=True, default="KT")
 
     def __check_init__(self):
-        if not (isinstance(self.oversize_m, (int, float)) and math.isfinite(self.oversize_m)):
-            raise InputError(f"BallSizeVariation.oversize_m = {self.oversize_m!r}: expected "
-                             "a finite length [m]")
+        check_length(self, "oversize_m")
 
     def apply(self, model):
         def profile_of(b, acting):
