@@ -363,14 +363,21 @@ def linearize(model: MotorModel, rpm, *, y0=None) -> Linearisation:
     """
     if y0 is None:
         y0 = static_equilibrium(model)
-    args = speed_args(rpm)
-    a = jax.jacfwd(lambda y: model.vector_field(0.0, y, args))(y0)
+    a = _state_jacobian(model, y0, rpm)
     lam = jnp.linalg.eigvals(a)
     lam = lam[jnp.imag(lam) > 0]
     order = jnp.argsort(jnp.imag(lam))
     lam = lam[order]
     return Linearisation(jnp.asarray(rpm, dtype=jnp.float64), y0, a,
                          jnp.imag(lam) / (2 * jnp.pi), -jnp.real(lam) / jnp.abs(lam))
+
+
+@eqx.filter_jit
+def _state_jacobian(model: MotorModel, y0, rpm):
+    """∂f/∂y of the vector field at t = 0, compiled once per model structure: run op by
+    op, ``jax.jacfwd`` over a 150-mode motor's 320 states took 12× as long."""
+    args = speed_args(rpm)
+    return jax.jacfwd(lambda y: model.vector_field(0.0, y, args))(y0)
 
 
 def natural_frequencies_vs_speed(model: MotorModel, rpms) -> tuple[np.ndarray, np.ndarray]:
