@@ -98,9 +98,11 @@ def read_state(path: Path, kind: str, version: int) -> dict:
 
 def elapsed_logger() -> Callable[[str], None]:
     """``log(msg)`` printing ``[  12.3 s] msg`` with the time since this call, flushed:
-    the progress line of every long job."""
+    the progress line of every long job. One write per line, so that parts running side
+    by side in threads (:mod:`motorjax.threads`) do not interleave their lines."""
     t0 = time.perf_counter()
-    return lambda msg: print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", flush=True)
+    return lambda msg: print(f"[{time.perf_counter() - t0:6.1f} s] {msg}\n", end="",
+                             flush=True)
 
 
 def fresh_output_folder(path, outputs) -> Path:

@@ -29,6 +29,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from motorjax.json_record import JSONRecord
+from motorjax.threads import side_by_side
 
 
 MINUIT_EDM = 2e-4     # χ² units: Minuit's EDM at MIGRAD's default tolerance (docstring)
@@ -76,12 +77,18 @@ def estimated_distance(a: np.ndarray, g: np.ndarray) -> float:
     return float(g @ np.linalg.lstsq(a, g, rcond=None)[0])
 
 
-def compiled(residual) -> tuple:
+def compiled(residual, at=None) -> tuple:
     """(jit(r), jit(∂r/∂u)): build them once for a problem fitted from several starts
     and pass them to :func:`levenberg_marquardt` each time; every new ``jax.jacfwd``
     wrapper is traced and compiled again (6 s per start for the main job's components
-    stage, 15 s for its running stage's Jacobian)."""
-    return jax.jit(residual), jax.jit(jax.jacfwd(residual))
+    stage, 15 s for its running stage's Jacobian). ``at``: a u of the problem's shape,
+    at which both are compiled now, side by side (:mod:`motorjax.threads`), so that
+    starts run in threads do not each compile them."""
+    functions = jax.jit(residual), jax.jit(jax.jacfwd(residual))
+    if at is None:
+        return functions
+    u = jnp.asarray(at)
+    return tuple(side_by_side(lambda f: f.lower(u).compile(), functions))
 
 
 def levenberg_marquardt(residual, u0, *, max_iterations: int = 25, tol: float = 1e-6,

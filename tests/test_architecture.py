@@ -18,7 +18,7 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parents[1] / "motorjax"
 
 LAYERS = (
-    ("errors", "schema", "cli", "json_record", "least_squares"),
+    ("errors", "schema", "cli", "json_record", "least_squares", "threads"),
     ("config", "part_config"),
     ("bearing", "flexbody", "rotor", "excitation", "em_orders", "signal", "envelope", "io",
      "plots", "coupling", "effects", "parameters"),

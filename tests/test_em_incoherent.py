@@ -3,12 +3,15 @@
 from pathlib import Path
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from motorjax.effects import with_effect
 from motorjax.fit.em_incoherent import (EMLines, draw_statistics_db, level_spread_db,
-                                        order_frequencies_hz, simulate_spectrum)
+                                        model_key, order_frequencies_hz,
+                                        simulate_spectrum)
 from motorjax.fit.features import line_power
 from motorjax.fit.job import RUNNING_RPM, RunningTarget, spectrum_record
 from motorjax.fit.model import FitModel
@@ -114,3 +117,22 @@ def test_the_other_lines_shift_from_the_own_draw_to_the_draws_mean(atlas_running
     assert sigma["order 9X"] == pytest.approx(level.std(ddof=1) * np.sqrt(1 + 1 / c.size),
                                               abs=0.01)
     assert shift["order 1X"] == 0.0 and sigma["order 1X"] == 0.0
+
+
+def test_a_candidate_at_its_null_keeps_the_model_class_s_em_lines(atlas_fit_model):
+    """A diagnosis' candidate switched on at its null leaves the motor as it is, bit for
+    bit, so its model keeps the class's EM-lines key (and the lines are not simulated
+    again); off its null, or given in the values, it has a key of its own."""
+    fm = atlas_fit_model
+    values = {"armature_modulus_pa": 6.4e9}
+    null = FitModel.from_config(with_effect(fm.cfg, "inner_race_defect"))
+    deep = FitModel.from_config(with_effect(fm.cfg, "inner_race_defect", depth_m=1e-6))
+    leaves = jax.tree_util.tree_leaves(eqx.filter(fm.motor_at(values), eqx.is_array))
+    null_leaves = jax.tree_util.tree_leaves(eqx.filter(null.motor_at(values), eqx.is_array))
+    assert len(leaves) == len(null_leaves)
+    assert all(np.array_equal(a, b) for a, b in zip(leaves, null_leaves))
+    assert model_key(null, values) == model_key(fm, values)
+    assert model_key(deep, values) != model_key(fm, values)
+    assert model_key(null, {**values, "inner_race_defect.depth_m": 1e-6}) != \
+        model_key(fm, values)
+    assert model_key(fm, {"armature_modulus_pa": 6.5e9}) != model_key(fm, values)

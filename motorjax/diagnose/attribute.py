@@ -56,6 +56,7 @@ from motorjax.fit.settings import FitSettings
 from motorjax.io import HELDOUT
 from motorjax.json_record import JSONRecord
 from motorjax.parameters import PARAMETERS, internal_values, physical_floats
+from motorjax.threads import side_by_side
 
 BASE_START = "the base fit"          # the running refit's two starts (module docstring)
 JOB_START = "the job's start"
@@ -109,7 +110,8 @@ def rebased(fm, data, values: dict, stage: dict, averages: int, job: FitSettings
     the diagnosis' features at û and after, the iterations, the moved values."""
     free = tuple(stage["free"])
     fixed = jvals({k: v for k, v in values.items() if k not in free})
-    functions = compiled(stage_residual(fm, stage["stage"], data, list(free), fixed, averages))
+    functions = compiled(stage_residual(fm, stage["stage"], data, list(free), fixed, averages),
+                         at=internal_values(free, values))
     st, jac = levenberg_marquardt(None, internal_values(free, values),
                                   max_iterations=max_iterations, tol=job.tolerance,
                                   edm_tol=job.edm_tolerance, functions=functions,
@@ -165,20 +167,22 @@ def refit(cfg, data, values: dict, base: list[BaseStage], screened: Screen, aver
         vals.update({n: p["value"] for n, p in res.parameters.items()})
         return vals, fm, BASE_START
     fixed = jvals({k: v for k, v in vals.items() if k not in free})
-    functions = compiled(stage_residual(fm, "running", data, free, fixed, averages))
-    best = None
-    for label, start_vals in ((BASE_START, vals),
-                              (JOB_START, job_start(fm, job, vals, free, screened.parameters))):
+    functions = compiled(stage_residual(fm, "running", data, free, fixed, averages),
+                         at=internal_values(free, vals))
+
+    def from_start(start):
+        label, start_vals = start
         st, _ = levenberg_marquardt(None, internal_values(free, start_vals),
                                     max_iterations=max_iterations, tol=job.tolerance,
                                     edm_tol=job.edm_tolerance, functions=functions,
-                                    progress=lambda s, label=label:
-                                    progress(f"refit {screened.effect}, running, from "
-                                             f"{label}: iteration {s.iteration}, cost "
-                                             f"{s.cost:.6g}"))
-        if best is None or st.cost < best[1].cost:
-            best = (label, st)
-    label, st = best
+                                    progress=lambda s: progress(
+                                        f"refit {screened.effect}, running, from {label}: "
+                                        f"iteration {s.iteration}, cost {s.cost:.6g}"))
+        return label, st
+    # the starts side by side, one per core; the lower cost kept, the base fit's on a tie
+    label, st = min(side_by_side(from_start, (
+        (BASE_START, vals), (JOB_START, job_start(fm, job, vals, free, screened.parameters)))),
+        key=lambda result: result[1].cost)
     vals.update(physical_floats(free, st.u))
     progress(f"refit {screened.effect}: kept the start from {label} (cost {st.cost:.6g})")
     return vals, fm, label

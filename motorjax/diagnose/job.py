@@ -53,11 +53,20 @@ candidates screened together), ``profile:EFFECT``,
 ``refit:EFFECT``; a part resumed from the fit's own checkpoint counts its last run only),
 so that the cost of the screened diagnosis and of the brute force can be told apart in
 one run that has both.
+
+Parts that do not need each other run side by side, one per core
+(:func:`motorjax.threads.side_by_side`; decision 0017): the running stage's
+re-minimisation beside the hammer stages' Jacobians, the screen beside the base point's
+gap and localisation, the profiles, the refits (each from its two starts, side by side
+too; the sequential rule's one after another). Their results are those of one after
+another; their ``seconds_by_step`` overlap. Pinned to one core, the job runs them in
+turn.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import threading
 import time
 from pathlib import Path
 
@@ -78,6 +87,7 @@ from motorjax.fit.model import FitModel
 from motorjax.fit.settings import FitSettings
 from motorjax.flexbody.housing import hammer_parts
 from motorjax.io import FIT, HELDOUT
+from motorjax.threads import side_by_side
 
 TOP = 3                       # refitted after the screen ("top"); the sequential rule: at most
 RULES = ("top", "sequential", "every")        # the refit rules (module docstring, step 4)
@@ -213,45 +223,60 @@ def _step(cfg, data, names: list, rule: str, out: Path | None, resume: bool, pro
     fm, values = base_point(cfg, base_fit)
     damping = fm.damping
     averages = settings.frf_averages
+    saving = threading.Lock()               # parts that run side by side save the state
     progress("base point: stage Jacobians and the gap")
     t0 = time.perf_counter()
     base = base_at_point(fm, data, values, base_fit["stages"], averages, settings, state,
                          progress)
     save()
-    by_role = {role: blocks(fm, data, values, role, averages) for role in (FIT, HELDOUT)}
-    gap0 = gap_of(fm, data, values, base, averages, by_role[HELDOUT])
-    located = {role: localize(bs, fm.features) for role, bs in by_role.items()}
-    rmap = residual_map(by_role[FIT] + by_role[HELDOUT], fm.features)
-    modes = mode_features(fm, data, values, frf_pairs(data, hammer_parts(cfg), FIT))
     seconds["base_point"] = time.perf_counter() - t0
-    todo = [n for n in names if n not in state.screens]
-    if todo:
+
+    def the_gap():
+        """The base point's blocks, gap, localisation, residual map and mode features."""
+        t0 = time.perf_counter()
+        by_role = {role: blocks(fm, data, values, role, averages) for role in (FIT, HELDOUT)}
+        gap0 = gap_of(fm, data, values, base, averages, by_role[HELDOUT])
+        located = {role: localize(bs, fm.features) for role, bs in by_role.items()}
+        rmap = residual_map(by_role[FIT] + by_role[HELDOUT], fm.features)
+        modes = mode_features(fm, data, values, frf_pairs(data, hammer_parts(cfg), FIT))
+        with saving:
+            seconds["base_point"] += time.perf_counter() - t0
+        return gap0, located, rmap, modes
+
+    def the_screens():
+        todo = [n for n in names if n not in state.screens]
+        if not todo:
+            return
         progress(f"screening {', '.join(todo)} (one model with them all, at their null)")
         t0 = time.perf_counter()
-        for s in screen_all(cfg, data, values, base, todo, averages, damping):
-            state.screens[s.effect] = s.to_json()
-        seconds[f"screen:{'+'.join(todo)}"] = time.perf_counter() - t0
-        save()
+        screened = screen_all(cfg, data, values, base, todo, averages, damping)
+        with saving:
+            state.screens.update((s.effect, s.to_json()) for s in screened)
+            seconds[f"screen:{'+'.join(todo)}"] = time.perf_counter() - t0
+            save()
+    # side by side, one per core: the screen needs the base stages only
+    (gap0, located, rmap, modes), _ = side_by_side(lambda part: part(),
+                                                   (the_gap, the_screens))
     screens = sorted(state.screens.values(), key=lambda s: -s["screen_score"])
     screens = [s for s in screens if s["effect"] in names]
-    for s in screens:
-        if s["p_value"] < PROFILE_LEVEL and s["effect"] not in state.profiles:
+    along = [s for s in screens if s["p_value"] < PROFILE_LEVEL]
+    ladders = [s for s in screens if EFFECTS[s["effect"]].ladder and s not in along]
+
+    def profiled(s):
+        """``s``'s profile along its screen step (``along``) or on its ladder, saved."""
+        t0 = time.perf_counter()
+        if s in along:
             progress(f"profiling {s['effect']} along its screen step")
-            t0 = time.perf_counter()
-            state.profiles[s["effect"]] = profile(cfg, data, values, base,
-                                                     Screen.from_json(s), averages,
-                                                     damping).to_json()
-            seconds[f"profile:{s['effect']}"] = time.perf_counter() - t0
-            save()
-    for s in screens:
-        if EFFECTS[s["effect"]].ladder and s["effect"] not in state.profiles:
+            found = profile(cfg, data, values, base, Screen.from_json(s), averages, damping)
+        else:
             progress(f"profiling {s['effect']} on its ladder {EFFECTS[s['effect']].ladder}")
-            t0 = time.perf_counter()
-            state.profiles[s["effect"]] = ladder_profile(cfg, data, values, base,
-                                                            s["effect"], averages,
-                                                            damping).to_json()
+            found = ladder_profile(cfg, data, values, base, s["effect"], averages, damping)
+        with saving:
+            state.profiles[s["effect"]] = found.to_json()
             seconds[f"profile:{s['effect']}"] = time.perf_counter() - t0
             save()
+    # side by side, one per core: their seconds overlap
+    side_by_side(profiled, [s for s in along + ladders if s["effect"] not in state.profiles])
     profiles = {e: p for e, p in state.profiles.items() if e in names}
 
     def refit_of(s) -> dict:
@@ -269,15 +294,16 @@ def _step(cfg, data, names: list, rule: str, out: Path | None, resume: bool, pro
                                      REFIT_ITERATIONS, progress, start=start,
                                      damping=damping)
         except FitError as exc:             # e.g. no records of the stage that fits it
-            state.refits[s["effect"]] = {"error": str(exc), "start": start, "from": None}
+            entry = {"error": str(exc), "start": start, "from": None}
         else:
-            gap1 = gap_of(fm_c, data, vals, base, averages)
-            state.refits[s["effect"]] = {
-                "parameters": {n: vals[n] for n in sc.parameters}, "gap": gap1.to_json(),
-                "values": {n: float(v) for n, v in vals.items()}, "start": start,
-                "from": kept}
-        seconds[f"refit:{s['effect']}"] = time.perf_counter() - t0      # failed ones too
-        save()
+            entry = {"parameters": {n: vals[n] for n in sc.parameters},
+                     "gap": gap_of(fm_c, data, vals, base, averages).to_json(),
+                     "values": {n: float(v) for n, v in vals.items()}, "start": start,
+                     "from": kept}
+        with saving:                        # refits run side by side
+            state.refits[s["effect"]] = entry
+            seconds[f"refit:{s['effect']}"] = time.perf_counter() - t0  # failed ones too
+            save()
         return state.refits[s["effect"]]
 
     chosen = refitted_by_rule(rule, screens, gap0.n_fit, profiles, [b.name for b in base],
@@ -312,18 +338,23 @@ def base_at_point(fm, data, values: dict, stages: list, averages: int,
                   settings: FitSettings, state: DiagnosisState, progress) -> list:
     """The :class:`~motorjax.diagnose.screen.BaseStage` of each of a fit's ``stages`` at
     the diagnosis' base point, ``values`` moved to it: the running stage re-minimised on
-    the diagnosis' features first (:func:`motorjax.diagnose.attribute.rebased`; its
-    record kept in ``state.rebased``, taken from there on a resume), then the others
-    at the moved values."""
+    the diagnosis' features (:func:`motorjax.diagnose.attribute.rebased`; its record
+    kept in ``state.rebased``, taken from there on a resume), the others beside it."""
     running = [st for st in stages if st["stage"] == RUNNING.name and st["free"]]
-    moved = {}
     if running and state.rebased is None:
-        moved[RUNNING.name], state.rebased = rebased(fm, data, values, running[0], averages,
-                                                        settings, REFIT_ITERATIONS, progress)
-    values.update((state.rebased or {}).get("values", {}))
-    rest = base_stages(fm, data, values, [st for st in stages if st["stage"] not in moved],
-                       averages)
-    by_name = {b.name: b for b in rest} | moved
+        # side by side, one per core: the hammer stages' residuals do not depend on the
+        # running parameters the re-minimisation moves
+        others = [st for st in stages if st["stage"] != RUNNING.name]
+        (moved, state.rebased), rest = side_by_side(lambda part: part(), (
+            lambda: rebased(fm, data, values, running[0], averages, settings,
+                            REFIT_ITERATIONS, progress),
+            lambda: base_stages(fm, data, dict(values), others, averages)))
+        values.update(state.rebased["values"])
+        rest.append(moved)
+    else:
+        values.update((state.rebased or {}).get("values", {}))
+        rest = base_stages(fm, data, values, stages, averages)
+    by_name = {b.name: b for b in rest}
     return [by_name[st["stage"]] for st in stages]
 
 
@@ -354,8 +385,7 @@ def refitted_by_rule(rule: str, screens: list, n: int, profiles: dict | None,
             if gap and explains_heldout(gap["fit_noise_ratio"], gap["heldout_noise_ratio"]):
                 break
         return done
-    for s in chosen:
-        refit_of(s)
+    side_by_side(refit_of, chosen)             # one per core, each from its starts
     return chosen
 
 

@@ -52,6 +52,7 @@ armatures simulated alone and together, in and out of phase, give |H₁ + H₂|�
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from dataclasses import dataclass, field
 
@@ -62,6 +63,7 @@ import numpy as np
 
 from motorjax.fit.features import LINE_HALF_WIDTH_HZ, line_levels, line_power, \
     spectrum_features
+from motorjax.effects import is_null
 from motorjax.parameters import PARAMETERS
 from motorjax.simulate import record_lengths, static_equilibrium, steady_state
 
@@ -181,15 +183,34 @@ def em_lines(fm, values: dict, target) -> EMLines:
     """The :class:`EMLines` of a target for the structure of ``values`` (parameters
     that set the running forces have no place in them: the EM amplitudes and the
     unbalance are the config's, at which the spreads and the unforced lines are
-    taken), kept per model, values, speed and sensor, since a fit's metrics and a
-    diagnosis ask for the same ones many times."""
-    damping = json.dumps({part: d.to_json() for part, d in sorted(fm.damping.items())
-                          if d is not None}, sort_keys=True, default=float)
-    key = (id(fm.cfg), damping, tuple(sorted((k, float(v)) for k, v in values.items())),
-           target.rpm, target.sensor, target.n_freq, tuple(sorted(target.features)))
+    taken), kept per model (:func:`model_key`), values, speed and sensor, since a fit's
+    metrics and a diagnosis ask for the same ones many times: its every candidate's
+    refit is a model of its own with the same EM lines."""
+    key = (*model_key(fm, values), target.rpm, target.sensor, target.n_freq,
+           tuple(sorted(target.features)))
     if key not in _CACHE:
         _CACHE[key] = _em_lines(fm, values, target)
     return _CACHE[key]
+
+
+def model_key(fm, values: dict) -> tuple:
+    """(config, measured damping, values) as text and numbers that fix the motor
+    ``fm.motor_at(values)``: the config without the effects at their null (every null
+    field a concrete zero in ``values`` or, where ``values`` lacks it, in the config),
+    which leave the model untouched bit for bit (:func:`motorjax.effects.is_null`), and
+    ``values`` without those effects' fields. A diagnosis' candidate, switched on at
+    its null, so keeps the model class's key."""
+    null = {n for n, e in fm.cfg.effects.items()
+            if is_null(*(values.get(f"{n}.{f}", getattr(e, f)) for f in e.null_fields))}
+    cfg = dataclasses.replace(fm.cfg, effects={n: e for n, e in fm.cfg.effects.items()
+                                               if n not in null})
+    damping = json.dumps({part: d.to_json() for part, d in sorted(fm.damping.items())
+                          if d is not None}, sort_keys=True, default=float)
+    kept = tuple(sorted((k, float(v)) for k, v in values.items()
+                        if k.split(".", 1)[0] not in null))
+    text = json.dumps(dataclasses.asdict(cfg), sort_keys=True,
+                      default=lambda o: o.tolist() if hasattr(o, "tolist") else str(o))
+    return text, damping, kept
 
 
 def _em_lines(fm, values: dict, target) -> EMLines:
