@@ -4,8 +4,8 @@
 
 Runs ``python -m motorjax.diagnose configs/atlas_fit.toml --fit DIR`` on the shipped
 measurement set twice, one after the other on this machine with nothing else running:
-once in a git worktree of the ``--baseline`` commit (its motorjax, configs and data) and
-once in the working tree. Both take the base
+once in a git worktree of the ``--baseline`` commit (its motorjax) and once in the
+working tree, both on the working tree's config and data. Both take the base
 fit from ``--fit`` (the main job's output folder, ``python -m motorjax.fit
 configs/atlas_fit.toml --out DIR``; made here first if absent), so that the time is the
 diagnosis' own. Prints each run's ``seconds_by_step`` and wall time, the ratio, and
@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-CONFIG = "configs/atlas_fit.toml"
+CONFIG = str(ROOT / "configs/atlas_fit.toml")   # both runs: the same config and data
 
 
 def run_diagnosis(source: Path, fit_dir: Path, out: Path) -> dict:
