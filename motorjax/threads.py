@@ -14,8 +14,19 @@ import os
 from concurrent.futures import ThreadPoolExecutor
 
 
+THREADS_ENV = "MOTORJAX_THREADS"
+"""Threads at most, where a pool of processes already gives each process a core (the
+test suite's pytest-xdist workers, Dask's workers): more would oversubscribe the cores."""
+
+
 def cores() -> int:
-    """The CPU cores this process may run on (its affinity mask)."""
+    """The threads a job's parts may use: ``$MOTORJAX_THREADS`` where it is set, else
+    the CPU cores this process may run on (its affinity mask)."""
+    limit = os.environ.get(THREADS_ENV)
+    if limit is not None:
+        if not limit.isdigit() or int(limit) < 1:
+            raise ValueError(f"${THREADS_ENV}={limit!r}: expected a whole number ≥ 1")
+        return int(limit)
     return len(os.sched_getaffinity(0))
 
 

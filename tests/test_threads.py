@@ -34,3 +34,16 @@ def test_an_item_s_error_is_raised_to_the_caller():
     with pytest.raises(ValueError, match="item 2"):
         side_by_side(fails_on_two, [1, 2, 3], workers=2)
 
+
+
+def test_motorjax_threads_caps_the_threads_and_a_bad_value_is_a_clear_error(monkeypatch):
+    """Under a pool of one process per core (Dask's workers) the parts run in turn."""
+    from motorjax.scale_out import WORKER_ENV
+    from motorjax.threads import THREADS_ENV, cores
+    assert WORKER_ENV[THREADS_ENV] == "1"
+    monkeypatch.setenv(THREADS_ENV, "3")
+    assert cores() == 3
+    for bad in ("0", "two", "-1"):
+        monkeypatch.setenv(THREADS_ENV, bad)
+        with pytest.raises(ValueError, match="MOTORJAX_THREADS"):
+            cores()
