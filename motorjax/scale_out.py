@@ -31,11 +31,12 @@ import numpy as np
 
 from motorjax.cli import atomic_write_bytes, atomic_write_npz
 from motorjax.errors import InputError
+from motorjax.threads import THREADS_ENV
 
 SCHEDULER_ENV = "MOTORJAX_SCHEDULER"
 # one compute thread per worker process: XLA's CPU pools and the BLAS pools
 WORKER_ENV = {"XLA_FLAGS": "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1",
-              "MOTORJAX_THREADS": "1",            # motorjax.threads: no parts side by side
+              THREADS_ENV: "1",                   # motorjax.threads: no parts side by side
               "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 RETRIES = 2                   # a chunk whose worker died is run again this many times
 CONNECT_TIMEOUT_S = 10        # to an existing scheduler

@@ -39,3 +39,8 @@ def side_by_side(fn, items, workers: int | None = None) -> list:
         return [fn(x) for x in items]
     with ThreadPoolExecutor(n) as pool:
         return list(pool.map(fn, items))
+
+
+def together(*parts) -> list:
+    """``[part() for part in parts]`` of argument-free callables, side by side."""
+    return side_by_side(lambda part: part(), parts)

@@ -87,7 +87,7 @@ from motorjax.fit.model import FitModel
 from motorjax.fit.settings import FitSettings
 from motorjax.flexbody.housing import hammer_parts
 from motorjax.io import FIT, HELDOUT
-from motorjax.threads import side_by_side
+from motorjax.threads import side_by_side, together
 
 TOP = 3                       # refitted after the screen ("top"); the sequential rule: at most
 RULES = ("top", "sequential", "every")        # the refit rules (module docstring, step 4)
@@ -255,8 +255,7 @@ def _step(cfg, data, names: list, rule: str, out: Path | None, resume: bool, pro
             seconds[f"screen:{'+'.join(todo)}"] = time.perf_counter() - t0
             save()
     # side by side, one per core: the screen needs the base stages only
-    (gap0, located, rmap, modes), _ = side_by_side(lambda part: part(),
-                                                   (the_gap, the_screens))
+    (gap0, located, rmap, modes), _ = together(the_gap, the_screens)
     screens = sorted(state.screens.values(), key=lambda s: -s["screen_score"])
     screens = [s for s in screens if s["effect"] in names]
     along = [s for s in screens if s["p_value"] < PROFILE_LEVEL]
@@ -345,10 +344,10 @@ def base_at_point(fm, data, values: dict, stages: list, averages: int,
         # side by side, one per core: the hammer stages' residuals do not depend on the
         # running parameters the re-minimisation moves
         others = [st for st in stages if st["stage"] != RUNNING.name]
-        (moved, state.rebased), rest = side_by_side(lambda part: part(), (
+        (moved, state.rebased), rest = together(
             lambda: rebased(fm, data, values, running[0], averages, settings,
                             REFIT_ITERATIONS, progress),
-            lambda: base_stages(fm, data, dict(values), others, averages)))
+            lambda: base_stages(fm, data, dict(values), others, averages))
         values.update(state.rebased["values"])
         rest.append(moved)
     else:
